@@ -1,0 +1,288 @@
+//! Commands. Every command takes a run file or `--preset NAME` (default: `seed`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use gearscope::config::{Case, ConfigError};
+use gearscope::gear::{
+    Member,
+    fault::FaultMap,
+    mass,
+    mesh::{self, MeshResolution},
+};
+use gearscope::io::OutputError;
+
+/// Helical gear pair with a broken pinion tooth: geometry, mesh stiffness,
+/// dynamics and spectra, saved as a Rerun recording.
+#[derive(Debug, Parser)]
+#[command(name = "gearscope", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Compute healthy and faulty runs and save them as a Rerun recording (default command).
+    Run(RunArgs),
+    /// Print the derived geometry and every inconsistency in the given data.
+    Check(CheckArgs),
+    /// Build the 3D meshes; report mass properties and interference; write STL files.
+    Geometry(GeometryArgs),
+    /// Time-varying mesh stiffness, healthy and faulty, beside ISO 6336.
+    Stiffness(StiffnessArgs),
+    /// List the built-in presets.
+    Presets,
+    /// Print a preset as a starting run file.
+    Config {
+        /// Preset to print.
+        #[arg(long, default_value = "seed")]
+        preset: String,
+    },
+}
+
+/// Where the run description comes from.
+#[derive(Debug, Args, Clone, Default)]
+pub struct Source {
+    /// Run file (TOML). Default: the `seed` preset.
+    pub config: Option<PathBuf>,
+    /// Built-in preset (see `gearscope presets`).
+    #[arg(long, conflicts_with = "config")]
+    pub preset: Option<String>,
+}
+
+#[derive(Debug, Args, Default)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub source: Source,
+    /// Output recording.
+    #[arg(long, default_value = "gearscope.rrd")]
+    pub out: PathBuf,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub source: Source,
+    /// Treat warnings as errors (exit code 2).
+    #[arg(long)]
+    pub strict: bool,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct GeometryArgs {
+    #[command(flatten)]
+    pub source: Source,
+    /// Folder to write `pinion.stl` and `gear.stl` into (millimetres).
+    #[arg(long)]
+    pub stl: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct StiffnessArgs {
+    #[command(flatten)]
+    pub source: Source,
+    /// Write the curves as CSV (pinion angle in degrees, stiffness in N/m).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// An error the user caused (bad argument, output folder missing): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// 2 for bad input, 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    for cause in e.chain() {
+        if cause.is::<ConfigError>() || cause.is::<UsageError>() {
+            return 2;
+        }
+        if let Some(o) = cause.downcast_ref::<OutputError>() {
+            return match o {
+                OutputError::NoFolder { .. } => 2,
+                OutputError::Io { source, .. } => match source.kind() {
+                    std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::NotFound => 2,
+                    _ => 1,
+                },
+            };
+        }
+    }
+    1
+}
+
+pub fn load(source: &Source) -> Result<Case> {
+    match (&source.config, &source.preset) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| UsageError(format!("cannot read `{}`: {e}", path.display())))?;
+            Ok(Case::from_toml(&text).with_context(|| format!("{}", path.display()))?)
+        }
+        (None, Some(name)) => Ok(Case::from_preset(name)?),
+        (None, None) => Ok(Case::from_preset("seed")?),
+    }
+}
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command.unwrap_or(Command::Run(RunArgs {
+        out: PathBuf::from("gearscope.rrd"),
+        ..Default::default()
+    })) {
+        Command::Run(a) => cmd_run(a),
+        Command::Check(a) => cmd_check(a),
+        Command::Geometry(a) => cmd_geometry(a),
+        Command::Stiffness(a) => cmd_stiffness(a),
+        Command::Presets => {
+            for (name, desc, _) in gearscope::presets::PRESETS {
+                println!("{name:<15} {desc}");
+            }
+            Ok(())
+        }
+        Command::Config { preset } => {
+            let text = gearscope::presets::get(&preset).ok_or_else(|| {
+                ConfigError::UnknownPreset(preset.clone(), gearscope::presets::names().join(", "))
+            })?;
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn cmd_check(a: CheckArgs) -> Result<()> {
+    let case = load(&a.source)?;
+    let report = gearscope::report::consistency(&case);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+    }
+    if a.strict && report.warnings() > 0 {
+        return Err(UsageError(format!(
+            "--strict: {} warning(s) in the consistency report",
+            report.warnings()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+pub fn resolution(case: &Case) -> MeshResolution {
+    let mut r = MeshResolution::auto(&case.pair, case.model.mesh_flank_points);
+    if let Some(l) = case.model.mesh_axial_layers {
+        r.axial_layers = l;
+    }
+    r
+}
+
+fn cmd_geometry(a: GeometryArgs) -> Result<()> {
+    let case = load(&a.source)?;
+    if let Some(dir) = &a.stl
+        && !dir.is_dir()
+    {
+        bail!(UsageError(format!(
+            "--stl: folder `{}` does not exist",
+            dir.display()
+        )));
+    }
+    let faults = FaultMap::new(&case.faults);
+    let res = resolution(&case);
+    let pm = mesh::build(&case.pair, Member::Pinion, &faults, res);
+    let gm = mesh::build(&case.pair, Member::Gear, &faults, res);
+    let rho = case.material.density_kg_m3;
+    let props = [mass::body_props(&pm, rho), mass::body_props(&gm, rho)];
+    let inter = mass::interference(&case.pair, &faults, 20e-6);
+    let given = [
+        case.dynamics.pinion_inertia_kg_m2,
+        case.dynamics.gear_inertia_kg_m2,
+    ];
+    if a.json {
+        let v = serde_json::json!({
+            "pinion": {"triangles": pm.triangles.len(), "props": props[0], "config_inertia_kg_m2": given[0]},
+            "gear": {"triangles": gm.triangles.len(), "props": props[1], "config_inertia_kg_m2": given[1]},
+            "interference": inter,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for (i, (name, m)) in [("pinion", &pm), ("gear", &gm)].iter().enumerate() {
+            let p = props[i];
+            print!(
+                "{name:<7} {:>7} triangles  mass {:.4} kg  I_z {:.2} kg·mm²",
+                m.triangles.len(),
+                p.mass_kg,
+                p.polar_inertia_kg_m2 * 1e6
+            );
+            if let Some(g) = given[i] {
+                print!(
+                    "  (config {:.1} kg·mm², mesh/config {:.3})",
+                    g * 1e6,
+                    p.polar_inertia_kg_m2 / g
+                );
+            }
+            println!("  centre-of-mass offset {:.4} mm", p.com_offset_m * 1e3);
+        }
+        println!(
+            "interference at a = {:.4} mm ({} mesh positions × {} sections): max penetration {:.3} µm{}; with the gear {:.0} µm closer: {:.2} µm (the check can see overlap)",
+            case.pair.centre_distance_m * 1e3,
+            inter.angles_deg.len(),
+            inter.sections,
+            inter.max_penetration_m * 1e6,
+            if inter.max_penetration_m > 0.0 { " — OVERLAP" } else { " (none)" },
+            inter.probe_m * 1e6,
+            inter.max_penetration_when_closer_m * 1e6,
+        );
+    }
+    if let Some(dir) = &a.stl {
+        pm.write_stl(&dir.join("pinion.stl"))?;
+        gm.write_stl(&dir.join("gear.stl"))?;
+        if !a.json {
+            println!("wrote {} and {}", dir.join("pinion.stl").display(), dir.join("gear.stl").display());
+        }
+    }
+    Ok(())
+}
+
+fn cmd_stiffness(_a: StiffnessArgs) -> Result<()> {
+    bail!("stiffness: not yet implemented")
+}
+
+fn cmd_run(a: RunArgs) -> Result<()> {
+    let case = load(&a.source)?;
+    gearscope::io::check_writable_target(&a.out)?;
+    run_recording(&case, &a.out, a.quiet)
+}
+
+#[cfg(feature = "viz")]
+fn run_recording(case: &Case, out: &Path, quiet: bool) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let res = resolution(case);
+    gearscope::viz::save_run(case, res, out)?;
+    if !quiet {
+        let size = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+        eprintln!(
+            "wrote {} ({:.1} MB) in {:.2} s",
+            out.display(),
+            size as f64 / 1e6,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "viz"))]
+fn run_recording(_case: &Case, _out: &Path, _quiet: bool) -> Result<()> {
+    Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
+}

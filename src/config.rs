@@ -1,0 +1,794 @@
+//! Run description: TOML in engineering units, parsed strictly, then validated
+//! into a typed [`Case`] in SI units.
+//!
+//! Once a [`Case`] exists it is valid: nothing downstream re-checks it.
+//! Every rejected value gives one [`ConfigError`] that names the key, the
+//! value and the allowed range.
+
+use serde::{Deserialize, Serialize};
+
+use crate::gear::{
+    FaultKind, FaultSpec, GearPair, GearPairSpec, Hand, Member,
+    fault::{BreakLine, CrackFront, CrackSpec},
+};
+
+/// A configuration value that cannot be used. Displayed as one line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The TOML could not be parsed (syntax, unknown key, wrong type, missing key).
+    #[error("config: {0}")]
+    Parse(String),
+    /// A value is outside its allowed range. `key` is the dotted TOML path.
+    #[error("config: `{key}` = {value}: {allowed}")]
+    Range {
+        key: String,
+        value: String,
+        allowed: String,
+    },
+    /// A preset name that does not exist.
+    #[error("unknown preset `{0}` (known: {1})")]
+    UnknownPreset(String, String),
+}
+
+impl ConfigError {
+    pub(crate) fn range(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
+        ConfigError::Range {
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+}
+
+/// Top level of a run file. See `assets/presets/seed.toml` for a commented example.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// Free text shown in reports.
+    #[serde(default)]
+    pub title: Option<String>,
+    pub pair: RawPair,
+    pub material: RawMaterial,
+    pub operating: RawOperating,
+    #[serde(default)]
+    pub dynamics: RawDynamics,
+    #[serde(default)]
+    pub model: RawModel,
+    /// Faults, each a `[[fault]]` table.
+    #[serde(default, rename = "fault")]
+    pub faults: Vec<RawFault>,
+    /// Values a source document states. They are compared with the derived
+    /// geometry by `gearscope check` and never used in the computation.
+    #[serde(default)]
+    pub stated: RawStated,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPair {
+    pub pinion_teeth: i64,
+    pub gear_teeth: i64,
+    pub normal_module_mm: f64,
+    pub normal_pressure_angle_deg: f64,
+    /// Give exactly one of `helix_angle_rad` and `helix_angle_deg`.
+    #[serde(default)]
+    pub helix_angle_rad: Option<f64>,
+    #[serde(default)]
+    pub helix_angle_deg: Option<f64>,
+    /// Hand of the pinion helix: "right" or "left" (the gear has the other hand).
+    #[serde(default = "default_hand")]
+    pub pinion_hand: String,
+    pub face_width_mm: f64,
+    #[serde(default)]
+    pub pinion_profile_shift: f64,
+    #[serde(default)]
+    pub gear_profile_shift: f64,
+    #[serde(default = "default_addendum")]
+    pub addendum_coefficient: f64,
+    #[serde(default = "default_clearance")]
+    pub tip_clearance_coefficient: f64,
+    /// Tip radius of the generating rack over the normal module; default: the
+    /// largest that fits, `c*/(1 − sin αn)`, capped at 0.38.
+    #[serde(default)]
+    pub cutter_tip_radius_coefficient: Option<f64>,
+    /// Operating centre distance; default: the zero-backlash value of the shifts.
+    #[serde(default)]
+    pub centre_distance_mm: Option<f64>,
+    pub pinion_bore_radius_mm: f64,
+    pub gear_bore_radius_mm: f64,
+}
+
+fn default_hand() -> String {
+    "right".into()
+}
+fn default_addendum() -> f64 {
+    1.0
+}
+fn default_clearance() -> f64 {
+    0.25
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMaterial {
+    pub youngs_modulus_gpa: f64,
+    pub poisson_ratio: f64,
+    #[serde(default = "default_density")]
+    pub density_kg_m3: f64,
+}
+fn default_density() -> f64 {
+    7850.0
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOperating {
+    /// Pinion speed.
+    pub speed_rpm: f64,
+    /// Input torque on the pinion.
+    pub torque_nm: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDynamics {
+    /// Pinion polar moment of inertia; default: from the 3D mesh and density.
+    #[serde(default)]
+    pub pinion_inertia_kg_mm2: Option<f64>,
+    #[serde(default)]
+    pub gear_inertia_kg_mm2: Option<f64>,
+    #[serde(default = "default_mesh_damping")]
+    pub mesh_damping_ratio: f64,
+    #[serde(default = "default_bearing_damping")]
+    pub bearing_damping_ratio: f64,
+    /// Coulomb friction coefficient of the flanks (0 switches friction off).
+    #[serde(default = "default_friction")]
+    pub friction_coefficient: f64,
+    /// Amplitude of the first mesh harmonic of the static transmission error.
+    #[serde(default = "default_ste")]
+    pub ste_amplitude_um: f64,
+    /// RK4 steps per mesh period; 0 = choose from the highest natural frequency.
+    #[serde(default)]
+    pub steps_per_mesh_period: u32,
+    /// Pinion revolutions recorded after the transient; 0 = enough for 1 Hz resolution.
+    #[serde(default)]
+    pub record_revolutions: u32,
+}
+
+fn default_mesh_damping() -> f64 {
+    0.10
+}
+fn default_bearing_damping() -> f64 {
+    0.05
+}
+fn default_friction() -> f64 {
+    0.05
+}
+fn default_ste() -> f64 {
+    0.0
+}
+
+impl Default for RawDynamics {
+    fn default() -> Self {
+        RawDynamics {
+            pinion_inertia_kg_mm2: None,
+            gear_inertia_kg_mm2: None,
+            mesh_damping_ratio: default_mesh_damping(),
+            bearing_damping_ratio: default_bearing_damping(),
+            friction_coefficient: default_friction(),
+            ste_amplitude_um: default_ste(),
+            steps_per_mesh_period: 0,
+            record_revolutions: 0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModel {
+    /// Include the fillet-foundation (gear body) compliance of Sainsot et al. (2004).
+    #[serde(default = "yes")]
+    pub fillet_foundation: bool,
+    /// "real_profile": the tooth is a cantilever from the root circle along the
+    /// generated profile (trochoidal fillet + involute). "involute_from_base_circle":
+    /// the classic cantilever of Yang & Lin / Tian, clamped at the base circle.
+    #[serde(default = "default_beam")]
+    pub tooth_beam: String,
+    /// Slices along the face width; 0 = chosen by the convergence criterion.
+    #[serde(default)]
+    pub slices: u32,
+    /// Mesh-angle resolution of the stiffness curve.
+    #[serde(default = "default_angle_step")]
+    pub angle_step_deg: f64,
+    /// Axial layers of the 3D mesh (0 = automatic from the helix).
+    #[serde(default)]
+    pub mesh_axial_layers: u32,
+    /// Points per flank of the 3D mesh.
+    #[serde(default = "default_flank_points")]
+    pub mesh_flank_points: u32,
+}
+fn yes() -> bool {
+    true
+}
+fn default_beam() -> String {
+    "real_profile".into()
+}
+fn default_angle_step() -> f64 {
+    0.1
+}
+fn default_flank_points() -> u32 {
+    16
+}
+
+impl Default for RawModel {
+    fn default() -> Self {
+        RawModel {
+            fillet_foundation: true,
+            tooth_beam: default_beam(),
+            slices: 0,
+            angle_step_deg: default_angle_step(),
+            mesh_axial_layers: 0,
+            mesh_flank_points: default_flank_points(),
+        }
+    }
+}
+
+/// One `[[fault]]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFault {
+    pub name: String,
+    /// "breakage" or "crack".
+    pub kind: String,
+    /// "pinion" or "gear".
+    #[serde(default = "default_member")]
+    pub on: String,
+    /// Tooth index, 0-based.
+    pub tooth: i64,
+    // --- breakage: the break line, as the remaining tooth height (fraction of
+    // the whole depth, from the root circle) at two axial positions (fractions of
+    // the face width). Linear between, extrapolated and clamped to [0, 1] outside.
+    #[serde(default)]
+    pub remaining_height_at_start: Option<f64>,
+    #[serde(default)]
+    pub remaining_height_at_end: Option<f64>,
+    #[serde(default)]
+    pub break_start_axial: Option<f64>,
+    #[serde(default)]
+    pub break_end_axial: Option<f64>,
+    // --- crack (Tian 2004; Chen & Shao 2011 along the face width)
+    #[serde(default)]
+    pub crack_depth_mm: Option<f64>,
+    #[serde(default)]
+    pub crack_angle_deg: Option<f64>,
+    /// Fraction of the face width the crack spans, from the start face.
+    #[serde(default)]
+    pub crack_width_fraction: Option<f64>,
+    /// "uniform", "linear" or "parabolic" crack front.
+    #[serde(default)]
+    pub crack_front: Option<String>,
+}
+fn default_member() -> String {
+    "pinion".into()
+}
+
+/// Values stated by a source; compared, never used.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStated {
+    pub centre_distance_mm: Option<f64>,
+    pub pinion_root_radius_mm: Option<f64>,
+    pub pinion_base_radius_mm: Option<f64>,
+    pub equivalent_mass_kg: Option<f64>,
+    pub profile_shift_coefficient: Option<f64>,
+    pub pinion_inertia_kg_mm2: Option<f64>,
+    pub gear_inertia_kg_mm2: Option<f64>,
+}
+
+/// Material, SI.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Material {
+    pub youngs_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Material {
+    /// Shear modulus `G = E / (2(1+ν))`.
+    pub fn shear_modulus_pa(&self) -> f64 {
+        self.youngs_modulus_pa / (2.0 * (1.0 + self.poisson_ratio))
+    }
+}
+
+/// Operating point, SI.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Operating {
+    pub pinion_speed_rad_s: f64,
+    pub pinion_torque_nm: f64,
+}
+
+impl Operating {
+    pub fn speed_rpm(&self) -> f64 {
+        self.pinion_speed_rad_s * 60.0 / (2.0 * std::f64::consts::PI)
+    }
+}
+
+/// Tooth-beam model of the potential-energy method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ToothBeam {
+    /// Cantilever from the root circle along the generated profile.
+    RealProfile,
+    /// Involute cantilever clamped at the base circle (Yang & Lin 1987; Tian 2004).
+    InvoluteFromBaseCircle,
+}
+
+/// Model options.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ModelOptions {
+    pub fillet_foundation: bool,
+    pub tooth_beam: ToothBeam,
+    /// `None`: automatic.
+    pub slices: Option<usize>,
+    pub angle_step_rad: f64,
+    pub mesh_axial_layers: Option<usize>,
+    pub mesh_flank_points: usize,
+}
+
+/// Dynamic-model parameters, SI.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DynamicsSpec {
+    pub pinion_inertia_kg_m2: Option<f64>,
+    pub gear_inertia_kg_m2: Option<f64>,
+    pub mesh_damping_ratio: f64,
+    pub bearing_damping_ratio: f64,
+    pub friction_coefficient: f64,
+    pub ste_amplitude_m: f64,
+    pub steps_per_mesh_period: Option<u32>,
+    pub record_revolutions: Option<u32>,
+}
+
+/// A validated run description in SI units.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub title: String,
+    pub pair: GearPair,
+    pub material: Material,
+    pub operating: Operating,
+    pub dynamics: DynamicsSpec,
+    pub model: ModelOptions,
+    pub faults: Vec<FaultSpec>,
+    pub stated: RawStated,
+    /// Warnings found while validating (undercut, thin tip, backlash, ...).
+    pub warnings: Vec<String>,
+    /// The raw file, kept for reports.
+    pub raw: RawConfig,
+}
+
+fn finite(key: &str, v: f64) -> Result<f64, ConfigError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ConfigError::range(key, v, "must be a finite number"))
+    }
+}
+
+fn in_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, ConfigError> {
+    let v = finite(key, v)?;
+    if v < lo || v > hi {
+        return Err(ConfigError::range(
+            key,
+            v,
+            &format!("allowed range is [{lo}, {hi}]{unit}"),
+        ));
+    }
+    Ok(v)
+}
+
+fn positive(key: &str, v: f64, unit: &str) -> Result<f64, ConfigError> {
+    let v = finite(key, v)?;
+    if v <= 0.0 {
+        return Err(ConfigError::range(key, v, &format!("must be > 0{unit}")));
+    }
+    Ok(v)
+}
+
+impl Case {
+    /// Parse and validate a TOML text.
+    pub fn from_toml(text: &str) -> Result<Case, ConfigError> {
+        let raw: RawConfig = toml::from_str(text).map_err(|e| {
+            // toml's message spans several lines; keep one.
+            let msg = e.message().replace('\n', " ");
+            let at = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!(" (line {line})")
+                })
+                .unwrap_or_default();
+            ConfigError::Parse(format!("{msg}{at}"))
+        })?;
+        Case::from_raw(raw)
+    }
+
+    /// A built-in preset by name (see [`crate::presets`]).
+    pub fn from_preset(name: &str) -> Result<Case, ConfigError> {
+        let text = crate::presets::get(name).ok_or_else(|| {
+            ConfigError::UnknownPreset(name.to_string(), crate::presets::names().join(", "))
+        })?;
+        Case::from_toml(text)
+    }
+
+    /// Validate a parsed file.
+    pub fn from_raw(raw: RawConfig) -> Result<Case, ConfigError> {
+        let p = &raw.pair;
+        let z1 = p.pinion_teeth;
+        let z2 = p.gear_teeth;
+        if !(7..=400).contains(&z1) {
+            return Err(ConfigError::range(
+                "pair.pinion_teeth",
+                z1,
+                "allowed range is [7, 400] teeth",
+            ));
+        }
+        if !(7..=1000).contains(&z2) {
+            return Err(ConfigError::range(
+                "pair.gear_teeth",
+                z2,
+                "allowed range is [7, 1000] teeth",
+            ));
+        }
+        if z2 < z1 {
+            return Err(ConfigError::range(
+                "pair.gear_teeth",
+                z2,
+                &format!("must be >= pair.pinion_teeth = {z1} (the pinion is the smaller gear)"),
+            ));
+        }
+        let mn = positive("pair.normal_module_mm", p.normal_module_mm, " mm")? * 1e-3;
+        let alpha_n = in_range(
+            "pair.normal_pressure_angle_deg",
+            p.normal_pressure_angle_deg,
+            10.0,
+            35.0,
+            " deg",
+        )?
+        .to_radians();
+        let beta = match (p.helix_angle_rad, p.helix_angle_deg) {
+            (Some(_), Some(_)) => {
+                return Err(ConfigError::range(
+                    "pair.helix_angle_deg",
+                    "given twice",
+                    "give either pair.helix_angle_rad or pair.helix_angle_deg, not both",
+                ));
+            }
+            (Some(r), None) => {
+                in_range("pair.helix_angle_rad", r, 0.0, 45f64.to_radians(), " rad")?
+            }
+            (None, Some(d)) => in_range("pair.helix_angle_deg", d, 0.0, 45.0, " deg")?.to_radians(),
+            (None, None) => {
+                return Err(ConfigError::Parse(
+                    "missing field `helix_angle_rad` or `helix_angle_deg` in [pair]".into(),
+                ));
+            }
+        };
+        let hand = match p.pinion_hand.as_str() {
+            "right" => Hand::Right,
+            "left" => Hand::Left,
+            other => {
+                return Err(ConfigError::range(
+                    "pair.pinion_hand",
+                    format!("\"{other}\""),
+                    "must be \"right\" or \"left\"",
+                ));
+            }
+        };
+        let b = positive("pair.face_width_mm", p.face_width_mm, " mm")? * 1e-3;
+        let x1 = in_range("pair.pinion_profile_shift", p.pinion_profile_shift, -1.0, 1.5, "")?;
+        let x2 = in_range("pair.gear_profile_shift", p.gear_profile_shift, -1.5, 1.5, "")?;
+        let ha = in_range("pair.addendum_coefficient", p.addendum_coefficient, 0.5, 1.5, "")?;
+        let c = in_range(
+            "pair.tip_clearance_coefficient",
+            p.tip_clearance_coefficient,
+            0.1,
+            0.5,
+            "",
+        )?;
+        let rho_max = c / (1.0 - alpha_n.sin());
+        let rho = match p.cutter_tip_radius_coefficient {
+            Some(r) => in_range(
+                "pair.cutter_tip_radius_coefficient",
+                r,
+                0.0,
+                rho_max,
+                " (the upper bound c*/(1 − sin αn) is a full round tip)",
+            )?,
+            None => rho_max.min(0.38),
+        };
+        let centre = match p.centre_distance_mm {
+            Some(a) => Some(positive("pair.centre_distance_mm", a, " mm")? * 1e-3),
+            None => None,
+        };
+        let bore1 = positive("pair.pinion_bore_radius_mm", p.pinion_bore_radius_mm, " mm")? * 1e-3;
+        let bore2 = positive("pair.gear_bore_radius_mm", p.gear_bore_radius_mm, " mm")? * 1e-3;
+
+        let m = &raw.material;
+        let material = Material {
+            youngs_modulus_pa: in_range(
+                "material.youngs_modulus_gpa",
+                m.youngs_modulus_gpa,
+                1.0,
+                1000.0,
+                " GPa",
+            )? * 1e9,
+            poisson_ratio: in_range("material.poisson_ratio", m.poisson_ratio, 0.0, 0.49, "")?,
+            density_kg_m3: in_range(
+                "material.density_kg_m3",
+                m.density_kg_m3,
+                100.0,
+                30000.0,
+                " kg/m³",
+            )?,
+        };
+
+        let spec = GearPairSpec {
+            teeth: [z1 as u32, z2 as u32],
+            normal_module_m: mn,
+            normal_pressure_angle_rad: alpha_n,
+            helix_angle_rad: beta,
+            hand,
+            face_width_m: b,
+            profile_shift: [x1, x2],
+            addendum_coefficient: ha,
+            tip_clearance_coefficient: c,
+            cutter_tip_radius_coefficient: rho,
+            centre_distance_m: centre,
+            bore_radius_m: [bore1, bore2],
+        };
+        let (pair, mut warnings) = GearPair::new(&spec)?;
+
+        let o = &raw.operating;
+        let operating = Operating {
+            pinion_speed_rad_s: in_range("operating.speed_rpm", o.speed_rpm, 1.0, 100_000.0, " rpm")?
+                * 2.0
+                * std::f64::consts::PI
+                / 60.0,
+            pinion_torque_nm: in_range("operating.torque_nm", o.torque_nm, 0.0, 1.0e6, " N·m")?,
+        };
+
+        let d = &raw.dynamics;
+        let inertia = |key: &str, v: Option<f64>| -> Result<Option<f64>, ConfigError> {
+            v.map(|v| positive(key, v, " kg·mm²").map(|v| v * 1e-6))
+                .transpose()
+        };
+        let dynamics = DynamicsSpec {
+            pinion_inertia_kg_m2: inertia("dynamics.pinion_inertia_kg_mm2", d.pinion_inertia_kg_mm2)?,
+            gear_inertia_kg_m2: inertia("dynamics.gear_inertia_kg_mm2", d.gear_inertia_kg_mm2)?,
+            mesh_damping_ratio: in_range("dynamics.mesh_damping_ratio", d.mesh_damping_ratio, 0.0, 1.0, "")?,
+            bearing_damping_ratio: in_range(
+                "dynamics.bearing_damping_ratio",
+                d.bearing_damping_ratio,
+                0.0,
+                1.0,
+                "",
+            )?,
+            friction_coefficient: in_range(
+                "dynamics.friction_coefficient",
+                d.friction_coefficient,
+                0.0,
+                0.3,
+                "",
+            )?,
+            ste_amplitude_m: in_range("dynamics.ste_amplitude_um", d.ste_amplitude_um, 0.0, 100.0, " µm")?
+                * 1e-6,
+            steps_per_mesh_period: match d.steps_per_mesh_period {
+                0 => None,
+                n if n < 8 => {
+                    return Err(ConfigError::range(
+                        "dynamics.steps_per_mesh_period",
+                        n,
+                        "must be 0 (automatic) or >= 8",
+                    ));
+                }
+                n => Some(n),
+            },
+            record_revolutions: match d.record_revolutions {
+                0 => None,
+                n => Some(n),
+            },
+        };
+
+        let md = &raw.model;
+        let model = ModelOptions {
+            fillet_foundation: md.fillet_foundation,
+            tooth_beam: match md.tooth_beam.as_str() {
+                "real_profile" => ToothBeam::RealProfile,
+                "involute_from_base_circle" => ToothBeam::InvoluteFromBaseCircle,
+                other => {
+                    return Err(ConfigError::range(
+                        "model.tooth_beam",
+                        format!("\"{other}\""),
+                        "must be \"real_profile\" or \"involute_from_base_circle\"",
+                    ));
+                }
+            },
+            slices: match md.slices {
+                0 => None,
+                n if n > 4096 => {
+                    return Err(ConfigError::range("model.slices", n, "allowed range is [0, 4096]"));
+                }
+                n => Some(n as usize),
+            },
+            angle_step_rad: in_range("model.angle_step_deg", md.angle_step_deg, 0.001, 1.0, " deg")?
+                .to_radians(),
+            mesh_axial_layers: match md.mesh_axial_layers {
+                0 => None,
+                n if n > 2000 => {
+                    return Err(ConfigError::range(
+                        "model.mesh_axial_layers",
+                        n,
+                        "allowed range is [0, 2000]",
+                    ));
+                }
+                n => Some(n as usize),
+            },
+            mesh_flank_points: {
+                let n = md.mesh_flank_points;
+                if !(4..=200).contains(&n) {
+                    return Err(ConfigError::range(
+                        "model.mesh_flank_points",
+                        n,
+                        "allowed range is [4, 200]",
+                    ));
+                }
+                n as usize
+            },
+        };
+
+        let mut faults = Vec::new();
+        for (i, f) in raw.faults.iter().enumerate() {
+            faults.push(validate_fault(i, f, &pair)?);
+        }
+        if tooth_rim_thin(&pair) {
+            warnings.push("a bore radius leaves a rim thinner than 1 module under the root".into());
+        }
+
+        Ok(Case {
+            title: raw.title.clone().unwrap_or_else(|| "gearscope run".into()),
+            pair,
+            material,
+            operating,
+            dynamics,
+            model,
+            faults,
+            stated: raw.stated.clone(),
+            warnings,
+            raw,
+        })
+    }
+
+    /// The configured faults (empty slice for a healthy run).
+    pub fn healthy(&self) -> Case {
+        let mut c = self.clone();
+        c.faults.clear();
+        c
+    }
+}
+
+fn tooth_rim_thin(pair: &GearPair) -> bool {
+    pair.gears
+        .iter()
+        .any(|g| g.root_radius_m - g.bore_radius_m < pair.normal_module_m)
+}
+
+fn validate_fault(i: usize, f: &RawFault, pair: &GearPair) -> Result<FaultSpec, ConfigError> {
+    let key = |k: &str| format!("fault[{i}].{k}");
+    let on = match f.on.as_str() {
+        "pinion" => Member::Pinion,
+        "gear" => Member::Gear,
+        other => {
+            return Err(ConfigError::range(
+                &key("on"),
+                format!("\"{other}\""),
+                "must be \"pinion\" or \"gear\"",
+            ));
+        }
+    };
+    let z = pair.gears[on.index()].teeth as i64;
+    if f.tooth < 0 || f.tooth >= z {
+        return Err(ConfigError::range(
+            &key("tooth"),
+            f.tooth,
+            &format!("allowed range is [0, {}] on the {} ({z} teeth)", z - 1, on.name()),
+        ));
+    }
+    let frac = |k: &str, v: Option<f64>, default: f64| -> Result<f64, ConfigError> {
+        in_range(&key(k), v.unwrap_or(default), 0.0, 1.0, " (fraction)")
+    };
+    let kind = match f.kind.as_str() {
+        "breakage" => {
+            let start_axial = frac("break_start_axial", f.break_start_axial, 0.0)?;
+            let end_axial = frac("break_end_axial", f.break_end_axial, 1.0)?;
+            if end_axial <= start_axial {
+                return Err(ConfigError::range(
+                    &key("break_end_axial"),
+                    end_axial,
+                    &format!("must be > break_start_axial = {start_axial}"),
+                ));
+            }
+            let h0 = frac("remaining_height_at_start", f.remaining_height_at_start, 0.0)?;
+            let h1 = frac(
+                "remaining_height_at_end",
+                f.remaining_height_at_end,
+                f.remaining_height_at_start.unwrap_or(0.0),
+            )?;
+            FaultKind::Breakage(BreakLine {
+                start_axial,
+                end_axial,
+                remaining_height_at_start: h0,
+                remaining_height_at_end: h1,
+            })
+        }
+        "crack" => {
+            let depth = positive(
+                &key("crack_depth_mm"),
+                f.crack_depth_mm.ok_or_else(|| {
+                    ConfigError::Parse(format!("missing field `crack_depth_mm` in fault[{i}]"))
+                })?,
+                " mm",
+            )? * 1e-3;
+            let angle = in_range(&key("crack_angle_deg"), f.crack_angle_deg.unwrap_or(45.0), 5.0, 85.0, " deg")?
+                .to_radians();
+            let width = in_range(
+                &key("crack_width_fraction"),
+                f.crack_width_fraction.unwrap_or(1.0),
+                0.01,
+                1.0,
+                " (fraction of the face width)",
+            )?;
+            let front = match f.crack_front.as_deref().unwrap_or("uniform") {
+                "uniform" => CrackFront::Uniform,
+                "linear" => CrackFront::Linear,
+                "parabolic" => CrackFront::Parabolic,
+                other => {
+                    return Err(ConfigError::range(
+                        &key("crack_front"),
+                        format!("\"{other}\""),
+                        "must be \"uniform\", \"linear\" or \"parabolic\"",
+                    ));
+                }
+            };
+            let spec = CrackSpec {
+                depth_m: depth,
+                angle_rad: angle,
+                width_fraction: width,
+                front,
+            };
+            // A crack that reaches the other flank is a broken tooth, not a crack.
+            let limit = pair.gears[on.index()].crack_depth_limit_m(angle);
+            if depth >= limit {
+                return Err(ConfigError::range(
+                    &key("crack_depth_mm"),
+                    depth * 1e3,
+                    &format!(
+                        "must be < {:.3} mm: deeper reaches the tooth centreline (use kind = \"breakage\")",
+                        limit * 1e3
+                    ),
+                ));
+            }
+            FaultKind::Crack(spec)
+        }
+        other => {
+            return Err(ConfigError::range(
+                &key("kind"),
+                format!("\"{other}\""),
+                "must be \"breakage\" or \"crack\"",
+            ));
+        }
+    };
+    Ok(FaultSpec {
+        name: f.name.clone(),
+        on,
+        tooth: f.tooth as u32,
+        kind,
+    })
+}

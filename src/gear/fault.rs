@@ -1,0 +1,150 @@
+//! The fault description, defined once and read by every consumer: the 3D
+//! mesh (material removed), the stiffness (slices that lose contact or section),
+//! the contact lines and the visuals.
+
+use crate::gear::{GearGeom, Member};
+
+/// A named fault on one tooth.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FaultSpec {
+    pub name: String,
+    pub on: Member,
+    /// 0-based tooth index. Tooth 0 of the pinion enters mesh first (at pinion angle 0).
+    pub tooth: u32,
+    pub kind: FaultKind,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub enum FaultKind {
+    /// Missing material above a break line (tooth breakage, Han & Qi 2017 style).
+    Breakage(BreakLine),
+    /// A straight root crack (Tian 2004) with a front along the face width (Chen & Shao 2011).
+    Crack(CrackSpec),
+}
+
+/// The break line: remaining tooth height (fraction of the whole depth
+/// `r_a − r_f`, measured radially from the root circle) as a function of the
+/// axial position `u` (fraction of the face width from the start face).
+/// Linear between the two given points, extrapolated outside and clamped to
+/// [0, 1]: `(0, 0)–(1, 0)` is a full-depth break, `(0, 0.6)–(1, 0.6)` a tip
+/// break, `(0, 0.3)–(0.5, 1)` a corner break.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct BreakLine {
+    pub start_axial: f64,
+    pub end_axial: f64,
+    pub remaining_height_at_start: f64,
+    pub remaining_height_at_end: f64,
+}
+
+impl BreakLine {
+    /// Remaining height fraction at axial fraction `u`.
+    pub fn remaining_height(&self, u: f64) -> f64 {
+        let w = (u - self.start_axial) / (self.end_axial - self.start_axial);
+        let h = self.remaining_height_at_start
+            + w * (self.remaining_height_at_end - self.remaining_height_at_start);
+        h.clamp(0.0, 1.0)
+    }
+
+    /// Radius above which material is missing, at axial fraction `u`.
+    pub fn break_radius_m(&self, gear: &GearGeom, u: f64) -> f64 {
+        gear.root_radius_m + self.remaining_height(u) * (gear.tip_radius_m - gear.root_radius_m)
+    }
+
+    /// Fraction of the tooth flank area (by height × width) that is missing.
+    pub fn missing_fraction(&self) -> f64 {
+        let n = 200;
+        (0..n)
+            .map(|i| 1.0 - self.remaining_height((i as f64 + 0.5) / n as f64))
+            .sum::<f64>()
+            / n as f64
+    }
+}
+
+/// Shape of the crack front along the face width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum CrackFront {
+    /// Same depth over the cracked width.
+    Uniform,
+    /// Depth falls linearly from the start face to zero at the end of the cracked width.
+    Linear,
+    /// Depth `q(u) = q0 (1 − (u/w)²)`: a parabolic front, deepest at the start face
+    /// (the shape class of Chen & Shao 2011; the exact parametrisation is ours).
+    Parabolic,
+}
+
+/// A Tian-type straight root crack.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct CrackSpec {
+    /// Depth q at the start face, measured along the crack.
+    pub depth_m: f64,
+    /// Angle υ between the crack and the tooth centreline.
+    pub angle_rad: f64,
+    /// Fraction of the face width that is cracked, from the start face.
+    pub width_fraction: f64,
+    pub front: CrackFront,
+}
+
+impl CrackSpec {
+    /// Crack depth at axial fraction `u`.
+    pub fn depth_at(&self, u: f64) -> f64 {
+        if u > self.width_fraction {
+            return 0.0;
+        }
+        let s = u / self.width_fraction;
+        match self.front {
+            CrackFront::Uniform => self.depth_m,
+            CrackFront::Linear => self.depth_m * (1.0 - s),
+            CrackFront::Parabolic => self.depth_m * (1.0 - s * s),
+        }
+    }
+}
+
+/// All faults, looked up by member and tooth.
+#[derive(Debug, Clone, Default)]
+pub struct FaultMap {
+    pub faults: Vec<FaultSpec>,
+}
+
+impl FaultMap {
+    pub fn new(faults: &[FaultSpec]) -> FaultMap {
+        FaultMap {
+            faults: faults.to_vec(),
+        }
+    }
+
+    /// Faults on a given tooth.
+    pub fn on_tooth(&self, member: Member, tooth: u32) -> impl Iterator<Item = &FaultSpec> {
+        self.faults
+            .iter()
+            .filter(move |f| f.on == member && f.tooth == tooth)
+    }
+
+    /// Break radius on a tooth at axial fraction `u` (∞ if intact).
+    pub fn break_radius(&self, gear: &GearGeom, member: Member, tooth: u32, u: f64) -> f64 {
+        self.on_tooth(member, tooth)
+            .filter_map(|f| match &f.kind {
+                FaultKind::Breakage(b) => Some(b.break_radius_m(gear, u)),
+                FaultKind::Crack(_) => None,
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Crack (depth, angle) on a tooth at axial fraction `u`, if any.
+    pub fn crack(&self, member: Member, tooth: u32, u: f64) -> Option<(f64, f64)> {
+        self.on_tooth(member, tooth).find_map(|f| match &f.kind {
+            FaultKind::Crack(c) => {
+                let q = c.depth_at(u);
+                (q > 0.0).then_some((q, c.angle_rad))
+            }
+            FaultKind::Breakage(_) => None,
+        })
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.faults.is_empty()
+    }
+
+    pub fn has_gear_faults(&self) -> bool {
+        self.faults.iter().any(|f| f.on == Member::Gear)
+    }
+}

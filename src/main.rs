@@ -1,0 +1,18 @@
+//! gearscope command-line program: parses arguments, calls the library, prints.
+//! Exit codes: 0 success, 2 bad input (config, arguments, output path), 1 other failures.
+
+mod cli;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args = <cli::Cli as clap::Parser>::parse();
+    match cli::run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the chain joined by ": ".
+            eprintln!("error: {e:#}");
+            ExitCode::from(cli::exit_code(&e))
+        }
+    }
+}

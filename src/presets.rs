@@ -1,0 +1,45 @@
+//! Built-in run files, embedded in the binary (`assets/presets/*.toml`).
+
+/// (name, one-line description, TOML text)
+pub const PRESETS: &[(&str, &str, &str)] = &[
+    (
+        "seed",
+        "the seed paper's helical pair, 3785 rpm, 500 N·m, pinion tooth broken at the root (default)",
+        include_str!("../assets/presets/seed.toml"),
+    ),
+    (
+        "seed-heavy",
+        "the seed paper's second case: 3785 rpm, 50 000 N·m",
+        include_str!("../assets/presets/seed-heavy.toml"),
+    ),
+    (
+        "seed-fast",
+        "the seed paper's third case: 5785 rpm, 50 000 N·m",
+        include_str!("../assets/presets/seed-fast.toml"),
+    ),
+    (
+        "seed-spur",
+        "the same pair with β = 0: the University of Alberta spur test gears (Tian 2004)",
+        include_str!("../assets/presets/seed-spur.toml"),
+    ),
+    (
+        "seed-overlap1",
+        "the seed pair with face width 41.23 mm, so the overlap ratio ε_β = 1",
+        include_str!("../assets/presets/seed-overlap1.toml"),
+    ),
+    (
+        "seed-crack",
+        "the seed pair with a 1.5 mm root crack (parabolic front) instead of a break",
+        include_str!("../assets/presets/seed-crack.toml"),
+    ),
+];
+
+/// The TOML text of a preset.
+pub fn get(name: &str) -> Option<&'static str> {
+    PRESETS.iter().find(|p| p.0 == name).map(|p| p.2)
+}
+
+/// All preset names.
+pub fn names() -> Vec<&'static str> {
+    PRESETS.iter().map(|p| p.0).collect()
+}

@@ -1,0 +1,351 @@
+//! The consistency report: the derived geometry as a table, and every
+//! disagreement between values a source states and values derived from the
+//! rest of the data, with what the program uses instead and why.
+
+use std::fmt::Write as _;
+
+use crate::config::Case;
+use crate::gear::geometry::shift_sum_for_centre_distance;
+use crate::gear::mass::disc_inertia_kg_m2;
+
+/// One derived quantity.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Row {
+    pub quantity: String,
+    pub pinion: Option<f64>,
+    pub gear: Option<f64>,
+    /// A value of the pair (not per gear).
+    pub pair: Option<f64>,
+    pub unit: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Severity {
+    Info,
+    Warning,
+}
+
+/// A finding: a stated value that disagrees, or a design warning.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Finding {
+    pub severity: Severity,
+    pub topic: String,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ConsistencyReport {
+    pub title: String,
+    pub rows: Vec<Row>,
+    pub findings: Vec<Finding>,
+}
+
+impl ConsistencyReport {
+    pub fn warnings(&self) -> usize {
+        self.findings
+            .iter()
+            .filter(|f| f.severity == Severity::Warning)
+            .count()
+    }
+}
+
+fn per(q: &str, p: f64, g: f64, unit: &str) -> Row {
+    Row {
+        quantity: q.into(),
+        pinion: Some(p),
+        gear: Some(g),
+        pair: None,
+        unit: unit.into(),
+    }
+}
+fn both(q: &str, v: f64, unit: &str) -> Row {
+    Row {
+        quantity: q.into(),
+        pinion: None,
+        gear: None,
+        pair: Some(v),
+        unit: unit.into(),
+    }
+}
+
+/// Relative difference above which a stated value is reported.
+const TOL: f64 = 2e-3;
+
+/// Build the report for a case.
+pub fn consistency(case: &Case) -> ConsistencyReport {
+    let p = &case.pair;
+    let [g1, g2] = &p.gears;
+    let mm = 1e3;
+    let mut rows = vec![
+        both("normal module m_n", p.normal_module_m * mm, "mm"),
+        both("transverse module m_t", p.transverse_module_m * mm, "mm"),
+        both(
+            "transverse pressure angle α_t",
+            p.transverse_pressure_angle_rad.to_degrees(),
+            "deg",
+        ),
+        both("helix angle β", p.helix_angle_rad.to_degrees(), "deg"),
+        both("base helix angle β_b", p.base_helix_angle_rad.to_degrees(), "deg"),
+        per("teeth z", g1.teeth as f64, g2.teeth as f64, ""),
+        per("profile shift x", g1.profile_shift, g2.profile_shift, ""),
+        per("pitch radius r", g1.pitch_radius_m * mm, g2.pitch_radius_m * mm, "mm"),
+        per("base radius r_b", g1.base_radius_m * mm, g2.base_radius_m * mm, "mm"),
+        per("tip radius r_a", g1.tip_radius_m * mm, g2.tip_radius_m * mm, "mm"),
+        per("root radius r_f", g1.root_radius_m * mm, g2.root_radius_m * mm, "mm"),
+        per("form radius r_F", g1.form_radius_m * mm, g2.form_radius_m * mm, "mm"),
+        per(
+            "root half angle θ_f",
+            g1.profile.root_half_angle(),
+            g2.profile.root_half_angle(),
+            "rad",
+        ),
+        per(
+            "tip normal thickness s_an",
+            g1.tip_normal_thickness_m * mm,
+            g2.tip_normal_thickness_m * mm,
+            "mm",
+        ),
+        per(
+            "min. shift without undercut",
+            g1.min_shift_no_undercut,
+            g2.min_shift_no_undercut,
+            "",
+        ),
+        both(
+            "reference centre distance (z1+z2) m_t/2",
+            p.reference_centre_distance_m * mm,
+            "mm",
+        ),
+        both(
+            "zero-backlash centre distance",
+            p.zero_backlash_centre_distance_m * mm,
+            "mm",
+        ),
+        both("centre distance used a", p.centre_distance_m * mm, "mm"),
+        both(
+            "working pressure angle α_wt",
+            p.working_pressure_angle_rad.to_degrees(),
+            "deg",
+        ),
+        both("backlash along the line of action", p.backlash_base_m * mm, "mm"),
+        both("transverse base pitch p_bt", p.base_pitch_m * mm, "mm"),
+        both("path of contact g_α", p.path_of_contact_m() * mm, "mm"),
+        both("transverse contact ratio ε_α", p.contact_ratio_transverse, ""),
+        both("overlap ratio ε_β", p.overlap_ratio, ""),
+        both("total contact ratio ε_γ", p.contact_ratio_total(), ""),
+    ];
+    let r_sap = p.contact_radii(p.roll_start_m);
+    let r_eap = p.contact_radii(p.roll_end_m);
+    rows.push(per(
+        "start of active profile (radius)",
+        r_sap[0] * mm,
+        r_eap[1] * mm,
+        "mm",
+    ));
+    rows.push(per(
+        "end of active profile (radius)",
+        r_eap[0] * mm,
+        r_sap[1] * mm,
+        "mm",
+    ));
+    rows.push(both(
+        "SAP / EAP roll distance from T1",
+        p.roll_start_m * mm,
+        "mm",
+    ));
+    rows.push(both("EAP roll distance from T1", p.roll_end_m * mm, "mm"));
+
+    let mut findings: Vec<Finding> = case
+        .warnings
+        .iter()
+        .map(|w| Finding {
+            severity: Severity::Warning,
+            topic: "design".into(),
+            message: w.clone(),
+        })
+        .collect();
+    let s = &case.stated;
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    let spur_a = (g1.teeth + g2.teeth) as f64 * p.normal_module_m / 2.0;
+    if let Some(a_mm) = s.centre_distance_mm {
+        let a = a_mm * 1e-3;
+        if rel(a, p.centre_distance_m) > TOL {
+            let mut msg = format!(
+                "stated {a_mm:.4} mm, but the pair needs {:.4} mm (zero backlash with x1 + x2 = {:.3}).",
+                p.zero_backlash_centre_distance_m * mm,
+                g1.profile_shift + g2.profile_shift
+            );
+            if rel(a, spur_a) < 1e-4 && p.helix_angle_rad > 0.0 {
+                let _ = write!(
+                    msg,
+                    " {a_mm:.4} mm is (z1 + z2) m_n / 2, the centre distance of the spur pair with the same normal module: it ignores β."
+                );
+            }
+            let xs = shift_sum_for_centre_distance(
+                a,
+                p.reference_centre_distance_m,
+                p.transverse_pressure_angle_rad,
+                p.normal_pressure_angle_rad,
+                (g1.teeth + g2.teeth) as f64,
+            );
+            let _ = write!(
+                msg,
+                " Keeping {a_mm:.4} mm would need a shift sum x1 + x2 = {xs:.3}, which contradicts the stated radii. Used: {:.4} mm.",
+                p.centre_distance_m * mm
+            );
+            findings.push(Finding {
+                severity: Severity::Warning,
+                topic: "centre distance".into(),
+                message: msg,
+            });
+        }
+    }
+    let radius_check = |name: &str, stated: Option<f64>, derived: f64, findings: &mut Vec<Finding>| {
+        if let Some(v) = stated {
+            let d = derived * mm;
+            if rel(v, d) > TOL {
+                findings.push(Finding {
+                    severity: Severity::Warning,
+                    topic: name.into(),
+                    message: format!("stated {v:.3} mm, derived {d:.3} mm. Used: {d:.3} mm."),
+                });
+            } else {
+                findings.push(Finding {
+                    severity: Severity::Info,
+                    topic: name.into(),
+                    message: format!(
+                        "stated {v:.3} mm matches the derived {d:.3} mm (helical, x = {:.2}).",
+                        g1.profile_shift
+                    ),
+                });
+            }
+        }
+    };
+    radius_check(
+        "pinion root radius",
+        s.pinion_root_radius_mm,
+        g1.root_radius_m,
+        &mut findings,
+    );
+    radius_check(
+        "pinion base radius",
+        s.pinion_base_radius_mm,
+        g1.base_radius_m,
+        &mut findings,
+    );
+    if let Some(cx) = s.profile_shift_coefficient {
+        let rf_if_shift = g1.root_radius_m + (cx - g1.profile_shift) * p.normal_module_m;
+        let matches_rf = s
+            .pinion_root_radius_mm
+            .is_some_and(|v| rel(v, g1.root_radius_m * mm) < TOL);
+        let mut msg = format!(
+            "stated a profile shift coefficient C_x = {cx}. A pinion shift of {cx} would give r_f = {:.3} mm",
+            rf_if_shift * mm
+        );
+        if matches_rf {
+            let _ = write!(
+                msg,
+                ", not the stated {:.3} mm, which fits x = {:.2}. {cx} is the standard tip clearance coefficient c*; read that way, every stated radius fits. Used: x1 = {}, x2 = {}, c* = {}.",
+                s.pinion_root_radius_mm.unwrap_or_default(),
+                g1.profile_shift,
+                g1.profile_shift,
+                g2.profile_shift,
+                p.tip_clearance_coefficient
+            );
+        } else {
+            let _ = write!(msg, ".");
+        }
+        findings.push(Finding {
+            severity: if matches_rf {
+                Severity::Warning
+            } else {
+                Severity::Info
+            },
+            topic: "profile shift".into(),
+            message: msg,
+        });
+    }
+    let (ip, ig) = (
+        case.dynamics.pinion_inertia_kg_m2,
+        case.dynamics.gear_inertia_kg_m2,
+    );
+    let rho = case.material.density_kg_m3;
+    let b = p.face_width_m;
+    let disc = [
+        disc_inertia_kg_m2(g1.pitch_radius_m, 0.0, b, rho),
+        disc_inertia_kg_m2(g2.pitch_radius_m, 0.0, b, rho),
+    ];
+    for (i, (name, stated)) in [("pinion", s.pinion_inertia_kg_mm2), ("gear", s.gear_inertia_kg_mm2)]
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(v) = stated {
+            findings.push(Finding {
+                severity: Severity::Info,
+                topic: format!("{name} inertia"),
+                message: format!(
+                    "stated {v:.1} kg·mm²; a solid steel disc of the pitch radius and face width has {:.1} kg·mm² ({:+.1} %): the stated value is that disc, without bore or tooth spaces.",
+                    disc[i] * 1e6,
+                    (v / (disc[i] * 1e6) - 1.0) * 100.0
+                ),
+            });
+        }
+    }
+    if let (Some(me), Some(ip), Some(ig)) = (s.equivalent_mass_kg, ip, ig) {
+        let d = p.equivalent_mass_kg(ip, ig);
+        findings.push(Finding {
+            severity: if rel(me, d) > 0.01 {
+                Severity::Warning
+            } else {
+                Severity::Info
+            },
+            topic: "equivalent mass".into(),
+            message: format!(
+                "stated {me:.3} kg; (r_b1²/I_p + r_b2²/I_g)⁻¹ with the helical base radii gives {d:.4} kg ({:+.2} %).",
+                (me / d - 1.0) * 100.0
+            ),
+        });
+    }
+    ConsistencyReport {
+        title: case.title.clone(),
+        rows,
+        findings,
+    }
+}
+
+impl std::fmt::Display for ConsistencyReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{}", self.title)?;
+        writeln!(f)?;
+        writeln!(f, "{:<42} {:>12} {:>12}  unit", "quantity", "pinion", "gear")?;
+        writeln!(f, "{}", "-".repeat(75))?;
+        let fmt = |v: f64| {
+            if v.abs() >= 100.0 || v == v.trunc() && v.abs() < 1e4 {
+                format!("{v:.4}")
+            } else {
+                format!("{v:.5}")
+            }
+        };
+        for r in &self.rows {
+            match (r.pinion, r.gear, r.pair) {
+                (Some(a), Some(b), _) => {
+                    writeln!(f, "{:<42} {:>12} {:>12}  {}", r.quantity, fmt(a), fmt(b), r.unit)?
+                }
+                (_, _, Some(v)) => writeln!(f, "{:<42} {:>25}  {}", r.quantity, fmt(v), r.unit)?,
+                _ => {}
+            }
+        }
+        writeln!(f)?;
+        if self.findings.is_empty() {
+            writeln!(f, "No inconsistencies found.")?;
+        }
+        for x in &self.findings {
+            let tag = match x.severity {
+                Severity::Info => "note",
+                Severity::Warning => "warning",
+            };
+            writeln!(f, "{tag}: {}: {}", x.topic, x.message)?;
+        }
+        Ok(())
+    }
+}
