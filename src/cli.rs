@@ -240,7 +240,11 @@ fn cmd_geometry(a: GeometryArgs) -> Result<()> {
             inter.angles_deg.len(),
             inter.sections,
             inter.max_penetration_m * 1e6,
-            if inter.max_penetration_m > 0.0 { " — OVERLAP" } else { " (none)" },
+            if inter.max_penetration_m > 0.0 {
+                " — OVERLAP"
+            } else {
+                " (none)"
+            },
             inter.probe_m * 1e6,
             inter.max_penetration_when_closer_m * 1e6,
         );
@@ -249,14 +253,153 @@ fn cmd_geometry(a: GeometryArgs) -> Result<()> {
         pm.write_stl(&dir.join("pinion.stl"))?;
         gm.write_stl(&dir.join("gear.stl"))?;
         if !a.json {
-            println!("wrote {} and {}", dir.join("pinion.stl").display(), dir.join("gear.stl").display());
+            println!(
+                "wrote {} and {}",
+                dir.join("pinion.stl").display(),
+                dir.join("gear.stl").display()
+            );
         }
     }
     Ok(())
 }
 
-fn cmd_stiffness(_a: StiffnessArgs) -> Result<()> {
-    bail!("stiffness: not yet implemented")
+fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
+    let case = load(&a.source)?;
+    if let Some(p) = &a.csv {
+        gearscope::io::check_writable_target(p)?;
+    }
+    let r = gearscope::stiffness::report(&case);
+    if a.json {
+        let v = serde_json::json!({
+            "slices": r.slices,
+            "quadrature_panels": r.quad_panels,
+            "healthy": summary(&r.healthy),
+            "faulty": r.faulty.as_ref().map(summary),
+            "iso_6336": r.iso,
+            "spur_single_level_n_per_m": r.spur_single_level_n_per_m,
+            "spur_double_level_n_per_m": r.spur_double_level_n_per_m,
+            "contact_ratio_transverse": case.pair.contact_ratio_transverse,
+            "overlap_ratio": case.pair.overlap_ratio,
+            "zero": r.zero_note,
+            "warnings": r.warnings,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", stiffness_text(&case, &r));
+    }
+    if let Some(p) = &a.csv {
+        write_stiffness_csv(p, &r)?;
+    }
+    Ok(())
+}
+
+fn summary(c: &gearscope::stiffness::StiffnessCurve) -> serde_json::Value {
+    serde_json::json!({"min_n_per_m": c.min(), "mean_n_per_m": c.mean(), "max_n_per_m": c.max(), "revolutions": c.revolutions})
+}
+
+pub fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let p = &case.pair;
+    let _ = writeln!(s, "{}", case.title);
+    let _ = writeln!(
+        s,
+        "ε_α = {:.4}  ε_β = {:.4}  ε_γ = {:.4}   slices {} (max change N/2→N {:.3} %, mean {:.4} %)   quadrature {} panels × 8 GL points",
+        p.contact_ratio_transverse,
+        p.overlap_ratio,
+        p.contact_ratio_total(),
+        r.slices.slices,
+        r.slices.max_change * 100.0,
+        r.slices.mean_change * 100.0,
+        r.quad_panels
+    );
+    let _ = writeln!(s, "{}", r.zero_note);
+    let _ = writeln!(s, "stiffness along the transverse line of action, N/m:");
+    let _ = writeln!(s, "{:<28} {:>12} {:>12} {:>12}", "", "min", "mean", "max");
+    let row = |name: &str, c: &gearscope::stiffness::StiffnessCurve| {
+        format!(
+            "{name:<28} {:>12.4e} {:>12.4e} {:>12.4e}\n",
+            c.min(),
+            c.mean(),
+            c.max()
+        )
+    };
+    s += &row("healthy", &r.healthy);
+    if let Some(f) = &r.faulty {
+        s += &row("faulty", f);
+        let _ = writeln!(
+            s,
+            "{:<28} {:>11.2} %",
+            "mean loss from the fault",
+            (1.0 - f.mean() / r.healthy.mean()) * 100.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        "spur pair at full width: single-contact min {:.4e}, double-contact max {:.4e}",
+        r.spur_single_level_n_per_m, r.spur_double_level_n_per_m
+    );
+    let i = &r.iso;
+    let _ = writeln!(
+        s,
+        "ISO 6336-1 method B: c'_th = {:.3}, c' = {:.3}, c_γα = {:.3} N/(mm·µm); c'·b = {:.4e}, c_γα·b = {:.4e} N/m; PE mean / ISO c_γα·b = {:.3}{}",
+        i.c_th_single,
+        i.c_single,
+        i.c_gamma_alpha,
+        i.single_n_per_m,
+        i.mesh_n_per_m,
+        r.healthy.mean() / i.mesh_n_per_m,
+        if i.outside_validity {
+            " (shifts outside the regression's validity)"
+        } else {
+            ""
+        }
+    );
+    for w in &r.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+fn write_stiffness_csv(path: &Path, r: &gearscope::stiffness::StiffnessReport) -> Result<()> {
+    let h = &r.healthy;
+    let f = r.faulty.as_ref();
+    let n = f.map_or(h.angle_rad.len(), |f| f.angle_rad.len());
+    gearscope::io::write_atomic(path, |w| {
+        use std::io::Write;
+        write!(w, "pinion_angle_deg,healthy_n_per_m")?;
+        for j in 0..h.pair_n_per_m.len() {
+            write!(w, ",healthy_pair{j}_n_per_m")?;
+        }
+        write!(w, ",healthy_contact_length_mm")?;
+        if let Some(f) = f {
+            write!(w, ",faulty_n_per_m")?;
+            for j in 0..f.pair_n_per_m.len() {
+                write!(w, ",faulty_pair{j}_n_per_m")?;
+            }
+            write!(w, ",faulty_contact_length_mm")?;
+        }
+        writeln!(w)?;
+        let hn = h.angle_rad.len();
+        for i in 0..n {
+            let ang = f.map_or(h.angle_rad[i], |f| f.angle_rad[i]);
+            write!(w, "{:.4},{:.6e}", ang.to_degrees(), h.total_n_per_m[i % hn])?;
+            for col in &h.pair_n_per_m {
+                write!(w, ",{:.6e}", col[i % hn])?;
+            }
+            write!(w, ",{:.5}", h.contact_length_m[i % hn] * 1e3)?;
+            if let Some(f) = f {
+                write!(w, ",{:.6e}", f.total_n_per_m[i])?;
+                for col in &f.pair_n_per_m {
+                    write!(w, ",{:.6e}", col[i])?;
+                }
+                write!(w, ",{:.5}", f.contact_length_m[i] * 1e3)?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })?;
+    Ok(())
 }
 
 fn cmd_run(a: RunArgs) -> Result<()> {

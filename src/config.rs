@@ -483,9 +483,27 @@ impl Case {
             }
         };
         let b = positive("pair.face_width_mm", p.face_width_mm, " mm")? * 1e-3;
-        let x1 = in_range("pair.pinion_profile_shift", p.pinion_profile_shift, -1.0, 1.5, "")?;
-        let x2 = in_range("pair.gear_profile_shift", p.gear_profile_shift, -1.5, 1.5, "")?;
-        let ha = in_range("pair.addendum_coefficient", p.addendum_coefficient, 0.5, 1.5, "")?;
+        let x1 = in_range(
+            "pair.pinion_profile_shift",
+            p.pinion_profile_shift,
+            -1.0,
+            1.5,
+            "",
+        )?;
+        let x2 = in_range(
+            "pair.gear_profile_shift",
+            p.gear_profile_shift,
+            -1.5,
+            1.5,
+            "",
+        )?;
+        let ha = in_range(
+            "pair.addendum_coefficient",
+            p.addendum_coefficient,
+            0.5,
+            1.5,
+            "",
+        )?;
         let c = in_range(
             "pair.tip_clearance_coefficient",
             p.tip_clearance_coefficient,
@@ -548,8 +566,13 @@ impl Case {
 
         let o = &raw.operating;
         let operating = Operating {
-            pinion_speed_rad_s: in_range("operating.speed_rpm", o.speed_rpm, 1.0, 100_000.0, " rpm")?
-                * 2.0
+            pinion_speed_rad_s: in_range(
+                "operating.speed_rpm",
+                o.speed_rpm,
+                1.0,
+                100_000.0,
+                " rpm",
+            )? * 2.0
                 * std::f64::consts::PI
                 / 60.0,
             pinion_torque_nm: in_range("operating.torque_nm", o.torque_nm, 0.0, 1.0e6, " N·m")?,
@@ -561,9 +584,18 @@ impl Case {
                 .transpose()
         };
         let dynamics = DynamicsSpec {
-            pinion_inertia_kg_m2: inertia("dynamics.pinion_inertia_kg_mm2", d.pinion_inertia_kg_mm2)?,
+            pinion_inertia_kg_m2: inertia(
+                "dynamics.pinion_inertia_kg_mm2",
+                d.pinion_inertia_kg_mm2,
+            )?,
             gear_inertia_kg_m2: inertia("dynamics.gear_inertia_kg_mm2", d.gear_inertia_kg_mm2)?,
-            mesh_damping_ratio: in_range("dynamics.mesh_damping_ratio", d.mesh_damping_ratio, 0.0, 1.0, "")?,
+            mesh_damping_ratio: in_range(
+                "dynamics.mesh_damping_ratio",
+                d.mesh_damping_ratio,
+                0.0,
+                1.0,
+                "",
+            )?,
             bearing_damping_ratio: in_range(
                 "dynamics.bearing_damping_ratio",
                 d.bearing_damping_ratio,
@@ -578,8 +610,13 @@ impl Case {
                 0.3,
                 "",
             )?,
-            ste_amplitude_m: in_range("dynamics.ste_amplitude_um", d.ste_amplitude_um, 0.0, 100.0, " µm")?
-                * 1e-6,
+            ste_amplitude_m: in_range(
+                "dynamics.ste_amplitude_um",
+                d.ste_amplitude_um,
+                0.0,
+                100.0,
+                " µm",
+            )? * 1e-6,
             steps_per_mesh_period: match d.steps_per_mesh_period {
                 0 => None,
                 n if n < 8 => {
@@ -614,12 +651,22 @@ impl Case {
             slices: match md.slices {
                 0 => None,
                 n if n > 4096 => {
-                    return Err(ConfigError::range("model.slices", n, "allowed range is [0, 4096]"));
+                    return Err(ConfigError::range(
+                        "model.slices",
+                        n,
+                        "allowed range is [0, 4096]",
+                    ));
                 }
                 n => Some(n as usize),
             },
-            angle_step_rad: in_range("model.angle_step_deg", md.angle_step_deg, 0.001, 1.0, " deg")?
-                .to_radians(),
+            angle_step_rad: in_range(
+                "model.angle_step_deg",
+                md.angle_step_deg,
+                0.001,
+                1.0,
+                " deg",
+            )?
+            .to_radians(),
             mesh_axial_layers: match md.mesh_axial_layers {
                 0 => None,
                 n if n > 2000 => {
@@ -698,7 +745,11 @@ fn validate_fault(i: usize, f: &RawFault, pair: &GearPair) -> Result<FaultSpec, 
         return Err(ConfigError::range(
             &key("tooth"),
             f.tooth,
-            &format!("allowed range is [0, {}] on the {} ({z} teeth)", z - 1, on.name()),
+            &format!(
+                "allowed range is [0, {}] on the {} ({z} teeth)",
+                z - 1,
+                on.name()
+            ),
         ));
     }
     let frac = |k: &str, v: Option<f64>, default: f64| -> Result<f64, ConfigError> {
@@ -715,7 +766,11 @@ fn validate_fault(i: usize, f: &RawFault, pair: &GearPair) -> Result<FaultSpec, 
                     &format!("must be > break_start_axial = {start_axial}"),
                 ));
             }
-            let h0 = frac("remaining_height_at_start", f.remaining_height_at_start, 0.0)?;
+            let h0 = frac(
+                "remaining_height_at_start",
+                f.remaining_height_at_start,
+                0.0,
+            )?;
             let h1 = frac(
                 "remaining_height_at_end",
                 f.remaining_height_at_end,
@@ -736,8 +791,14 @@ fn validate_fault(i: usize, f: &RawFault, pair: &GearPair) -> Result<FaultSpec, 
                 })?,
                 " mm",
             )? * 1e-3;
-            let angle = in_range(&key("crack_angle_deg"), f.crack_angle_deg.unwrap_or(45.0), 5.0, 85.0, " deg")?
-                .to_radians();
+            let angle = in_range(
+                &key("crack_angle_deg"),
+                f.crack_angle_deg.unwrap_or(45.0),
+                5.0,
+                85.0,
+                " deg",
+            )?
+            .to_radians();
             let width = in_range(
                 &key("crack_width_fraction"),
                 f.crack_width_fraction.unwrap_or(1.0),

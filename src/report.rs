@@ -85,14 +85,43 @@ pub fn consistency(case: &Case) -> ConsistencyReport {
             "deg",
         ),
         both("helix angle β", p.helix_angle_rad.to_degrees(), "deg"),
-        both("base helix angle β_b", p.base_helix_angle_rad.to_degrees(), "deg"),
+        both(
+            "base helix angle β_b",
+            p.base_helix_angle_rad.to_degrees(),
+            "deg",
+        ),
         per("teeth z", g1.teeth as f64, g2.teeth as f64, ""),
         per("profile shift x", g1.profile_shift, g2.profile_shift, ""),
-        per("pitch radius r", g1.pitch_radius_m * mm, g2.pitch_radius_m * mm, "mm"),
-        per("base radius r_b", g1.base_radius_m * mm, g2.base_radius_m * mm, "mm"),
-        per("tip radius r_a", g1.tip_radius_m * mm, g2.tip_radius_m * mm, "mm"),
-        per("root radius r_f", g1.root_radius_m * mm, g2.root_radius_m * mm, "mm"),
-        per("form radius r_F", g1.form_radius_m * mm, g2.form_radius_m * mm, "mm"),
+        per(
+            "pitch radius r",
+            g1.pitch_radius_m * mm,
+            g2.pitch_radius_m * mm,
+            "mm",
+        ),
+        per(
+            "base radius r_b",
+            g1.base_radius_m * mm,
+            g2.base_radius_m * mm,
+            "mm",
+        ),
+        per(
+            "tip radius r_a",
+            g1.tip_radius_m * mm,
+            g2.tip_radius_m * mm,
+            "mm",
+        ),
+        per(
+            "root radius r_f",
+            g1.root_radius_m * mm,
+            g2.root_radius_m * mm,
+            "mm",
+        ),
+        per(
+            "form radius r_F",
+            g1.form_radius_m * mm,
+            g2.form_radius_m * mm,
+            "mm",
+        ),
         per(
             "root half angle θ_f",
             g1.profile.root_half_angle(),
@@ -127,10 +156,18 @@ pub fn consistency(case: &Case) -> ConsistencyReport {
             p.working_pressure_angle_rad.to_degrees(),
             "deg",
         ),
-        both("backlash along the line of action", p.backlash_base_m * mm, "mm"),
+        both(
+            "backlash along the line of action",
+            p.backlash_base_m * mm,
+            "mm",
+        ),
         both("transverse base pitch p_bt", p.base_pitch_m * mm, "mm"),
         both("path of contact g_α", p.path_of_contact_m() * mm, "mm"),
-        both("transverse contact ratio ε_α", p.contact_ratio_transverse, ""),
+        both(
+            "transverse contact ratio ε_α",
+            p.contact_ratio_transverse,
+            "",
+        ),
         both("overlap ratio ε_β", p.overlap_ratio, ""),
         both("total contact ratio ε_γ", p.contact_ratio_total(), ""),
     ];
@@ -200,27 +237,28 @@ pub fn consistency(case: &Case) -> ConsistencyReport {
             });
         }
     }
-    let radius_check = |name: &str, stated: Option<f64>, derived: f64, findings: &mut Vec<Finding>| {
-        if let Some(v) = stated {
-            let d = derived * mm;
-            if rel(v, d) > TOL {
-                findings.push(Finding {
-                    severity: Severity::Warning,
-                    topic: name.into(),
-                    message: format!("stated {v:.3} mm, derived {d:.3} mm. Used: {d:.3} mm."),
-                });
-            } else {
-                findings.push(Finding {
-                    severity: Severity::Info,
-                    topic: name.into(),
-                    message: format!(
-                        "stated {v:.3} mm matches the derived {d:.3} mm (helical, x = {:.2}).",
-                        g1.profile_shift
-                    ),
-                });
+    let radius_check =
+        |name: &str, stated: Option<f64>, derived: f64, findings: &mut Vec<Finding>| {
+            if let Some(v) = stated {
+                let d = derived * mm;
+                if rel(v, d) > TOL {
+                    findings.push(Finding {
+                        severity: Severity::Warning,
+                        topic: name.into(),
+                        message: format!("stated {v:.3} mm, derived {d:.3} mm. Used: {d:.3} mm."),
+                    });
+                } else {
+                    findings.push(Finding {
+                        severity: Severity::Info,
+                        topic: name.into(),
+                        message: format!(
+                            "stated {v:.3} mm matches the derived {d:.3} mm (helical, x = {:.2}).",
+                            g1.profile_shift
+                        ),
+                    });
+                }
             }
-        }
-    };
+        };
     radius_check(
         "pinion root radius",
         s.pinion_root_radius_mm,
@@ -275,9 +313,12 @@ pub fn consistency(case: &Case) -> ConsistencyReport {
         disc_inertia_kg_m2(g1.pitch_radius_m, 0.0, b, rho),
         disc_inertia_kg_m2(g2.pitch_radius_m, 0.0, b, rho),
     ];
-    for (i, (name, stated)) in [("pinion", s.pinion_inertia_kg_mm2), ("gear", s.gear_inertia_kg_mm2)]
-        .into_iter()
-        .enumerate()
+    for (i, (name, stated)) in [
+        ("pinion", s.pinion_inertia_kg_mm2),
+        ("gear", s.gear_inertia_kg_mm2),
+    ]
+    .into_iter()
+    .enumerate()
     {
         if let Some(v) = stated {
             findings.push(Finding {
@@ -317,7 +358,11 @@ impl std::fmt::Display for ConsistencyReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "{}", self.title)?;
         writeln!(f)?;
-        writeln!(f, "{:<42} {:>12} {:>12}  unit", "quantity", "pinion", "gear")?;
+        writeln!(
+            f,
+            "{:<42} {:>12} {:>12}  unit",
+            "quantity", "pinion", "gear"
+        )?;
         writeln!(f, "{}", "-".repeat(75))?;
         let fmt = |v: f64| {
             if v.abs() >= 100.0 || v == v.trunc() && v.abs() < 1e4 {
@@ -328,9 +373,14 @@ impl std::fmt::Display for ConsistencyReport {
         };
         for r in &self.rows {
             match (r.pinion, r.gear, r.pair) {
-                (Some(a), Some(b), _) => {
-                    writeln!(f, "{:<42} {:>12} {:>12}  {}", r.quantity, fmt(a), fmt(b), r.unit)?
-                }
+                (Some(a), Some(b), _) => writeln!(
+                    f,
+                    "{:<42} {:>12} {:>12}  {}",
+                    r.quantity,
+                    fmt(a),
+                    fmt(b),
+                    r.unit
+                )?,
                 (_, _, Some(v)) => writeln!(f, "{:<42} {:>25}  {}", r.quantity, fmt(v), r.unit)?,
                 _ => {}
             }

@@ -142,14 +142,17 @@ impl GearPair {
             let ra = r + (ha + x) * mn;
             let rf = r - (ha + c - x) * mn;
             let a2 = (PI / 2.0 + 2.0 * x * an.tan()) / zf + inv(at);
-            let x_min = ha + c - rho * (1.0 - an.sin()) - zf * at.sin().powi(2) / (2.0 * beta.cos());
+            let x_min =
+                ha + c - rho * (1.0 - an.sin()) - zf * at.sin().powi(2) / (2.0 * beta.cos());
             let name = ["pair.pinion_profile_shift", "pair.gear_profile_shift"][i];
             let member = ["pinion", "gear"][i];
             if ra <= rb {
                 return Err(ConfigError::range(
                     name,
                     x,
-                    &format!("the {member} tip circle lies inside its base circle: no involute flank"),
+                    &format!(
+                        "the {member} tip circle lies inside its base circle: no involute flank"
+                    ),
                 ));
             }
             // Tip thickness (ISO 21771 eq. 5.4-x): s_at = 2 r_a (α2 − inv α_at), s_an = s_at cos β_a.
@@ -234,7 +237,8 @@ impl GearPair {
         }
         // Backlash along the line of action (base tangent): with s_y = 2 r_y (α2 − inv α_y)
         // at the working circles, j_bt = p_bt − s_b1 − s_b2 = 2 (r_b1 + r_b2)(inv α_wt − inv α_wt0).
-        let backlash = 2.0 * (gears[0].base_radius_m + gears[1].base_radius_m) * (inv(awt) - inv(awt0));
+        let backlash =
+            2.0 * (gears[0].base_radius_m + gears[1].base_radius_m) * (inv(awt) - inv(awt0));
         let pbt = PI * mt * at.cos();
         let (rb1, rb2) = (gears[0].base_radius_m, gears[1].base_radius_m);
         let (ra1, ra2) = (gears[0].tip_radius_m, gears[1].tip_radius_m);

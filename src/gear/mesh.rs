@@ -126,7 +126,11 @@ pub fn build(pair: &GearPair, member: Member, faults: &FaultMap, res: MeshResolu
 
     let mut mesh = GearMesh::default();
     let to_xyz = |rad: f64, ang: f64, zz: f64| -> [f32; 3] {
-        [(rad * ang.cos()) as f32, (rad * ang.sin()) as f32, zz as f32]
+        [
+            (rad * ang.cos()) as f32,
+            (rad * ang.sin()) as f32,
+            zz as f32,
+        ]
     };
     // Outer side.
     for (l, pts) in rings.iter().enumerate() {
@@ -214,11 +218,8 @@ pub fn build(pair: &GearPair, member: Member, faults: &FaultMap, res: MeshResolu
                 [oi, bj, bn]
             };
             // [oi, bj, on] is clockwise seen from +z (outer ccw, bore inside).
-            mesh.triangles.push(if top {
-                [tri[0], tri[2], tri[1]]
-            } else {
-                tri
-            });
+            mesh.triangles
+                .push(if top { [tri[0], tri[2], tri[1]] } else { tri });
         }
     }
     mesh.normals = vertex_normals(&mesh.positions, &mesh.triangles, side_count);

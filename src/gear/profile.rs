@@ -127,7 +127,10 @@ impl ToothProfile {
     /// Roll-angle range of the involute, from the form circle to the tip.
     pub fn involute_range(&self) -> (f64, f64) {
         let rf = self.form_radius().max(self.base_radius_m);
-        (roll(self.base_radius_m, rf), roll(self.base_radius_m, self.tip_radius_m))
+        (
+            roll(self.base_radius_m, rf),
+            roll(self.base_radius_m, self.tip_radius_m),
+        )
     }
 
     /// Radius of the form circle (fillet–involute junction).

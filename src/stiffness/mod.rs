@@ -1,0 +1,535 @@
+//! Time-varying mesh stiffness of the helical pair by the potential-energy
+//! method and the slice method, healthy and faulty, with ISO 6336-1 beside it.
+//!
+//! **Slice method** (gear-physics.md §3.1; Wan et al., MMT 92 (2015)): the face
+//! width is cut into N slices of width Δb; slice j at axial position `z_j` is a
+//! thin spur pair with the transverse profile whose contact point is moved back
+//! along the transverse line of action by `lead(z_j) tan β_b`. Slices act in
+//! parallel: `k(θ) = Σ_pairs Σ_j Δb / c'(s_ij)`, with `c'` the pair compliance
+//! per unit width at roll position `s` (Hertz + both teeth). The spur
+//! compliance is tabulated once over the roll position and interpolated.
+//!
+//! **Where cos β_b enters**: nowhere in the stiffness. Each slice is computed in
+//! the transverse plane, so the result is the stiffness *along the transverse
+//! line of action* (force in the transverse plane over deflection along the
+//! transverse line of action). The normal stiffness is `k_n = k_t / cos² β_b`
+//! (gear-physics.md §3.2); the dynamic model takes `k_t` with the transverse
+//! deflection `r_b1 θ1 − r_b2 θ2`, which applies the cos² β_b exactly once. The
+//! Hertz term uses the slice width Δb (not the contact-line length Δb / cos β_b).
+//!
+//! **Kinematics**: roll distance along the transverse line of action is linear in
+//! pinion rotation, `s = r_b1 θ − J p_bt − lead(z) tan β_b` for the J-th pair
+//! (pinion tooth `J mod z1`, gear tooth `J mod z2`), in contact for
+//! `0 ≤ s < g_α`. θ = 0 is the instant pinion tooth 0 enters mesh at its lead face.
+
+pub mod iso;
+pub mod pe;
+pub mod quad;
+
+use crate::config::{Material, ModelOptions};
+use crate::gear::fault::FaultMap;
+use crate::gear::mesh::lead_axial;
+use crate::gear::{GearPair, Member};
+use pe::{ToothModel, ToothTerms, hertz_compliance};
+
+/// Points of the roll-position table of the spur compliance.
+const TABLE_POINTS: usize = 401;
+
+/// One tooth's compliance over the roll position (per unit width).
+#[derive(Debug, Clone)]
+struct ToothTable {
+    terms: Vec<ToothTerms>,
+}
+
+/// The per-slice spur model: compliance tables over roll position.
+#[derive(Debug, Clone)]
+pub struct MeshModel {
+    pub pair: GearPair,
+    mat: Material,
+    opts: ModelOptions,
+    faults: FaultMap,
+    pub slices: usize,
+    path: f64,
+    hertz: f64,
+    healthy: [ToothTable; 2],
+    /// Cracked tables: (member, tooth, slice) → table.
+    cracked: Vec<((Member, u32, usize), ToothTable)>,
+    /// Quadrature panels used (per beam segment) and the convergence change.
+    pub quad_panels: usize,
+    pub quad_change: f64,
+}
+
+/// State of one tooth pair at one pinion angle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairState {
+    /// Pair number J (pinion tooth J mod z1, gear tooth J mod z2).
+    pub pair: i64,
+    pub stiffness_n_per_m: f64,
+    /// Contact-line length carried by this pair (broken parts excluded).
+    pub contact_length_m: f64,
+}
+
+/// One slice in contact, for contact lines.
+#[derive(Debug, Clone, Copy)]
+pub struct SliceContact {
+    pub pair: i64,
+    /// Axial position.
+    pub z_m: f64,
+    /// Roll distance from T1 along the transverse line of action.
+    pub roll_m: f64,
+    /// Stiffness of the slice (0 if the contact point lies in missing material).
+    pub stiffness_n_per_m: f64,
+}
+
+fn roll_grid(path: f64) -> Vec<f64> {
+    (0..TABLE_POINTS)
+        .map(|i| path * i as f64 / (TABLE_POINTS - 1) as f64)
+        .collect()
+}
+
+impl MeshModel {
+    /// Build the model with `slices` slices (≥ 1).
+    pub fn new(
+        pair: &GearPair,
+        mat: &Material,
+        opts: &ModelOptions,
+        faults: &FaultMap,
+        slices: usize,
+    ) -> MeshModel {
+        let slices = slices.max(1);
+        let path = pair.path_of_contact_m();
+        // Converge the quadrature at the most demanding contact (tip of each gear).
+        let mut panels = 2;
+        let mut change: f64 = 0.0;
+        for (i, g) in pair.gears.iter().enumerate() {
+            let m = ToothModel::new(g, mat, opts.tooth_beam, opts.fillet_foundation);
+            let rc = pair.contact_radii(if i == 0 {
+                pair.roll_end_m
+            } else {
+                pair.roll_start_m
+            })[i];
+            let f = |p: usize| m.clone().with_panels(p).terms(rc, None);
+            let mut p = 2;
+            let mut prev = f(p);
+            loop {
+                let next = f(2 * p);
+                let c = ((next.bending - prev.bending) / next.bending)
+                    .abs()
+                    .max(((next.shear - prev.shear) / next.shear).abs());
+                p *= 2;
+                if c < 1e-9 || p >= 256 {
+                    panels = panels.max(p);
+                    change = change.max(c);
+                    break;
+                }
+                prev = next;
+            }
+        }
+        let mut model = MeshModel {
+            pair: pair.clone(),
+            mat: *mat,
+            opts: *opts,
+            faults: faults.clone(),
+            slices,
+            path,
+            hertz: hertz_compliance(mat),
+            healthy: [ToothTable { terms: vec![] }, ToothTable { terms: vec![] }],
+            cracked: Vec::new(),
+            quad_panels: panels,
+            quad_change: change,
+        };
+        model.healthy = [
+            model.table(Member::Pinion, None),
+            model.table(Member::Gear, None),
+        ];
+        for f in &faults.faults {
+            if let crate::gear::FaultKind::Crack(c) = &f.kind {
+                for j in 0..slices {
+                    let u = (j as f64 + 0.5) / slices as f64;
+                    let q = c.depth_at(u);
+                    if q > 0.0 {
+                        let t = model.table(f.on, Some((q, c.angle_rad)));
+                        model.cracked.push(((f.on, f.tooth, j), t));
+                    }
+                }
+            }
+        }
+        model
+    }
+
+    fn table(&self, member: Member, crack: Option<(f64, f64)>) -> ToothTable {
+        let i = member.index();
+        let m = ToothModel::new(
+            &self.pair.gears[i],
+            &self.mat,
+            self.opts.tooth_beam,
+            self.opts.fillet_foundation,
+        )
+        .with_panels(self.quad_panels);
+        let terms = roll_grid(self.path)
+            .iter()
+            .map(|&s| {
+                let rc = self.pair.contact_radii(self.pair.roll_start_m + s)[i];
+                m.terms(rc, crack)
+            })
+            .collect();
+        ToothTable { terms }
+    }
+
+    fn lookup(table: &ToothTable, path: f64, s: f64) -> ToothTerms {
+        let x = (s / path * (TABLE_POINTS - 1) as f64).clamp(0.0, (TABLE_POINTS - 1) as f64);
+        let i = (x.floor() as usize).min(TABLE_POINTS - 2);
+        let w = x - i as f64;
+        let (a, b) = (table.terms[i], table.terms[i + 1]);
+        let l = |p: f64, q: f64| p + w * (q - p);
+        ToothTerms {
+            bending: l(a.bending, b.bending),
+            shear: l(a.shear, b.shear),
+            axial: l(a.axial, b.axial),
+            fillet: l(a.fillet, b.fillet),
+        }
+    }
+
+    /// Healthy pair compliance terms per unit width at roll position `s` (from SAP):
+    /// (Hertz, pinion, gear).
+    pub fn pair_terms(&self, s: f64) -> (f64, ToothTerms, ToothTerms) {
+        (
+            self.hertz,
+            Self::lookup(&self.healthy[0], self.path, s),
+            Self::lookup(&self.healthy[1], self.path, s),
+        )
+    }
+
+    /// Healthy pair stiffness per unit width at roll position `s`.
+    pub fn pair_stiffness_per_width(&self, s: f64) -> f64 {
+        let (h, p, g) = self.pair_terms(s);
+        1.0 / (h + p.total() + g.total())
+    }
+
+    fn slice_stiffness(&self, pair: i64, j: usize, s: f64, faulty: bool) -> f64 {
+        let db = self.pair.face_width_m / self.slices as f64;
+        let teeth = [
+            pair.rem_euclid(self.pair.gears[0].teeth as i64) as u32,
+            pair.rem_euclid(self.pair.gears[1].teeth as i64) as u32,
+        ];
+        let mut comp = self.hertz;
+        if faulty && !self.faults.is_empty() {
+            let u = (j as f64 + 0.5) / self.slices as f64;
+            let radii = self.pair.contact_radii(self.pair.roll_start_m + s);
+            for (i, member) in [Member::Pinion, Member::Gear].into_iter().enumerate() {
+                let g = &self.pair.gears[i];
+                if radii[i] > self.faults.break_radius(g, member, teeth[i], u) {
+                    return 0.0;
+                }
+                let t = self
+                    .cracked
+                    .iter()
+                    .find(|((m, t, jj), _)| *m == member && *t == teeth[i] && *jj == j)
+                    .map(|(_, t)| t)
+                    .unwrap_or(&self.healthy[i]);
+                comp += Self::lookup(t, self.path, s).total();
+            }
+        } else {
+            comp += Self::lookup(&self.healthy[0], self.path, s).total()
+                + Self::lookup(&self.healthy[1], self.path, s).total();
+        }
+        db / comp
+    }
+
+    /// Visit every slice in contact at pinion angle `theta`.
+    fn for_each_slice(&self, theta: f64, mut f: impl FnMut(i64, usize, f64, f64)) {
+        let p = &self.pair;
+        let rb1 = p.gears[0].base_radius_m;
+        let pbt = p.base_pitch_m;
+        let tb = p.base_helix_angle_rad.tan();
+        let n = self.slices;
+        let db = p.face_width_m / n as f64;
+        for j in 0..n {
+            let z = (j as f64 + 0.5) * db;
+            let s0 = rb1 * theta - lead_axial(p, z) * tb;
+            // Pairs J with 0 ≤ s0 − J p_bt < path.
+            let j_hi = (s0 / pbt).floor() as i64;
+            let j_lo = ((s0 - self.path) / pbt).floor() as i64 + 1;
+            for pair in j_lo..=j_hi {
+                let s = s0 - pair as f64 * pbt;
+                if (0.0..self.path).contains(&s) {
+                    f(pair, j, z, s);
+                }
+            }
+        }
+    }
+
+    /// Total mesh stiffness and the pairs in contact at pinion angle `theta`.
+    pub fn at(&self, theta: f64, faulty: bool, pairs: &mut Vec<PairState>) -> f64 {
+        pairs.clear();
+        let db = self.pair.face_width_m / self.slices as f64;
+        let line = db / self.pair.base_helix_angle_rad.cos();
+        let mut total = 0.0;
+        self.for_each_slice(theta, |pair, j, _z, s| {
+            let k = self.slice_stiffness(pair, j, s, faulty);
+            total += k;
+            let len = if k > 0.0 { line } else { 0.0 };
+            match pairs.iter_mut().find(|p| p.pair == pair) {
+                Some(p) => {
+                    p.stiffness_n_per_m += k;
+                    p.contact_length_m += len;
+                }
+                None => pairs.push(PairState {
+                    pair,
+                    stiffness_n_per_m: k,
+                    contact_length_m: len,
+                }),
+            }
+        });
+        pairs.sort_by_key(|p| p.pair);
+        total
+    }
+
+    /// Every slice in contact at `theta`, for drawing contact lines.
+    pub fn slice_contacts(&self, theta: f64, faulty: bool) -> Vec<SliceContact> {
+        let mut out = Vec::new();
+        self.for_each_slice(theta, |pair, j, z, s| {
+            out.push(SliceContact {
+                pair,
+                z_m: z,
+                roll_m: self.pair.roll_start_m + s,
+                stiffness_n_per_m: self.slice_stiffness(pair, j, s, faulty),
+            });
+        });
+        out
+    }
+
+    /// The stiffness curve over `revolutions` pinion revolutions at step `dtheta`.
+    pub fn curve(&self, faulty: bool, revolutions: u32) -> StiffnessCurve {
+        let dtheta = self.opts.angle_step_rad;
+        let n = ((2.0 * std::f64::consts::PI * revolutions as f64) / dtheta).round() as usize;
+        let dtheta = 2.0 * std::f64::consts::PI * revolutions as f64 / n as f64;
+        let slots = (self.pair.contact_ratio_total().ceil() as usize + 1).max(2);
+        let mut c = StiffnessCurve {
+            angle_rad: Vec::with_capacity(n),
+            total_n_per_m: Vec::with_capacity(n),
+            pair_n_per_m: vec![Vec::with_capacity(n); slots],
+            contact_length_m: Vec::with_capacity(n),
+            slices: self.slices,
+            revolutions,
+        };
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            let th = i as f64 * dtheta;
+            let k = self.at(th, faulty, &mut pairs);
+            c.angle_rad.push(th);
+            c.total_n_per_m.push(k);
+            for col in c.pair_n_per_m.iter_mut() {
+                col.push(0.0);
+            }
+            let mut len = 0.0;
+            for p in &pairs {
+                let slot = p.pair.rem_euclid(slots as i64) as usize;
+                c.pair_n_per_m[slot][i] += p.stiffness_n_per_m;
+                len += p.contact_length_m;
+            }
+            c.contact_length_m.push(len);
+        }
+        c
+    }
+}
+
+/// A stiffness curve over pinion angle.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StiffnessCurve {
+    pub angle_rad: Vec<f64>,
+    pub total_n_per_m: Vec<f64>,
+    /// Stiffness of each pair, in columns by pair number J mod (number of columns).
+    pub pair_n_per_m: Vec<Vec<f64>>,
+    pub contact_length_m: Vec<f64>,
+    pub slices: usize,
+    pub revolutions: u32,
+}
+
+impl StiffnessCurve {
+    pub fn min(&self) -> f64 {
+        self.total_n_per_m
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+    pub fn max(&self) -> f64 {
+        self.total_n_per_m.iter().copied().fold(0.0, f64::max)
+    }
+    pub fn mean(&self) -> f64 {
+        self.total_n_per_m.iter().sum::<f64>() / self.total_n_per_m.len().max(1) as f64
+    }
+    /// Stiffness at pinion angle `theta` (periodic, linear interpolation).
+    pub fn at(&self, theta: f64) -> f64 {
+        let n = self.total_n_per_m.len();
+        let period = 2.0 * std::f64::consts::PI * self.revolutions as f64;
+        let x = theta.rem_euclid(period) / period * n as f64;
+        let i = (x.floor() as usize) % n;
+        let w = x - x.floor();
+        self.total_n_per_m[i] * (1.0 - w) + self.total_n_per_m[(i + 1) % n] * w
+    }
+}
+
+/// Slice-count convergence.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SliceConvergence {
+    pub slices: usize,
+    /// Largest change of the curve from N/2 to N slices, over the mean stiffness.
+    pub max_change: f64,
+    /// Change of the mean stiffness from N/2 to N.
+    pub mean_change: f64,
+    /// (slices, mean stiffness) of every step tried.
+    pub history: Vec<(usize, f64, f64)>,
+}
+
+/// Relative tolerance of the slice-convergence criterion (max change / mean).
+pub const SLICE_TOL: f64 = 0.01;
+
+/// Choose the slice count: double from 8 until the faulty (or healthy) curve
+/// changes by less than [`SLICE_TOL`] of its mean from N/2 to N.
+pub fn converge_slices(
+    pair: &GearPair,
+    mat: &Material,
+    opts: &ModelOptions,
+    faults: &FaultMap,
+) -> SliceConvergence {
+    let rev = 1;
+    let mut coarse = opts.to_owned();
+    coarse.angle_step_rad = opts.angle_step_rad.max(0.2f64.to_radians());
+    let curve =
+        |n: usize| MeshModel::new(pair, mat, &coarse, faults, n).curve(!faults.is_empty(), rev);
+    let mut n = 8;
+    let mut prev = curve(n);
+    let mut history = vec![(n, prev.mean(), f64::NAN)];
+    loop {
+        let next = curve(2 * n);
+        let mean = next.mean();
+        let max_change = prev
+            .total_n_per_m
+            .iter()
+            .zip(&next.total_n_per_m)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            / mean;
+        let mean_change = (prev.mean() - mean).abs() / mean;
+        n *= 2;
+        history.push((n, mean, max_change));
+        if max_change < SLICE_TOL || n >= 1024 || pair.helix_angle_rad == 0.0 {
+            return SliceConvergence {
+                slices: n,
+                max_change,
+                mean_change,
+                history,
+            };
+        }
+        prev = next;
+    }
+}
+
+/// Everything the `stiffness` command reports.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StiffnessReport {
+    pub slices: SliceConvergence,
+    pub quad_panels: usize,
+    pub healthy: StiffnessCurve,
+    pub faulty: Option<StiffnessCurve>,
+    pub iso: iso::IsoStiffness,
+    /// Mesh-cycle zero: the pinion angle at which pinion tooth 0 enters mesh.
+    pub zero_note: String,
+    pub warnings: Vec<String>,
+    /// Single- and double-contact levels of the spur pair at full face width
+    /// (min and max of the healthy spur curve), N/m.
+    pub spur_single_level_n_per_m: f64,
+    pub spur_double_level_n_per_m: f64,
+}
+
+/// Compute the report for a case.
+pub fn report(case: &crate::config::Case) -> StiffnessReport {
+    let faults = FaultMap::new(&case.faults);
+    let conv = match case.model.slices {
+        Some(n) => SliceConvergence {
+            slices: n,
+            max_change: f64::NAN,
+            mean_change: f64::NAN,
+            history: vec![],
+        },
+        None => converge_slices(&case.pair, &case.material, &case.model, &faults),
+    };
+    let model = MeshModel::new(
+        &case.pair,
+        &case.material,
+        &case.model,
+        &faults,
+        conv.slices,
+    );
+    let revs = hunting_revolutions(&case.pair, &faults);
+    let healthy = model.curve(false, 1);
+    let faulty = (!faults.is_empty()).then(|| model.curve(true, revs));
+    let mut warnings = Vec::new();
+    if case.model.fillet_foundation {
+        for (name, g) in [
+            ("pinion", &case.pair.gears[0]),
+            ("gear", &case.pair.gears[1]),
+        ] {
+            if let Some(w) = pe::sainsot_extrapolated(g) {
+                warnings.push(format!(
+                    "fillet foundation (Sainsot et al. 2004) extrapolated for the {name}: {w}"
+                ));
+            }
+        }
+    }
+    // Spur levels at full width: single pair at the pitch point region, double pair.
+    let path = case.pair.path_of_contact_m();
+    let pbt = case.pair.base_pitch_m;
+    let b = case.pair.face_width_m;
+    let n = 400;
+    let (mut single, mut double) = (f64::INFINITY, 0.0f64);
+    for i in 0..n {
+        let s = path * i as f64 / n as f64;
+        let k1 = model.pair_stiffness_per_width(s) * b;
+        let mut k = k1;
+        for o in [-pbt, pbt] {
+            if (0.0..path).contains(&(s + o)) {
+                k += model.pair_stiffness_per_width(s + o) * b;
+            }
+        }
+        let pairs = [-pbt, pbt]
+            .iter()
+            .filter(|o| (0.0..path).contains(&(s + **o)))
+            .count()
+            + 1;
+        if pairs == 1 {
+            single = single.min(k);
+        } else {
+            double = double.max(k);
+        }
+    }
+    StiffnessReport {
+        slices: conv,
+        quad_panels: model.quad_panels,
+        healthy,
+        faulty,
+        iso: iso::iso_6336(case),
+        zero_note: format!(
+            "θ = 0: pinion tooth 0 enters mesh at its lead face (contact at the start of active profile, roll {:.3} mm from T1)",
+            case.pair.roll_start_m * 1e3
+        ),
+        warnings,
+        spur_single_level_n_per_m: single,
+        spur_double_level_n_per_m: double,
+    }
+}
+
+/// Pinion revolutions after which the fault pattern repeats: 1 for pinion
+/// faults, `z2 / gcd(z1, z2)` (the hunting period) when a gear tooth is faulty.
+pub fn hunting_revolutions(pair: &GearPair, faults: &FaultMap) -> u32 {
+    if !faults.has_gear_faults() {
+        return 1;
+    }
+    let (a, b) = (pair.gears[0].teeth, pair.gears[1].teeth);
+    let mut g = (a, b);
+    while g.1 != 0 {
+        g = (g.1, g.0 % g.1);
+    }
+    b / g.0
+}
