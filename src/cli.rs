@@ -63,6 +63,24 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
+    /// Dashboard layout stored in the recording.
+    #[arg(long, value_enum, default_value = "teach")]
+    pub layout: LayoutArg,
+    /// Also write CSV files (responses and spectra) into this folder.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write the headline figures as JSON.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
+pub enum LayoutArg {
+    /// 3D gears and plane of action first.
+    #[default]
+    Teach,
+    /// Responses and spectra first.
+    Diagnose,
 }
 
 #[derive(Debug, Args)]
@@ -405,27 +423,91 @@ fn write_stiffness_csv(path: &Path, r: &gearscope::stiffness::StiffnessReport) -
 fn cmd_run(a: RunArgs) -> Result<()> {
     let case = load(&a.source)?;
     gearscope::io::check_writable_target(&a.out)?;
-    run_recording(&case, &a.out, a.quiet)
-}
-
-#[cfg(feature = "viz")]
-fn run_recording(case: &Case, out: &Path, quiet: bool) -> Result<()> {
+    if let Some(p) = &a.summary {
+        gearscope::io::check_writable_target(p)?;
+    }
+    if let Some(d) = &a.csv
+        && !d.is_dir()
+    {
+        bail!(UsageError(format!("--csv: folder `{}` does not exist", d.display())));
+    }
     let t0 = std::time::Instant::now();
-    let res = resolution(case);
-    gearscope::viz::save_run(case, res, out)?;
-    if !quiet {
-        let size = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    let result = run_recording(&case, &a.out, a.layout)?;
+    if !a.quiet {
+        let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
+        println!("{}", gearscope::analysis::headline_table(&case, &result));
+        println!("{}", gearscope::analysis::indicator_table(&result));
+        if let Some(f) = &result.faulty {
+            println!(
+                "impulse spacing {:.5} s (one pinion revolution {:.5} s); sideband spacing {:.2} Hz (f_r {:.2} Hz)",
+                f.impulse_spacing_s.unwrap_or(f64::NAN),
+                1.0 / result.rotation_frequency_hz,
+                f.sidebands.measured_spacing_hz,
+                result.rotation_frequency_hz
+            );
+        }
         eprintln!(
             "wrote {} ({:.1} MB) in {:.2} s",
-            out.display(),
+            a.out.display(),
             size as f64 / 1e6,
             t0.elapsed().as_secs_f64()
         );
     }
+    if let Some(p) = &a.summary {
+        let conds: Vec<_> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+        let v = serde_json::json!({
+            "mesh_frequency_hz": result.mesh_frequency_hz,
+            "rotation_frequency_hz": result.rotation_frequency_hz,
+            "paper_faulty": gearscope::analysis::paper_row(&case),
+            "conditions": conds.iter().map(|c| serde_json::json!({
+                "label": c.label,
+                "peaks": c.peaks,
+                "indicators": c.indicators,
+                "sideband_spacing_hz": c.sidebands.measured_spacing_hz,
+                "sideband_ratio": c.sidebands.sideband_ratio,
+                "impulse_spacing_s": c.impulse_spacing_s,
+                "steps_per_mesh": c.response.steps_per_mesh,
+                "settle_time_s": c.response.settle_time_s,
+                "separated_samples": c.response.separated_samples,
+            })).collect::<Vec<_>>(),
+        });
+        gearscope::io::write_string_atomic(p, &serde_json::to_string_pretty(&v)?)?;
+    }
+    if let Some(d) = &a.csv {
+        for c in std::iter::once(&result.healthy).chain(result.faulty.iter()) {
+            let r = &c.response;
+            gearscope::io::write_atomic(&d.join(format!("response_{}.csv", c.label)), |w| {
+                use std::io::Write;
+                writeln!(w, "time_s,dte_m,velocity_m_s,acceleration_m_s2,force_n,stiffness_n_per_m")?;
+                for i in 0..r.time_s.len() {
+                    writeln!(w, "{:.9},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", r.time_s[i], r.dte_m[i], r.velocity_m_s[i], r.acceleration_m_s2[i], r.force_n[i], r.stiffness_n_per_m[i])?;
+                }
+                Ok(())
+            })?;
+            gearscope::io::write_atomic(&d.join(format!("spectrum_{}.csv", c.label)), |w| {
+                use std::io::Write;
+                writeln!(w, "freq_hz,dte_amplitude_m,acceleration_amplitude_m_s2")?;
+                for i in 0..c.spectrum_acc.freq_hz.len() {
+                    writeln!(w, "{:.4},{:.6e},{:.6e}", c.spectrum_acc.freq_hz[i], c.spectrum_dte.amplitude[i], c.spectrum_acc.amplitude[i])?;
+                }
+                Ok(())
+            })?;
+        }
+    }
     Ok(())
 }
 
+#[cfg(feature = "viz")]
+fn run_recording(case: &Case, out: &Path, layout: LayoutArg) -> Result<gearscope::analysis::RunResult> {
+    let res = resolution(case);
+    let layout = match layout {
+        LayoutArg::Teach => gearscope::viz::Layout::Teach,
+        LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
+    };
+    gearscope::viz::save_run(case, res, out, layout)
+}
+
 #[cfg(not(feature = "viz"))]
-fn run_recording(_case: &Case, _out: &Path, _quiet: bool) -> Result<()> {
+fn run_recording(_case: &Case, _out: &Path, _layout: LayoutArg) -> Result<gearscope::analysis::RunResult> {
     Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
 }

@@ -16,6 +16,7 @@
 //! assert!(pair.contact_ratio_transverse > 1.0);
 //! ```
 
+pub mod analysis;
 pub mod config;
 pub mod dynamics;
 pub mod gear;

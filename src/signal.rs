@@ -1,1 +1,398 @@
-//! placeholder
+//! Signal analysis: amplitude spectra with window correction, mesh-frequency
+//! sidebands, envelope spectrum, cepstrum, time-synchronous average and the
+//! gear condition indicators (gear-physics.md §6).
+
+use std::f64::consts::PI;
+
+use realfft::RealFftPlanner;
+use rustfft::num_complex::Complex;
+
+/// Spectral window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Window {
+    Rectangular,
+    Hann,
+    /// ISO 18431-1 / HFT flat-top (5 terms), amplitude error < 0.01 dB.
+    FlatTop,
+}
+
+impl Window {
+    pub fn coefficients(self, n: usize) -> Vec<f64> {
+        let x = |i: usize| 2.0 * PI * i as f64 / n as f64;
+        match self {
+            Window::Rectangular => vec![1.0; n],
+            Window::Hann => (0..n).map(|i| 0.5 - 0.5 * x(i).cos()).collect(),
+            Window::FlatTop => (0..n)
+                .map(|i| {
+                    let t = x(i);
+                    0.21557895 - 0.41663158 * t.cos() + 0.277263158 * (2.0 * t).cos()
+                        - 0.083578947 * (3.0 * t).cos()
+                        + 0.006947368 * (4.0 * t).cos()
+                })
+                .collect(),
+        }
+    }
+}
+
+/// One-sided amplitude spectrum.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Spectrum {
+    pub freq_hz: Vec<f64>,
+    /// Amplitude: a sine of amplitude A at a bin frequency reads A.
+    pub amplitude: Vec<f64>,
+    pub resolution_hz: f64,
+}
+
+/// Amplitude spectrum of `x` (mean removed) sampled at `fs`, window-corrected
+/// by the coherent gain `Σw/N` (Harris, Proc. IEEE 66 (1978) 51–83).
+pub fn amplitude_spectrum(x: &[f64], fs: f64, window: Window) -> Spectrum {
+    let n = x.len();
+    let mean = x.iter().sum::<f64>() / n.max(1) as f64;
+    let w = window.coefficients(n);
+    let gain: f64 = w.iter().sum::<f64>();
+    let mut buf: Vec<f64> = x.iter().zip(&w).map(|(v, w)| (v - mean) * w).collect();
+    let spec = rfft(&mut buf);
+    let amplitude = spec
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let a = c.norm() / gain;
+            if k == 0 || (n % 2 == 0 && k == n / 2) { a } else { 2.0 * a }
+        })
+        .collect();
+    let df = fs / n as f64;
+    Spectrum {
+        freq_hz: (0..spec.len()).map(|k| k as f64 * df).collect(),
+        amplitude,
+        resolution_hz: df,
+    }
+}
+
+fn rfft(buf: &mut [f64]) -> Vec<Complex<f64>> {
+    let mut planner = RealFftPlanner::<f64>::new();
+    let r2c = planner.plan_fft_forward(buf.len());
+    let mut out = r2c.make_output_vec();
+    // Lengths match by construction.
+    let _ = r2c.process(buf, &mut out);
+    out
+}
+
+/// Welch power spectral density (Hann, 50 % overlap), one-sided, unit²/Hz.
+/// Its integral equals the variance of the signal (Parseval).
+pub fn welch_psd(x: &[f64], fs: f64, segment: usize) -> Spectrum {
+    let seg = segment.min(x.len()).max(8);
+    let w = Window::Hann.coefficients(seg);
+    let u: f64 = w.iter().map(|v| v * v).sum();
+    let step = seg / 2;
+    let mut acc = vec![0.0; seg / 2 + 1];
+    let mut count = 0;
+    let mut start = 0;
+    while start + seg <= x.len() {
+        let s = &x[start..start + seg];
+        let mean = s.iter().sum::<f64>() / seg as f64;
+        let mut buf: Vec<f64> = s.iter().zip(&w).map(|(v, w)| (v - mean) * w).collect();
+        for (k, c) in rfft(&mut buf).iter().enumerate() {
+            let one_sided = if k == 0 || k == seg / 2 { 1.0 } else { 2.0 };
+            acc[k] += one_sided * c.norm_sqr() / (fs * u);
+        }
+        count += 1;
+        start += step;
+    }
+    let df = fs / seg as f64;
+    Spectrum {
+        freq_hz: (0..acc.len()).map(|k| k as f64 * df).collect(),
+        amplitude: acc.iter().map(|v| v / count.max(1) as f64).collect(),
+        resolution_hz: df,
+    }
+}
+
+impl Spectrum {
+    /// Largest amplitude within ±`tol_hz` of `f`: (frequency, amplitude).
+    pub fn peak_near(&self, f: f64, tol_hz: f64) -> (f64, f64) {
+        let lo = ((f - tol_hz) / self.resolution_hz).floor().max(0.0) as usize;
+        let hi = (((f + tol_hz) / self.resolution_hz).ceil() as usize).min(self.amplitude.len() - 1);
+        (lo..=hi)
+            .map(|k| (self.freq_hz[k], self.amplitude[k]))
+            .fold((f, 0.0), |b, p| if p.1 > b.1 { p } else { b })
+    }
+}
+
+/// Analytic-signal envelope `|x + j H{x}|` by FFT (Marple 1999).
+pub fn envelope(x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let mut planner = rustfft::FftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let inv = planner.plan_fft_inverse(n);
+    let mut buf: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
+    fwd.process(&mut buf);
+    for (k, c) in buf.iter_mut().enumerate() {
+        let h = if k == 0 || (n % 2 == 0 && k == n / 2) {
+            1.0
+        } else if k < n.div_ceil(2) {
+            2.0
+        } else {
+            0.0
+        };
+        *c *= h;
+    }
+    inv.process(&mut buf);
+    buf.iter().map(|c| c.norm() / n as f64).collect()
+}
+
+/// Ideal band-pass by FFT masking between `lo` and `hi` Hz.
+pub fn bandpass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
+    let n = x.len();
+    let mut buf = x.to_vec();
+    let mut spec = rfft(&mut buf);
+    let df = fs / n as f64;
+    for (k, c) in spec.iter_mut().enumerate() {
+        let f = k as f64 * df;
+        if f < lo || f > hi {
+            *c = Complex::new(0.0, 0.0);
+        }
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let c2r = planner.plan_fft_inverse(n);
+    let mut out = c2r.make_output_vec();
+    spec[0].im = 0.0;
+    if n % 2 == 0 {
+        let last = spec.len() - 1;
+        spec[last].im = 0.0;
+    }
+    let _ = c2r.process(&mut spec, &mut out);
+    out.iter().map(|v| v / n as f64).collect()
+}
+
+/// Real cepstrum `IFFT{log |X(f)|}` (Randall 1982), against quefrency in s.
+pub fn cepstrum(x: &[f64], fs: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len();
+    let mut planner = rustfft::FftPlanner::<f64>::new();
+    let fwd = planner.plan_fft_forward(n);
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let w = Window::Hann.coefficients(n);
+    let mut buf: Vec<Complex<f64>> = x.iter().zip(&w).map(|(&v, w)| Complex::new((v - mean) * w, 0.0)).collect();
+    fwd.process(&mut buf);
+    let floor = buf.iter().map(|c| c.norm()).fold(0.0, f64::max) * 1e-12 + 1e-300;
+    for c in buf.iter_mut() {
+        *c = Complex::new((c.norm() + floor).ln(), 0.0);
+    }
+    let inv = planner.plan_fft_inverse(n);
+    inv.process(&mut buf);
+    let half = n / 2;
+    (
+        (0..half).map(|i| i as f64 / fs).collect(),
+        buf[..half].iter().map(|c| c.re / n as f64).collect(),
+    )
+}
+
+/// Time-synchronous average over whole revolutions of `samples_per_rev` samples
+/// (Braun 1975; McFadden 1987): `y(θ) = (1/N_r) Σ x(θ + 2πn)`.
+pub fn tsa(x: &[f64], samples_per_rev: usize) -> Vec<f64> {
+    let revs = x.len() / samples_per_rev;
+    let mut y = vec![0.0; samples_per_rev];
+    for r in 0..revs {
+        for (i, v) in y.iter_mut().enumerate() {
+            *v += x[r * samples_per_rev + i];
+        }
+    }
+    y.iter().map(|v| v / revs.max(1) as f64).collect()
+}
+
+/// Remove orders (multiples of the revolution frequency) from one revolution of
+/// TSA: keeps the complement of `remove(order) == true`.
+fn filter_orders(y: &[f64], remove: impl Fn(usize) -> bool) -> Vec<f64> {
+    let n = y.len();
+    let mut buf = y.to_vec();
+    let mut spec = rfft(&mut buf);
+    for (k, c) in spec.iter_mut().enumerate() {
+        if remove(k) {
+            *c = Complex::new(0.0, 0.0);
+        }
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let c2r = planner.plan_fft_inverse(n);
+    let mut out = c2r.make_output_vec();
+    spec[0].im = 0.0;
+    if n % 2 == 0 {
+        let l = spec.len() - 1;
+        spec[l].im = 0.0;
+    }
+    let _ = c2r.process(&mut spec, &mut out);
+    out.iter().map(|v| v / n as f64).collect()
+}
+
+fn moment_ratio(d: &[f64], p: i32) -> f64 {
+    let n = d.len() as f64;
+    let m = d.iter().sum::<f64>() / n;
+    let m2: f64 = d.iter().map(|v| (v - m).powi(2)).sum();
+    let mp: f64 = d.iter().map(|v| (v - m).powi(p)).sum();
+    let q = (p / 2) as f64;
+    n.powf(q - 1.0) * mp / m2.powf(q)
+}
+
+/// Kurtosis `N Σ x⁴ / (Σ x²)²` (mean removed).
+pub fn kurtosis(x: &[f64]) -> f64 {
+    moment_ratio(x, 4)
+}
+
+fn rms(x: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// Condition indicators of one signal (definitions: gear-physics.md §6).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct Indicators {
+    pub rms: f64,
+    pub peak: f64,
+    pub crest_factor: f64,
+    pub kurtosis: f64,
+    /// Peak-to-peak TSA over the sum of mesh-harmonic amplitudes (Stewart 1977).
+    pub fm0: f64,
+    /// Kurtosis of the difference signal (Stewart 1977).
+    pub fm4: f64,
+    /// `N² Σ d⁶ / (Σ d²)³` (Martin 1989).
+    pub m6a: f64,
+    /// `N³ Σ d⁸ / (Σ d²)⁴` (Martin 1989).
+    pub m8a: f64,
+    /// Kurtosis of the residual over the squared run-ensemble variance (Zakrajsek 1993),
+    /// here with the revolutions of this record as the ensemble.
+    pub na4: f64,
+    /// NA4 of the envelope of the band around the mesh frequency (Zakrajsek 1994).
+    pub nb4: f64,
+    /// RMS of the difference signal over RMS of the regular signal (Swansson 1980).
+    pub energy_ratio: f64,
+    /// First-order sidebands around the mesh fundamental over the TSA RMS (Večeř 2005).
+    pub sideband_level_factor: f64,
+    /// Mean of the two first-order sidebands (Večeř 2005).
+    pub sideband_index: f64,
+}
+
+/// Indicators from a signal of whole revolutions (`samples_per_rev` each) of a
+/// gear with `teeth` teeth, harmonics up to `harmonics`.
+pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: usize) -> Indicators {
+    let y = tsa(x, samples_per_rev);
+    let n = y.len();
+    let h_max = harmonics.min(n / 2 / teeth.max(1));
+    let is_mesh = |k: usize| k > 0 && k % teeth == 0 && k / teeth <= h_max;
+    let is_shaft = |k: usize| k <= 2; // shaft order 1, 2 and mean
+    // One revolution: order k = bin k. Spectrum amplitudes of the TSA:
+    let mut buf = y.clone();
+    let spec = rfft(&mut buf);
+    let amp = |k: usize| if k < spec.len() { 2.0 * spec[k].norm() / n as f64 } else { 0.0 };
+    let regular = filter_orders(&y, |k| !(is_mesh(k) || is_shaft(k)));
+    let residual = filter_orders(&y, |k| is_mesh(k) || is_shaft(k));
+    let difference = filter_orders(&y, |k| {
+        is_mesh(k) || is_shaft(k) || (k > 0 && (is_mesh(k + 1) || (k >= 1 && is_mesh(k - 1))))
+    });
+    let pp = y.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) - y.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    let mesh_sum: f64 = (1..=h_max).map(|h| amp(h * teeth)).sum();
+    // NA4: residual of each revolution, normalised by the mean variance of all.
+    let revs = x.len() / samples_per_rev;
+    let mut var_sum = 0.0;
+    let mut last_res = residual.clone();
+    for r in 0..revs {
+        let seg = &x[r * samples_per_rev..(r + 1) * samples_per_rev];
+        let res = filter_orders(seg, |k| is_mesh(k) || is_shaft(k));
+        var_sum += rms(&res).powi(2);
+        last_res = res;
+    }
+    let mean_var = var_sum / revs.max(1) as f64;
+    let m = last_res.iter().sum::<f64>() / n as f64;
+    let m4 = last_res.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n as f64;
+    let na4 = m4 / mean_var.powi(2).max(1e-300);
+    // NB4: envelope of the band mesh ± 1 shaft orders... use the band (z−3 .. z+3) orders.
+    let band = filter_orders(&y, |k| k + 3 < teeth || k > teeth + 3);
+    let env = envelope(&band);
+    let env_m = env.iter().sum::<f64>() / n as f64;
+    let env_d: Vec<f64> = env.iter().map(|v| v - env_m).collect();
+    let nb4 = kurtosis(&env_d);
+    let r = rms(&y);
+    let peak = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let (sl, su) = (amp(teeth - 1), amp(teeth + 1));
+    Indicators {
+        rms: r,
+        peak,
+        crest_factor: peak / r.max(1e-300),
+        kurtosis: kurtosis(&y),
+        fm0: pp / mesh_sum.max(1e-300),
+        fm4: kurtosis(&difference),
+        m6a: moment_ratio(&difference, 6),
+        m8a: moment_ratio(&difference, 8),
+        na4,
+        nb4,
+        energy_ratio: rms(&difference) / rms(&regular).max(1e-300),
+        sideband_level_factor: (sl + su) / r.max(1e-300),
+        sideband_index: 0.5 * (sl + su),
+    }
+}
+
+/// A located spectral line.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Line {
+    /// Mesh harmonic k.
+    pub harmonic: i32,
+    /// Sideband order j (0 = the mesh harmonic itself).
+    pub order: i32,
+    pub expected_hz: f64,
+    pub found_hz: f64,
+    pub amplitude: f64,
+}
+
+/// Sideband analysis around the mesh harmonics.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Sidebands {
+    pub mesh_frequency_hz: f64,
+    pub rotation_frequency_hz: f64,
+    pub lines: Vec<Line>,
+    /// Mean spacing between neighbouring sidebands found, Hz.
+    pub measured_spacing_hz: f64,
+    /// Sum of sideband amplitudes (orders ±1..±J) around each harmonic over the harmonic's amplitude.
+    pub sideband_ratio: Vec<f64>,
+}
+
+/// Locate `k f_m + j f_r` for k = 1..=`harmonics`, |j| ≤ `orders`.
+pub fn sidebands(s: &Spectrum, fm: f64, fr: f64, harmonics: i32, orders: i32) -> Sidebands {
+    let tol = (0.25 * fr).max(s.resolution_hz);
+    let mut lines = Vec::new();
+    let mut ratio = Vec::new();
+    let mut spacings = Vec::new();
+    for k in 1..=harmonics {
+        let mut sum = 0.0;
+        let mut carrier = 0.0;
+        let mut prev: Option<f64> = None;
+        for j in -orders..=orders {
+            let f = k as f64 * fm + j as f64 * fr;
+            if f <= 0.0 || f >= *s.freq_hz.last().unwrap_or(&0.0) {
+                continue;
+            }
+            let (ff, a) = s.peak_near(f, tol);
+            if j == 0 {
+                carrier = a;
+            } else {
+                sum += a;
+            }
+            if let Some(p) = prev {
+                spacings.push(ff - p);
+            }
+            prev = Some(ff);
+            lines.push(Line {
+                harmonic: k,
+                order: j,
+                expected_hz: f,
+                found_hz: ff,
+                amplitude: a,
+            });
+        }
+        ratio.push(sum / carrier.max(1e-300));
+    }
+    let spacing = spacings.iter().sum::<f64>() / spacings.len().max(1) as f64;
+    Sidebands {
+        mesh_frequency_hz: fm,
+        rotation_frequency_hz: fr,
+        lines,
+        measured_spacing_hz: spacing,
+        sideband_ratio: ratio,
+    }
+}

@@ -310,6 +310,7 @@ impl MeshModel {
             total_n_per_m: Vec::with_capacity(n),
             pair_n_per_m: vec![Vec::with_capacity(n); slots],
             contact_length_m: Vec::with_capacity(n),
+            friction_arm_m: [Vec::with_capacity(n), Vec::with_capacity(n)],
             slices: self.slices,
             revolutions,
         };
@@ -329,6 +330,19 @@ impl MeshModel {
                 len += p.contact_length_m;
             }
             c.contact_length_m.push(len);
+            let (mut a1, mut a2) = (0.0, 0.0);
+            let loa = self.pair.line_of_action_m;
+            let pitch = self.pair.roll_pitch_m;
+            self.for_each_slice(th, |pair, j, _z, s| {
+                let x1 = self.pair.roll_start_m + s;
+                let lam = if x1 < pitch { -1.0 } else { 1.0 };
+                let kj = self.slice_stiffness(pair, j, s, faulty);
+                a1 += lam * kj * x1;
+                a2 += lam * kj * (loa - x1);
+            });
+            let kk = k.max(1e-300);
+            c.friction_arm_m[0].push(if k > 0.0 { a1 / kk } else { 0.0 });
+            c.friction_arm_m[1].push(if k > 0.0 { a2 / kk } else { 0.0 });
         }
         c
     }
@@ -342,6 +356,12 @@ pub struct StiffnessCurve {
     /// Stiffness of each pair, in columns by pair number J mod (number of columns).
     pub pair_n_per_m: Vec<Vec<f64>>,
     pub contact_length_m: Vec<f64>,
+    /// Load-weighted signed friction arms on pinion and gear,
+    /// `A_i = Σ_j λ_j k_j X_i,j / Σ_j k_j`, with `X_1` the distance of the slice's
+    /// contact point from T1, `X_2` from T2, and `λ = −1` before the pitch point
+    /// (approach), `+1` after (recess): the friction moments are `M_i = μ F A_i`
+    /// (gear-physics.md §7).
+    pub friction_arm_m: [Vec<f64>; 2],
     pub slices: usize,
     pub revolutions: u32,
 }
@@ -359,14 +379,19 @@ impl StiffnessCurve {
     pub fn mean(&self) -> f64 {
         self.total_n_per_m.iter().sum::<f64>() / self.total_n_per_m.len().max(1) as f64
     }
-    /// Stiffness at pinion angle `theta` (periodic, linear interpolation).
-    pub fn at(&self, theta: f64) -> f64 {
+    /// Stiffness and friction arms at pinion angle `theta` (periodic, linear interpolation).
+    pub fn at(&self, theta: f64) -> [f64; 3] {
         let n = self.total_n_per_m.len();
         let period = 2.0 * std::f64::consts::PI * self.revolutions as f64;
         let x = theta.rem_euclid(period) / period * n as f64;
         let i = (x.floor() as usize) % n;
         let w = x - x.floor();
-        self.total_n_per_m[i] * (1.0 - w) + self.total_n_per_m[(i + 1) % n] * w
+        let l = |v: &[f64]| v[i] * (1.0 - w) + v[(i + 1) % n] * w;
+        [
+            l(&self.total_n_per_m),
+            l(&self.friction_arm_m[0]),
+            l(&self.friction_arm_m[1]),
+        ]
     }
 }
 

@@ -1,1 +1,444 @@
-//! placeholder
+//! The Rerun recording: the only module that imports `rerun`. It converts the
+//! plain results of [`crate::analysis`] and [`crate::gear`] into Rerun
+//! archetypes, lays out a blueprint and saves the file atomically.
+//!
+//! Entity tree (timeline `time`, simulated seconds):
+//! * `gears/pinion`, `gears/gear`: `Mesh3D` (static) + `Transform3D` per frame;
+//!   broken teeth in a warning colour.
+//! * `gears/contact_lines`: `LineStrips3D` per frame, coloured by the load each slice carries;
+//!   `gears/mesh_force`: `Arrows3D` along the line of action.
+//! * `plane_of_action/*`: the same contact lines on the plane of action (mm), the active zone,
+//!   the broken tooth's lines in red.
+//! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`.
+//! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor.
+//! * `notes/*`: `TextDocument` markdown.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use rerun::blueprint::{
+    BarChartView, Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TimePanel,
+    TimeSeriesView, Vertical,
+};
+
+use crate::analysis::{self, Condition, RunResult};
+use crate::config::Case;
+use crate::gear::fault::FaultMap;
+use crate::gear::mesh::{self, GearMesh, MeshResolution, mesh_poses};
+use crate::gear::{GearPair, Member};
+
+/// Revolutions of the response shown at full rate on the timeline.
+const SHOWN_REVOLUTIONS: u32 = 6;
+/// Animation frames per mesh cycle.
+const FRAMES_PER_MESH: u32 = 16;
+
+const HEALTHY: [u8; 3] = [46, 139, 87];
+const FAULTY: [u8; 3] = [214, 39, 40];
+
+/// Named layouts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// 3D and plane of action large, then stiffness and responses.
+    Teach,
+    /// Responses and spectra large.
+    Diagnose,
+}
+
+fn blueprint(layout: Layout) -> Blueprint {
+    let gears = Spatial3DView::new("Gears (broken tooth red)").with_origin("/gears");
+    let plane = Spatial2DView::new("Plane of action [mm]").with_origin("/plane_of_action");
+    let stiff = TimeSeriesView::new("Mesh stiffness [N/m]").with_origin("/stiffness");
+    let dte = TimeSeriesView::new("Dynamic transmission error [µm]").with_origin("/response/dte");
+    let vel = TimeSeriesView::new("Vibration velocity [mm/s]").with_origin("/response/velocity");
+    let acc = TimeSeriesView::new("Vibration acceleration [m/s²]").with_origin("/response/acceleration");
+    let spectra = Tabs::new([
+        BarChartView::new("Acceleration spectrum, faulty [m/s²]")
+            .with_origin("/spectrum/acceleration/faulty")
+            .into(),
+        BarChartView::new("Acceleration spectrum, healthy [m/s²]")
+            .with_origin("/spectrum/acceleration/healthy")
+            .into(),
+        BarChartView::new("Order spectrum, faulty")
+            .with_origin("/spectrum/order/faulty")
+            .into(),
+        BarChartView::new("Envelope spectrum, faulty")
+            .with_origin("/spectrum/envelope/faulty")
+            .into(),
+        BarChartView::new("Short-time spectrum (follows the cursor)")
+            .with_origin("/spectrum/short_time")
+            .into(),
+        BarChartView::new("DTE spectrum, faulty [µm]")
+            .with_origin("/spectrum/dte/faulty")
+            .into(),
+    ]);
+    let notes = Tabs::new([
+        TextDocumentView::new("What to look at").with_origin("/notes/guide").into(),
+        TextDocumentView::new("Indicators").with_origin("/notes/indicators").into(),
+        TextDocumentView::new("Consistency report").with_origin("/notes/consistency").into(),
+    ]);
+    let root: rerun::blueprint::ContainerLike = match layout {
+        Layout::Teach => Vertical::new([
+            Horizontal::new([gears.into(), plane.into(), notes.into()])
+                .with_column_shares([0.45, 0.3, 0.25])
+                .into(),
+            Horizontal::new([stiff.into(), dte.into(), acc.into()]).into(),
+            Horizontal::new([spectra.into(), vel.into()])
+                .with_column_shares([0.6, 0.4])
+                .into(),
+        ])
+        .with_row_shares([0.45, 0.3, 0.25])
+        .into(),
+        Layout::Diagnose => Vertical::new([
+            Horizontal::new([dte.into(), acc.into(), vel.into()]).into(),
+            Horizontal::new([spectra.into(), notes.into()])
+                .with_column_shares([0.65, 0.35])
+                .into(),
+            Horizontal::new([gears.into(), plane.into(), stiff.into()]).into(),
+        ])
+        .with_row_shares([0.35, 0.4, 0.25])
+        .into(),
+    };
+    Blueprint::new(root)
+        .with_time_panel(TimePanel::new().with_timeline("time"))
+        .with_auto_views(false)
+}
+
+/// Compute everything and save the recording to `out` (atomically).
+pub fn save_run(case: &Case, res: MeshResolution, out: &Path, layout: Layout) -> Result<RunResult> {
+    let faults = FaultMap::new(&case.faults);
+    let pm = mesh::build(&case.pair, Member::Pinion, &faults, res);
+    let gm = mesh::build(&case.pair, Member::Gear, &faults, res);
+    let rho = case.material.density_kg_m3;
+    let mesh_inertia = [
+        crate::gear::mass::body_props(&pm, rho).polar_inertia_kg_m2,
+        crate::gear::mass::body_props(&gm, rho).polar_inertia_kg_m2,
+    ];
+    let result = analysis::run(case, Some(mesh_inertia))?;
+    let report = crate::report::consistency(case);
+    let tmp = crate::io::temp_path(out);
+    let write = || -> Result<()> {
+        let rec = rerun::RecordingStreamBuilder::new("gearscope")
+            .with_blueprint(blueprint(layout))
+            .save(&tmp)
+            .context("opening the recording")?;
+        log_all(&rec, case, &result, &pm, &gm, &report)?;
+        rec.flush_blocking().context("flushing the recording")?;
+        drop(rec);
+        std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))?;
+        Ok(())
+    };
+    if let Err(e) = write() {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    Ok(result)
+}
+
+/// Log everything into `rec` (also used with the in-memory sink in tests).
+pub fn log_all(
+    rec: &rerun::RecordingStream,
+    case: &Case,
+    result: &RunResult,
+    pm: &GearMesh,
+    gm: &GearMesh,
+    report: &crate::report::ConsistencyReport,
+) -> Result<()> {
+    let faults = FaultMap::new(&case.faults);
+    log_meshes(rec, &case.pair, &faults, pm, gm)?;
+    log_motion(rec, case, result)?;
+    log_series(rec, case, result)?;
+    log_spectra(rec, result)?;
+    log_notes(rec, case, result, report)?;
+    Ok(())
+}
+
+fn mesh3d(m: &GearMesh, faults: &FaultMap, member: Member, base: [u8; 3]) -> rerun::Mesh3D {
+    let colors: Vec<rerun::Color> = m
+        .vertex_tooth
+        .iter()
+        .map(|&t| {
+            let broken = t != u32::MAX && faults.on_tooth(member, t).next().is_some();
+            let c = if broken { [230, 60, 30] } else { base };
+            rerun::Color::from_rgb(c[0], c[1], c[2])
+        })
+        .collect();
+    rerun::Mesh3D::new(m.positions.iter().copied())
+        .with_vertex_normals(m.normals.iter().copied())
+        .with_triangle_indices(m.triangles.iter().map(|t| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t))))
+        .with_vertex_colors(colors)
+}
+
+fn log_meshes(rec: &rerun::RecordingStream, pair: &GearPair, faults: &FaultMap, pm: &GearMesh, gm: &GearMesh) -> Result<()> {
+    rec.log_static("gears", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    rec.log_static("gears/pinion", &mesh3d(pm, faults, Member::Pinion, [150, 160, 175]))?;
+    rec.log_static("gears/gear", &mesh3d(gm, faults, Member::Gear, [190, 175, 140]))?;
+    // Base circles and the line of action, static guides.
+    let a = pair.centre_distance_m as f32;
+    let circle = |cx: f32, r: f64| -> Vec<[f32; 3]> {
+        (0..=128)
+            .map(|i| {
+                let t = i as f64 / 128.0 * std::f64::consts::TAU;
+                [cx + (r * t.cos()) as f32, (r * t.sin()) as f32, 0.0]
+            })
+            .collect()
+    };
+    let t1 = pair.line_of_action_point(0.0);
+    let t2 = pair.line_of_action_point(pair.line_of_action_m);
+    rec.log_static(
+        "gears/guides",
+        &rerun::LineStrips3D::new([
+            circle(0.0, pair.gears[0].base_radius_m),
+            circle(a, pair.gears[1].base_radius_m),
+            vec![[t1[0] as f32, t1[1] as f32, 0.0], [t2[0] as f32, t2[1] as f32, 0.0]],
+        ])
+        .with_colors([rerun::Color::from_rgb(120, 120, 120)])
+        .with_radii([rerun::Radius::new_ui_points(0.5)]),
+    )?;
+    Ok(())
+}
+
+/// Rotations per frame (send_columns) and contact lines per frame.
+fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> Result<()> {
+    let pair = &case.pair;
+    let omega = case.operating.pinion_speed_rad_s;
+    let z1 = pair.gears[0].teeth;
+    let frames = SHOWN_REVOLUTIONS * z1 * FRAMES_PER_MESH;
+    let dtheta = std::f64::consts::TAU / (z1 * FRAMES_PER_MESH) as f64;
+    let thetas: Vec<f64> = (0..frames).map(|i| i as f64 * dtheta).collect();
+    let times: Vec<f64> = thetas.iter().map(|t| t / omega).collect();
+    let poses: Vec<(f64, f64)> = thetas.iter().map(|&t| mesh_poses(pair, t)).collect();
+    let axis = rerun::datatypes::Vec3D::new(0.0, 0.0, 1.0);
+    let rot = |a: f64| rerun::RotationAxisAngle::new(axis, rerun::Angle::from_radians(a as f32));
+    let time_col = || rerun::TimeColumn::new_duration_secs("time", times.iter().copied());
+    rec.send_columns(
+        "gears/pinion",
+        [time_col()],
+        rerun::Transform3D::update_fields()
+            .with_many_rotation_axis_angle(poses.iter().map(|p| rot(p.0)))
+            .columns_of_unit_batches()?,
+    )?;
+    rec.log_static(
+        "gears/gear",
+        &rerun::Transform3D::from_translation([pair.centre_distance_m as f32, 0.0, 0.0]),
+    )?;
+    rec.send_columns(
+        "gears/gear",
+        [time_col()],
+        rerun::Transform3D::update_fields()
+            .with_many_rotation_axis_angle(poses.iter().map(|p| rot(p.1)))
+            .columns_of_unit_batches()?,
+    )?;
+    // Contact lines of the faulty run (the healthy one if there is no fault).
+    let faulty = result.faulty.is_some();
+    let model = &result.model;
+    let k_ref = model.pair_stiffness_per_width(0.5 * pair.path_of_contact_m()) * pair.face_width_m / model.slices as f64;
+    let z1i = z1 as i64;
+    let broken_pair = |j: i64| case.faults.iter().any(|f| f.on == Member::Pinion && j.rem_euclid(z1i) == f.tooth as i64);
+    let path = pair.path_of_contact_m();
+    rec.log_static(
+        "plane_of_action/active_zone",
+        &rerun::LineStrips2D::new([[
+            [pair.roll_start_m as f32 * 1e3, 0.0],
+            [pair.roll_end_m as f32 * 1e3, 0.0],
+            [pair.roll_end_m as f32 * 1e3, pair.face_width_m as f32 * 1e3],
+            [pair.roll_start_m as f32 * 1e3, pair.face_width_m as f32 * 1e3],
+            [pair.roll_start_m as f32 * 1e3, 0.0],
+        ]])
+        .with_colors([rerun::Color::from_rgb(140, 140, 140)])
+        .with_labels(["active zone: roll from SAP to EAP (mm) × face width (mm)"]),
+    )?;
+    let pitch = pair.roll_pitch_m as f32 * 1e3;
+    rec.log_static(
+        "plane_of_action/pitch_line",
+        &rerun::LineStrips2D::new([[[pitch, 0.0], [pitch, pair.face_width_m as f32 * 1e3]]])
+            .with_colors([rerun::Color::from_rgb(90, 90, 200)])
+            .with_labels(["pitch point"]),
+    )?;
+    let _ = path;
+    for (i, &th) in thetas.iter().enumerate() {
+        rec.set_duration_secs("time", times[i]);
+        let contacts = model.slice_contacts(th, faulty);
+        let mut strips3: Vec<Vec<[f32; 3]>> = Vec::new();
+        let mut colors3: Vec<rerun::Color> = Vec::new();
+        let mut strips2: Vec<Vec<[f32; 2]>> = Vec::new();
+        let mut colors2: Vec<rerun::Color> = Vec::new();
+        let (mut fsum, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
+        for c in &contacts {
+            let p = pair.line_of_action_point(c.roll_m);
+            let db = pair.face_width_m / model.slices as f64;
+            let load = (c.stiffness_n_per_m / k_ref).clamp(0.0, 1.5) as f32;
+            let col = if c.stiffness_n_per_m <= 0.0 {
+                rerun::Color::from_rgb(230, 40, 30)
+            } else {
+                let g = (255.0 * (1.0 - 0.6 * load)) as u8;
+                rerun::Color::from_rgb(255, g, 40)
+            };
+            let (z0, z1) = ((c.z_m - 0.5 * db) as f32, (c.z_m + 0.5 * db) as f32);
+            strips3.push(vec![[p[0] as f32, p[1] as f32, z0], [p[0] as f32, p[1] as f32, z1]]);
+            colors3.push(col);
+            let r = c.roll_m as f32 * 1e3;
+            strips2.push(vec![[r, z0 * 1e3], [r, z1 * 1e3]]);
+            colors2.push(if broken_pair(c.pair) && faulty { rerun::Color::from_rgb(230, 40, 30) } else { col });
+            fsum += c.stiffness_n_per_m;
+            fx += c.stiffness_n_per_m * p[0];
+            fy += c.stiffness_n_per_m * p[1];
+            fz += c.stiffness_n_per_m * c.z_m;
+        }
+        rec.log(
+            "gears/contact_lines",
+            &rerun::LineStrips3D::new(strips3)
+                .with_colors(colors3)
+                .with_radii([rerun::Radius::new_scene_units(0.0004)]),
+        )?;
+        rec.log(
+            "plane_of_action/contact_lines",
+            &rerun::LineStrips2D::new(strips2)
+                .with_colors(colors2)
+                .with_radii([rerun::Radius::new_scene_units(0.35)]),
+        )?;
+        if fsum > 0.0 {
+            let (s, co) = pair.working_pressure_angle_rad.sin_cos();
+            // Force on the gear along the line of action, 1 cm per 10 kN.
+            let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
+            let idx = ((times[i] / cond.response.dt_s) as usize).min(cond.response.force_n.len().saturating_sub(1));
+            let f = cond.response.force_n.get(idx).copied().unwrap_or(0.0);
+            let len = (f / 1e4 * 0.01) as f32;
+            rec.log(
+                "gears/mesh_force",
+                &rerun::Arrows3D::from_vectors([[len * s as f32, len * co as f32, 0.0]])
+                    .with_origins([[(fx / fsum) as f32, (fy / fsum) as f32, (fz / fsum) as f32]])
+                    .with_colors([rerun::Color::from_rgb(30, 120, 255)]),
+            )?;
+        } else {
+            rec.log("gears/mesh_force", &rerun::Clear::flat())?;
+        }
+    }
+    rec.reset_time();
+    Ok(())
+}
+
+fn series_style(rec: &rerun::RecordingStream, path: &str, name: &str, color: [u8; 3]) -> Result<()> {
+    rec.log_static(
+        path,
+        &rerun::SeriesLines::new()
+            .with_names([name])
+            .with_colors([rerun::Color::from_rgb(color[0], color[1], color[2])])
+            .with_widths([1.5]),
+    )?;
+    Ok(())
+}
+
+fn send_series(rec: &rerun::RecordingStream, path: &str, t: &[f64], v: impl Iterator<Item = f64>) -> Result<()> {
+    rec.send_columns(
+        path,
+        [rerun::TimeColumn::new_duration_secs("time", t.iter().copied())],
+        rerun::Scalars::new(v).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> Result<()> {
+    let z1 = case.pair.gears[0].teeth;
+    let conds: Vec<&Condition> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+    for c in conds {
+        let color = if c.label == "healthy" { HEALTHY } else { FAULTY };
+        let r = &c.response;
+        let n = ((SHOWN_REVOLUTIONS * z1 * r.steps_per_mesh) as usize).min(r.time_s.len());
+        let t = &r.time_s[..n];
+        for (group, scale, values) in [
+            ("response/dte", 1e6, &r.dte_m),
+            ("response/velocity", 1e3, &r.velocity_m_s),
+            ("response/acceleration", 1.0, &r.acceleration_m_s2),
+            ("stiffness", 1.0, &r.stiffness_n_per_m),
+        ] {
+            let path = format!("{group}/{}", c.label);
+            series_style(rec, &path, c.label, color)?;
+            send_series(rec, &path, t, values[..n].iter().map(|v| v * scale))?;
+        }
+    }
+    // Single- and double-contact levels of the spur pair, as two flat lines.
+    let t_end = result.healthy.response.time_s.get(
+        ((SHOWN_REVOLUTIONS * z1 * result.healthy.response.steps_per_mesh) as usize)
+            .min(result.healthy.response.time_s.len())
+            .saturating_sub(1),
+    );
+    if let Some(&t_end) = t_end {
+        for (name, v) in [
+            ("single_contact_level", result.stiffness.spur_single_level_n_per_m),
+            ("double_contact_level", result.stiffness.spur_double_level_n_per_m),
+        ] {
+            let path = format!("stiffness/{name}");
+            rec.log_static(
+                path.as_str(),
+                &rerun::SeriesLines::new()
+                    .with_names([name.replace('_', " ")])
+                    .with_colors([rerun::Color::from_rgb(130, 130, 130)])
+                    .with_widths([1.0]),
+            )?;
+            send_series(rec, &path, &[0.0, t_end], [v, v].into_iter())?;
+        }
+    }
+    Ok(())
+}
+
+fn bar(rec: &rerun::RecordingStream, path: &str, x: &[f64], y: &[f64], color: [u8; 3]) -> Result<()> {
+    rec.log_static(
+        path,
+        &rerun::BarChart::new(y)
+            .with_abscissa(x)
+            .with_color(rerun::Color::from_rgb(color[0], color[1], color[2])),
+    )?;
+    Ok(())
+}
+
+fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
+    let fm = result.mesh_frequency_hz;
+    let fr = result.rotation_frequency_hz;
+    let conds: Vec<&Condition> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+    for c in &conds {
+        let color = if c.label == "healthy" { HEALTHY } else { FAULTY };
+        let crop = |s: &crate::signal::Spectrum, fmax: f64, scale: f64| -> (Vec<f64>, Vec<f64>) {
+            s.freq_hz
+                .iter()
+                .zip(&s.amplitude)
+                .filter(|(f, _)| **f <= fmax)
+                .map(|(f, a)| (*f, a * scale))
+                .unzip()
+        };
+        let (x, y) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
+        bar(rec, &format!("spectrum/acceleration/{}", c.label), &x, &y, color)?;
+        let (x, y) = crop(&c.spectrum_dte, 3.5 * fm, 1e6);
+        bar(rec, &format!("spectrum/dte/{}", c.label), &x, &y, color)?;
+        let orders: Vec<f64> = x.iter().map(|f| f / fr).collect();
+        let (_, ya) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
+        bar(rec, &format!("spectrum/order/{}", c.label), &orders, &ya, color)?;
+        let (x, y) = crop(&c.envelope_spectrum, 12.0 * fr, 1.0);
+        bar(rec, &format!("spectrum/envelope/{}", c.label), &x, &y, color)?;
+    }
+    // Short-time spectrum of the faulty acceleration, one per revolution.
+    let c = conds[conds.len() - 1];
+    let r = &c.response;
+    let spr = (r.sample_rate_hz() / fr).round() as usize;
+    let win = spr.max(64);
+    let mut start = 0;
+    while start + win <= r.acceleration_m_s2.len() && start < spr * SHOWN_REVOLUTIONS as usize {
+        let s = crate::signal::amplitude_spectrum(&r.acceleration_m_s2[start..start + win], r.sample_rate_hz(), crate::signal::Window::Hann);
+        let (x, y): (Vec<f64>, Vec<f64>) = s.freq_hz.iter().zip(&s.amplitude).filter(|(f, _)| **f <= 3.5 * fm).map(|(f, a)| (*f, *a)).unzip();
+        rec.set_duration_secs("time", r.time_s[start + win - 1]);
+        rec.log("spectrum/short_time", &rerun::BarChart::new(y.as_slice()).with_abscissa(x.as_slice()))?;
+        start += spr / 2;
+    }
+    rec.reset_time();
+    Ok(())
+}
+
+fn log_notes(rec: &rerun::RecordingStream, case: &Case, result: &RunResult, report: &crate::report::ConsistencyReport) -> Result<()> {
+    let md = crate::analysis::markdown_summary(case, result);
+    rec.log_static("notes/guide", &rerun::TextDocument::from_markdown(md.guide))?;
+    rec.log_static("notes/indicators", &rerun::TextDocument::from_markdown(md.indicators))?;
+    let mut cons = String::from("```text\n");
+    cons += &report.to_string();
+    cons += "```\n";
+    rec.log_static("notes/consistency", &rerun::TextDocument::from_markdown(cons))?;
+    Ok(())
+}

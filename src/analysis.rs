@@ -1,0 +1,273 @@
+//! The whole job for one case: stiffness, healthy and faulty dynamics,
+//! spectra, sidebands and indicators. Plain data out; the visualisation and
+//! the CLI consume it.
+
+use crate::config::Case;
+use crate::dynamics::{self, Peaks, Response, SolverOptions, Torsional};
+use crate::gear::fault::FaultMap;
+use crate::signal::{self, Indicators, Sidebands, Spectrum, Window};
+use crate::stiffness::{self, MeshModel, StiffnessReport};
+
+/// One simulated condition (healthy or faulty).
+#[derive(Debug, Clone)]
+pub struct Condition {
+    pub label: &'static str,
+    pub response: Response,
+    pub peaks: Peaks,
+    pub spectrum_dte: Spectrum,
+    pub spectrum_acc: Spectrum,
+    pub envelope_spectrum: Spectrum,
+    pub cepstrum: (Vec<f64>, Vec<f64>),
+    pub sidebands: Sidebands,
+    pub indicators: Indicators,
+    pub impulse_spacing_s: Option<f64>,
+}
+
+/// Result of a run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub stiffness: StiffnessReport,
+    pub model: MeshModel,
+    pub torsional: Torsional,
+    pub inertia_source: &'static str,
+    pub healthy: Condition,
+    pub faulty: Option<Condition>,
+    pub mesh_frequency_hz: f64,
+    pub rotation_frequency_hz: f64,
+}
+
+/// The paper's result table (max DTE mm, velocity mm/s, acceleration mm/s²) for
+/// its three operating points (speed rpm, torque N·m), faulty gears.
+pub const PAPER_TABLE: [(f64, f64, f64, f64, f64); 3] = [
+    (3785.0, 500.0, 0.010, 1.406, 6716.0),
+    (3785.0, 50000.0, 0.015, 2.735, 56500.0),
+    (5785.0, 50000.0, 0.012, 0.2604, 5017.0),
+];
+
+/// The paper's figures for this operating point, if it is one of the three.
+pub fn paper_row(case: &Case) -> Option<(f64, f64, f64)> {
+    let rpm = case.operating.speed_rpm();
+    let tq = case.operating.pinion_torque_nm;
+    PAPER_TABLE
+        .iter()
+        .find(|r| (r.0 - rpm).abs() < 0.5 && (r.1 - tq).abs() < 0.5)
+        .map(|r| (r.2, r.3, r.4))
+}
+
+fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
+    let fs = r.sample_rate_hz();
+    let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
+    let fm = case.pair.mesh_frequency_hz(case.operating.pinion_speed_rad_s);
+    let spectrum_dte = signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann);
+    let spectrum_acc = signal::amplitude_spectrum(&r.acceleration_m_s2, fs, Window::Hann);
+    let band = signal::bandpass(&r.acceleration_m_s2, fs, fm - 5.5 * fr, fm + 5.5 * fr);
+    let env = signal::envelope(&band);
+    let envelope_spectrum = signal::amplitude_spectrum(&env, fs, Window::Hann);
+    let cepstrum = signal::cepstrum(&r.acceleration_m_s2, fs);
+    let sidebands = signal::sidebands(&spectrum_acc, fm, fr, 3, 3);
+    let spr = (fs / fr).round() as usize;
+    let indicators = signal::indicators(&r.acceleration_m_s2, spr, case.pair.gears[0].teeth as usize, 3);
+    let impulse_spacing_s = r.impulse_spacing(case.operating.pinion_speed_rad_s);
+    Condition {
+        label,
+        peaks: r.peaks(),
+        response: r,
+        spectrum_dte,
+        spectrum_acc,
+        envelope_spectrum,
+        cepstrum,
+        sidebands,
+        indicators,
+        impulse_spacing_s,
+    }
+}
+
+/// Inertias: from the config, else from the solid bodies (mesh) — the caller passes them.
+pub fn run(case: &Case, mesh_inertia: Option<[f64; 2]>) -> Result<RunResult, dynamics::DynamicsError> {
+    let st = stiffness::report(case);
+    let faults = FaultMap::new(&case.faults);
+    let model = MeshModel::new(&case.pair, &case.material, &case.model, &faults, st.slices.slices);
+    let (inertia, source) = match (case.dynamics.pinion_inertia_kg_m2, case.dynamics.gear_inertia_kg_m2, mesh_inertia) {
+        (Some(a), Some(b), _) => ([a, b], "config"),
+        (a, b, Some(m)) => ([a.unwrap_or(m[0]), b.unwrap_or(m[1])], "3D mesh"),
+        (a, b, None) => {
+            let p = &case.pair;
+            let rho = case.material.density_kg_m3;
+            let d = |i: usize| {
+                crate::gear::mass::disc_inertia_kg_m2(p.gears[i].pitch_radius_m, p.gears[i].bore_radius_m, p.face_width_m, rho)
+            };
+            ([a.unwrap_or(d(0)), b.unwrap_or(d(1))], "ring at the pitch radius")
+        }
+    };
+    let tors = Torsional::from_case(case, inertia);
+    let opts = SolverOptions {
+        steps_per_mesh: case.dynamics.steps_per_mesh_period,
+        record_revolutions: case.dynamics.record_revolutions,
+        ..Default::default()
+    };
+    let healthy = dynamics::simulate(&tors, &st.healthy, &opts)?;
+    let faulty = match &st.faulty {
+        Some(c) => Some(dynamics::simulate(&tors, c, &opts)?),
+        None => None,
+    };
+    let fm = case.pair.mesh_frequency_hz(case.operating.pinion_speed_rad_s);
+    let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
+    Ok(RunResult {
+        healthy: analyse("healthy", healthy, case),
+        faulty: faulty.map(|r| analyse("faulty", r, case)),
+        stiffness: st,
+        model,
+        torsional: tors,
+        inertia_source: source,
+        mesh_frequency_hz: fm,
+        rotation_frequency_hz: fr,
+    })
+}
+
+/// Markdown texts for the recording and the terminal.
+pub struct Markdown {
+    pub guide: String,
+    pub indicators: String,
+}
+
+/// The headline table (healthy, faulty, paper) as markdown rows.
+pub fn headline_table(case: &Case, r: &RunResult) -> String {
+    use std::fmt::Write;
+    let mut s = String::from("| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |\n|---|---|---|---|\n");
+    for c in std::iter::once(&r.healthy).chain(r.faulty.iter()) {
+        let p = c.peaks;
+        let _ = writeln!(
+            s,
+            "| {} (model) | {:.4} | {:.1} | {:.4e} |",
+            c.label,
+            p.max_dte_m * 1e3,
+            p.max_velocity_m_s * 1e3,
+            p.max_acceleration_m_s2 * 1e3
+        );
+    }
+    if let Some((d, v, a)) = paper_row(case) {
+        let _ = writeln!(s, "| faulty (paper) | {d} | {v} | {a} |");
+        if let Some(f) = &r.faulty {
+            let p = f.peaks;
+            let _ = writeln!(
+                s,
+                "| model / paper | {:.2} | {:.3e} | {:.3e} |",
+                p.max_dte_m * 1e3 / d,
+                p.max_velocity_m_s * 1e3 / v,
+                p.max_acceleration_m_s2 * 1e3 / a
+            );
+        }
+    }
+    s
+}
+
+/// Indicator table (healthy vs faulty) as markdown.
+pub fn indicator_table(r: &RunResult) -> String {
+    use std::fmt::Write;
+    let h = &r.healthy.indicators;
+    let rows: Vec<(&str, fn(&Indicators) -> f64)> = vec![
+        ("RMS (m/s²)", |i| i.rms),
+        ("peak (m/s²)", |i| i.peak),
+        ("crest factor", |i| i.crest_factor),
+        ("kurtosis", |i| i.kurtosis),
+        ("FM0", |i| i.fm0),
+        ("FM4", |i| i.fm4),
+        ("M6A", |i| i.m6a),
+        ("M8A", |i| i.m8a),
+        ("NA4", |i| i.na4),
+        ("NB4", |i| i.nb4),
+        ("energy ratio", |i| i.energy_ratio),
+        ("sideband level factor", |i| i.sideband_level_factor),
+        ("sideband index (m/s²)", |i| i.sideband_index),
+    ];
+    let mut s = String::from("| indicator (acceleration, TSA over pinion revolutions) | healthy | faulty | faulty/healthy |\n|---|---|---|---|\n");
+    for (name, f) in rows {
+        match &r.faulty {
+            Some(c) => {
+                let (a, b) = (f(h), f(&c.indicators));
+                let _ = writeln!(s, "| {name} | {a:.4} | {b:.4} | {:.2} |", b / a);
+            }
+            None => {
+                let _ = writeln!(s, "| {name} | {:.4} | – | – |", f(h));
+            }
+        }
+    }
+    s
+}
+
+pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
+    use std::fmt::Write;
+    let p = &case.pair;
+    let mut g = String::new();
+    let _ = writeln!(g, "# {}\n", case.title);
+    let _ = writeln!(
+        g,
+        "z {}/{}, m_n {:.3} mm, α_n {:.1}°, β {:.4} rad, b {:.1} mm, a {:.4} mm; ε_α {:.3}, ε_β {:.3}. {:.0} rpm, {:.0} N·m. Mesh frequency **{:.1} Hz**, pinion rotation **{:.2} Hz**.\n",
+        p.gears[0].teeth,
+        p.gears[1].teeth,
+        p.normal_module_m * 1e3,
+        p.normal_pressure_angle_rad.to_degrees(),
+        p.helix_angle_rad,
+        p.face_width_m * 1e3,
+        p.centre_distance_m * 1e3,
+        p.contact_ratio_transverse,
+        p.overlap_ratio,
+        case.operating.speed_rpm(),
+        case.operating.pinion_torque_nm,
+        r.mesh_frequency_hz,
+        r.rotation_frequency_hz
+    );
+    for f in &case.faults {
+        let _ = writeln!(g, "Fault **{}**: {:?} on {} tooth {}.\n", f.name, f.kind, f.on.name(), f.tooth);
+    }
+    let _ = writeln!(g, "## What to look at\n");
+    let _ = writeln!(g, "1. **Gears**: the broken tooth is red. Scrub the time line: the contact lines (yellow → orange with load) sweep diagonally across the flanks; on the broken tooth they turn red (no load).");
+    let _ = writeln!(g, "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right); where the broken tooth should carry, its lines are red and the other pair carries everything.");
+    let _ = writeln!(g, "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape.");
+    let _ = writeln!(g, "4. **Responses**: an impulse every pinion revolution ({:.4} s).", 1.0 / r.rotation_frequency_hz);
+    let _ = writeln!(g, "5. **Spectra**: the mesh harmonics k·f_m with sidebands spaced f_r = {:.2} Hz (order spectrum: order 19 ± 1, 2, …); the envelope spectrum shows f_r and its harmonics.\n", r.rotation_frequency_hz);
+    let _ = writeln!(g, "## Headline figures\n\n{}", headline_table(case, r));
+    let _ = writeln!(
+        g,
+        "The model's DTE is the transverse deflection along the line of action (static part F/k ≈ {:.1} µm); the paper's table is not self-consistent (see the consistency tab) and is not used to tune anything.\n",
+        r.healthy.response.static_dte_m * 1e6
+    );
+    let st = &r.stiffness;
+    let _ = writeln!(
+        g,
+        "## Stiffness\n\nhealthy min/mean/max {:.3e} / {:.3e} / {:.3e} N/m; {} slices; ISO 6336 c_γα·b = {:.3e} N/m.\n",
+        st.healthy.min(),
+        st.healthy.mean(),
+        st.healthy.max(),
+        st.slices.slices,
+        st.iso.mesh_n_per_m
+    );
+    for w in &st.warnings {
+        let _ = writeln!(g, "> warning: {w}\n");
+    }
+    let tr = &r.torsional;
+    let _ = writeln!(
+        g,
+        "## Solver\n\nRK4, {} steps per mesh period (dt = {:.3e} s), natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, settled after {:.4} s.",
+        r.healthy.response.steps_per_mesh,
+        r.healthy.response.dt_s,
+        r.healthy.response.natural_frequency_hz,
+        tr.equivalent_mass_kg(),
+        r.inertia_source,
+        r.healthy.response.mesh_damping_n_s_per_m,
+        r.healthy.response.settle_time_s
+    );
+    let mut ind = String::from("# Condition indicators\n\n");
+    ind += &indicator_table(r);
+    if let Some(f) = &r.faulty {
+        let _ = writeln!(
+            ind,
+            "\nMeasured sideband spacing: **{:.2} Hz** (pinion rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {:?}, faulty {:?}.",
+            f.sidebands.measured_spacing_hz,
+            r.rotation_frequency_hz,
+            r.healthy.sidebands.sideband_ratio.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+            f.sidebands.sideband_ratio.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>()
+        );
+    }
+    Markdown { guide: g, indicators: ind }
+}
