@@ -57,7 +57,9 @@ pub fn paper_row(case: &Case) -> Option<(f64, f64, f64)> {
 fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
     let fs = r.sample_rate_hz();
     let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
-    let fm = case.pair.mesh_frequency_hz(case.operating.pinion_speed_rad_s);
+    let fm = case
+        .pair
+        .mesh_frequency_hz(case.operating.pinion_speed_rad_s);
     let spectrum_dte = signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann);
     let spectrum_acc = signal::amplitude_spectrum(&r.acceleration_m_s2, fs, Window::Hann);
     let band = signal::bandpass(&r.acceleration_m_s2, fs, fm - 5.5 * fr, fm + 5.5 * fr);
@@ -66,7 +68,12 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
     let cepstrum = signal::cepstrum(&r.acceleration_m_s2, fs);
     let sidebands = signal::sidebands(&spectrum_acc, fm, fr, 3, 3);
     let spr = (fs / fr).round() as usize;
-    let indicators = signal::indicators(&r.acceleration_m_s2, spr, case.pair.gears[0].teeth as usize, 3);
+    let indicators = signal::indicators(
+        &r.acceleration_m_s2,
+        spr,
+        case.pair.gears[0].teeth as usize,
+        3,
+    );
     let impulse_spacing_s = r.impulse_spacing(case.operating.pinion_speed_rad_s);
     Condition {
         label,
@@ -83,20 +90,41 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
 }
 
 /// Inertias: from the config, else from the solid bodies (mesh) — the caller passes them.
-pub fn run(case: &Case, mesh_inertia: Option<[f64; 2]>) -> Result<RunResult, dynamics::DynamicsError> {
+pub fn run(
+    case: &Case,
+    mesh_inertia: Option<[f64; 2]>,
+) -> Result<RunResult, dynamics::DynamicsError> {
     let st = stiffness::report(case);
     let faults = FaultMap::new(&case.faults);
-    let model = MeshModel::new(&case.pair, &case.material, &case.model, &faults, st.slices.slices);
-    let (inertia, source) = match (case.dynamics.pinion_inertia_kg_m2, case.dynamics.gear_inertia_kg_m2, mesh_inertia) {
+    let model = MeshModel::new(
+        &case.pair,
+        &case.material,
+        &case.model,
+        &faults,
+        st.slices.slices,
+    );
+    let (inertia, source) = match (
+        case.dynamics.pinion_inertia_kg_m2,
+        case.dynamics.gear_inertia_kg_m2,
+        mesh_inertia,
+    ) {
         (Some(a), Some(b), _) => ([a, b], "config"),
         (a, b, Some(m)) => ([a.unwrap_or(m[0]), b.unwrap_or(m[1])], "3D mesh"),
         (a, b, None) => {
             let p = &case.pair;
             let rho = case.material.density_kg_m3;
             let d = |i: usize| {
-                crate::gear::mass::disc_inertia_kg_m2(p.gears[i].pitch_radius_m, p.gears[i].bore_radius_m, p.face_width_m, rho)
+                crate::gear::mass::disc_inertia_kg_m2(
+                    p.gears[i].pitch_radius_m,
+                    p.gears[i].bore_radius_m,
+                    p.face_width_m,
+                    rho,
+                )
             };
-            ([a.unwrap_or(d(0)), b.unwrap_or(d(1))], "ring at the pitch radius")
+            (
+                [a.unwrap_or(d(0)), b.unwrap_or(d(1))],
+                "ring at the pitch radius",
+            )
         }
     };
     let tors = Torsional::from_case(case, inertia);
@@ -110,7 +138,9 @@ pub fn run(case: &Case, mesh_inertia: Option<[f64; 2]>) -> Result<RunResult, dyn
         Some(c) => Some(dynamics::simulate(&tors, c, &opts)?),
         None => None,
     };
-    let fm = case.pair.mesh_frequency_hz(case.operating.pinion_speed_rad_s);
+    let fm = case
+        .pair
+        .mesh_frequency_hz(case.operating.pinion_speed_rad_s);
     let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
     Ok(RunResult {
         healthy: analyse("healthy", healthy, case),
@@ -133,7 +163,9 @@ pub struct Markdown {
 /// The headline table (healthy, faulty, paper) as markdown rows.
 pub fn headline_table(case: &Case, r: &RunResult) -> String {
     use std::fmt::Write;
-    let mut s = String::from("| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |\n|---|---|---|---|\n");
+    let mut s = String::from(
+        "| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |\n|---|---|---|---|\n",
+    );
     for c in std::iter::once(&r.healthy).chain(r.faulty.iter()) {
         let p = c.peaks;
         let _ = writeln!(
@@ -180,7 +212,9 @@ pub fn indicator_table(r: &RunResult) -> String {
         ("sideband level factor", |i| i.sideband_level_factor),
         ("sideband index (m/s²)", |i| i.sideband_index),
     ];
-    let mut s = String::from("| indicator (acceleration, TSA over pinion revolutions) | healthy | faulty | faulty/healthy |\n|---|---|---|---|\n");
+    let mut s = String::from(
+        "| indicator (acceleration, TSA over pinion revolutions) | healthy | faulty | faulty/healthy |\n|---|---|---|---|\n",
+    );
     for (name, f) in rows {
         match &r.faulty {
             Some(c) => {
@@ -218,14 +252,38 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         r.rotation_frequency_hz
     );
     for f in &case.faults {
-        let _ = writeln!(g, "Fault **{}**: {:?} on {} tooth {}.\n", f.name, f.kind, f.on.name(), f.tooth);
+        let _ = writeln!(
+            g,
+            "Fault **{}**: {:?} on {} tooth {}.\n",
+            f.name,
+            f.kind,
+            f.on.name(),
+            f.tooth
+        );
     }
     let _ = writeln!(g, "## What to look at\n");
-    let _ = writeln!(g, "1. **Gears**: the broken tooth is red. Scrub the time line: the contact lines (yellow → orange with load) sweep diagonally across the flanks; on the broken tooth they turn red (no load).");
-    let _ = writeln!(g, "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right); where the broken tooth should carry, its lines are red and the other pair carries everything.");
-    let _ = writeln!(g, "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape.");
-    let _ = writeln!(g, "4. **Responses**: an impulse every pinion revolution ({:.4} s).", 1.0 / r.rotation_frequency_hz);
-    let _ = writeln!(g, "5. **Spectra**: the mesh harmonics k·f_m with sidebands spaced f_r = {:.2} Hz (order spectrum: order 19 ± 1, 2, …); the envelope spectrum shows f_r and its harmonics.\n", r.rotation_frequency_hz);
+    let _ = writeln!(
+        g,
+        "1. **Gears**: the broken tooth is red. Scrub the time line: the contact lines (yellow → orange with load) sweep diagonally across the flanks; on the broken tooth they turn red (no load)."
+    );
+    let _ = writeln!(
+        g,
+        "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right); where the broken tooth should carry, its lines are red and the other pair carries everything."
+    );
+    let _ = writeln!(
+        g,
+        "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape."
+    );
+    let _ = writeln!(
+        g,
+        "4. **Responses**: an impulse every pinion revolution ({:.4} s).",
+        1.0 / r.rotation_frequency_hz
+    );
+    let _ = writeln!(
+        g,
+        "5. **Spectra**: the mesh harmonics k·f_m with sidebands spaced f_r = {:.2} Hz (order spectrum: order 19 ± 1, 2, …); the envelope spectrum shows f_r and its harmonics.\n",
+        r.rotation_frequency_hz
+    );
     let _ = writeln!(g, "## Headline figures\n\n{}", headline_table(case, r));
     let _ = writeln!(
         g,
@@ -265,9 +323,21 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
             "\nMeasured sideband spacing: **{:.2} Hz** (pinion rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {:?}, faulty {:?}.",
             f.sidebands.measured_spacing_hz,
             r.rotation_frequency_hz,
-            r.healthy.sidebands.sideband_ratio.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
-            f.sidebands.sideband_ratio.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>()
+            r.healthy
+                .sidebands
+                .sideband_ratio
+                .iter()
+                .map(|v| (v * 1000.0).round() / 1000.0)
+                .collect::<Vec<_>>(),
+            f.sidebands
+                .sideband_ratio
+                .iter()
+                .map(|v| (v * 1000.0).round() / 1000.0)
+                .collect::<Vec<_>>()
         );
     }
-    Markdown { guide: g, indicators: ind }
+    Markdown {
+        guide: g,
+        indicators: ind,
+    }
 }

@@ -429,7 +429,10 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     if let Some(d) = &a.csv
         && !d.is_dir()
     {
-        bail!(UsageError(format!("--csv: folder `{}` does not exist", d.display())));
+        bail!(UsageError(format!(
+            "--csv: folder `{}` does not exist",
+            d.display()
+        )));
     }
     let t0 = std::time::Instant::now();
     let result = run_recording(&case, &a.out, a.layout)?;
@@ -454,7 +457,9 @@ fn cmd_run(a: RunArgs) -> Result<()> {
         );
     }
     if let Some(p) = &a.summary {
-        let conds: Vec<_> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+        let conds: Vec<_> = std::iter::once(&result.healthy)
+            .chain(result.faulty.iter())
+            .collect();
         let v = serde_json::json!({
             "mesh_frequency_hz": result.mesh_frequency_hz,
             "rotation_frequency_hz": result.rotation_frequency_hz,
@@ -478,9 +483,21 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             let r = &c.response;
             gearscope::io::write_atomic(&d.join(format!("response_{}.csv", c.label)), |w| {
                 use std::io::Write;
-                writeln!(w, "time_s,dte_m,velocity_m_s,acceleration_m_s2,force_n,stiffness_n_per_m")?;
+                writeln!(
+                    w,
+                    "time_s,dte_m,velocity_m_s,acceleration_m_s2,force_n,stiffness_n_per_m"
+                )?;
                 for i in 0..r.time_s.len() {
-                    writeln!(w, "{:.9},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", r.time_s[i], r.dte_m[i], r.velocity_m_s[i], r.acceleration_m_s2[i], r.force_n[i], r.stiffness_n_per_m[i])?;
+                    writeln!(
+                        w,
+                        "{:.9},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                        r.time_s[i],
+                        r.dte_m[i],
+                        r.velocity_m_s[i],
+                        r.acceleration_m_s2[i],
+                        r.force_n[i],
+                        r.stiffness_n_per_m[i]
+                    )?;
                 }
                 Ok(())
             })?;
@@ -488,7 +505,13 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 use std::io::Write;
                 writeln!(w, "freq_hz,dte_amplitude_m,acceleration_amplitude_m_s2")?;
                 for i in 0..c.spectrum_acc.freq_hz.len() {
-                    writeln!(w, "{:.4},{:.6e},{:.6e}", c.spectrum_acc.freq_hz[i], c.spectrum_dte.amplitude[i], c.spectrum_acc.amplitude[i])?;
+                    writeln!(
+                        w,
+                        "{:.4},{:.6e},{:.6e}",
+                        c.spectrum_acc.freq_hz[i],
+                        c.spectrum_dte.amplitude[i],
+                        c.spectrum_acc.amplitude[i]
+                    )?;
                 }
                 Ok(())
             })?;
@@ -498,7 +521,11 @@ fn cmd_run(a: RunArgs) -> Result<()> {
 }
 
 #[cfg(feature = "viz")]
-fn run_recording(case: &Case, out: &Path, layout: LayoutArg) -> Result<gearscope::analysis::RunResult> {
+fn run_recording(
+    case: &Case,
+    out: &Path,
+    layout: LayoutArg,
+) -> Result<gearscope::analysis::RunResult> {
     let res = resolution(case);
     let layout = match layout {
         LayoutArg::Teach => gearscope::viz::Layout::Teach,
@@ -508,6 +535,10 @@ fn run_recording(case: &Case, out: &Path, layout: LayoutArg) -> Result<gearscope
 }
 
 #[cfg(not(feature = "viz"))]
-fn run_recording(_case: &Case, _out: &Path, _layout: LayoutArg) -> Result<gearscope::analysis::RunResult> {
+fn run_recording(
+    _case: &Case,
+    _out: &Path,
+    _layout: LayoutArg,
+) -> Result<gearscope::analysis::RunResult> {
     Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
 }

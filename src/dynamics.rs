@@ -20,23 +20,28 @@
 //! Mesh damping `c_m = 2 ζ_m √(k̄ m_e)` with `m_e = (r_b1²/I_p + r_b2²/I_g)⁻¹`.
 //! Static transmission error `e(t) = e_1 sin(2π f_m t)`.
 //!
-//! Solver: classical RK4 with the step an integer fraction of the mesh period;
-//! stiffness and friction arms are taken once per step at the mid-step mesh
-//! angle, so a stiffness that jumps at tooth entry/exit does not cut RK4 to
-//! first order. The output sample rate is the step rate.
+//! Solver: classical RK4 with the step an integer fraction of the mesh period.
+//! The stiffness is evaluated at each stage time, clamped to the inside of the
+//! step (`t + ε`, `t + h/2`, `t + h − ε`), so a stiffness jump that falls on a
+//! step boundary is taken from the step's own side: a stepped stiffness whose
+//! jumps are step-aligned keeps fourth order, and a smooth one keeps it too.
+//! The output sample rate is the step rate.
 
 use std::f64::consts::PI;
 
-/// What the mesh provides at a pinion angle: stiffness (N/m) and friction arms (m).
+/// What the mesh provides at a pinion angle:
+/// `[k (N/m), w_a, X1_a (m), w_r, X1_r (m)]`: the stiffness, then the load
+/// fraction and load-weighted mean distance from T1 of the slices before the
+/// pitch point (approach) and after it (recess).
 pub trait MeshExcitation {
-    fn at(&self, theta: f64) -> [f64; 3];
+    fn at(&self, theta: f64) -> [f64; 5];
     /// Mean stiffness (for the damping coefficient and the step choice).
     fn mean_stiffness(&self) -> f64;
     fn max_stiffness(&self) -> f64;
 }
 
 impl MeshExcitation for crate::stiffness::StiffnessCurve {
-    fn at(&self, theta: f64) -> [f64; 3] {
+    fn at(&self, theta: f64) -> [f64; 5] {
         crate::stiffness::StiffnessCurve::at(self, theta)
     }
     fn mean_stiffness(&self) -> f64 {
@@ -48,14 +53,14 @@ impl MeshExcitation for crate::stiffness::StiffnessCurve {
 }
 
 /// A constant or analytic excitation (tests, what-if studies).
-pub struct FnExcitation<F: Fn(f64) -> [f64; 3]> {
+pub struct FnExcitation<F: Fn(f64) -> [f64; 5]> {
     pub f: F,
     pub mean: f64,
     pub max: f64,
 }
 
-impl<F: Fn(f64) -> [f64; 3]> MeshExcitation for FnExcitation<F> {
-    fn at(&self, theta: f64) -> [f64; 3] {
+impl<F: Fn(f64) -> [f64; 5]> MeshExcitation for FnExcitation<F> {
+    fn at(&self, theta: f64) -> [f64; 5] {
         (self.f)(theta)
     }
     fn mean_stiffness(&self) -> f64 {
@@ -82,6 +87,8 @@ pub struct Torsional {
     pub ste_amplitude_m: f64,
     /// Backlash along the line of action (back-flank contact beyond it).
     pub backlash_m: f64,
+    /// Length of the line of action between the tangency points T1 and T2.
+    pub line_of_action_m: f64,
 }
 
 impl Torsional {
@@ -103,6 +110,7 @@ impl Torsional {
             // Zero-backlash design: take a nominal 0.1 m_n so that back-flank
             // contact is possible but only after a real separation.
             backlash_m: p.backlash_base_m.max(0.1 * p.normal_module_m),
+            line_of_action_m: p.line_of_action_m,
         }
     }
 
@@ -198,7 +206,11 @@ pub fn auto_steps(model: &Torsional, k_max: f64) -> u32 {
 }
 
 /// Integrate the model.
-pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOptions) -> Result<Response, DynamicsError> {
+pub fn simulate(
+    model: &Torsional,
+    mesh: &impl MeshExcitation,
+    opts: &SolverOptions,
+) -> Result<Response, DynamicsError> {
     let me = model.equivalent_mass_kg();
     let k_mean = mesh.mean_stiffness();
     let k_max = mesh.max_stiffness();
@@ -227,7 +239,10 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
     let bl = model.backlash_m;
     let ste = |t: f64| -> (f64, f64) {
         let w = 2.0 * PI * fm;
-        (model.ste_amplitude_m * (w * t).sin(), model.ste_amplitude_m * w * (w * t).cos())
+        (
+            model.ste_amplitude_m * (w * t).sin(),
+            model.ste_amplitude_m * w * (w * t).cos(),
+        )
     };
     // Mesh force for deflection d, rate dd, stiffness k.
     let force = |d: f64, dd: f64, k: f64| -> f64 {
@@ -239,14 +254,36 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
             0.0
         }
     };
-    // State [x1, x2, v1, v2]; k, arms frozen within a step.
-    let rhs = |t: f64, y: &[f64; 4], ex: &[f64; 3]| -> [f64; 4] {
+    let loa = model.line_of_action_m;
+    let omega2 = omega * rb1 / rb2;
+    // Friction moments (M1, M2) per unit normal force and the friction power factor,
+    // with the sliding direction λ = sign(ω1 X1 − ω2 X2) from the actual speeds
+    // of each group (approach, recess): power = −μ F Σ w |v_s| ≤ 0.
+    let friction = |y: &[f64; 4], ex: &[f64; 5]| -> (f64, f64, f64) {
+        let (w1, w2) = (omega + y[2], omega2 + y[3]);
+        let (mut m1, mut m2, mut p) = (0.0, 0.0, 0.0);
+        for (w, x1) in [(ex[1], ex[2]), (ex[3], ex[4])] {
+            if w > 0.0 {
+                let x2 = loa - x1;
+                let vs = w1 * x1 - w2 * x2;
+                let lam = vs.signum();
+                m1 += lam * w * x1;
+                m2 += lam * w * x2;
+                p -= w * vs.abs();
+            }
+        }
+        (m1, m2, p)
+    };
+    // State [x1, x2, v1, v2]; k and friction arms from the excitation at the stage time,
+    // clamped inside the step so a jump on a step boundary is taken from the step's own side.
+    let rhs = |t: f64, y: &[f64; 4], ex: &[f64; 5]| -> [f64; 4] {
         let (e, de) = ste(t);
         let d = rb1 * y[0] - rb2 * y[1] - e;
         let dd = rb1 * y[2] - rb2 * y[3] - de;
         let f = force(d, dd, ex[0]);
-        let m1 = mu * f.abs() * ex[1];
-        let m2 = mu * f.abs() * ex[2];
+        let (a1, a2, _) = friction(y, ex);
+        let m1 = mu * f.abs() * a1;
+        let m2 = mu * f.abs() * a2;
         [
             y[2],
             y[3],
@@ -262,17 +299,20 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
     let mut t = 0.0;
     let mut step: u64 = 0;
     let scale = static_dte.abs().max(1e-9);
-    let advance = |y: &mut [f64; 4], t: f64, step: u64| -> [f64; 3] {
-        let th_mid = omega * (t + 0.5 * dt);
-        let ex = mesh.at(th_mid);
+    let eps = 1e-9 * dt;
+    let advance = |y: &mut [f64; 4], t: f64, step: u64| -> [f64; 5] {
         let _ = step;
-        let k1 = rhs(t, y, &ex);
+        let ex0 = mesh.at(omega * (t + eps));
+        let exm = mesh.at(omega * (t + 0.5 * dt));
+        let ex1 = mesh.at(omega * (t + dt - eps));
+        let k1 = rhs(t, y, &ex0);
         let y2 = add(y, &k1, 0.5 * dt);
-        let k2 = rhs(t + 0.5 * dt, &y2, &ex);
+        let k2 = rhs(t + 0.5 * dt, &y2, &exm);
         let y3 = add(y, &k2, 0.5 * dt);
-        let k3 = rhs(t + 0.5 * dt, &y3, &ex);
+        let k3 = rhs(t + 0.5 * dt, &y3, &exm);
         let y4 = add(y, &k3, dt);
-        let k4 = rhs(t + dt, &y4, &ex);
+        let k4 = rhs(t + dt, &y4, &ex1);
+        let ex = ex1;
         for i in 0..4 {
             y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -291,7 +331,10 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
             t = step as f64 * dt;
             let d = dte_of(&y, t);
             if !d.is_finite() || d.abs() > 1e4 * scale + 1.0 {
-                return Err(DynamicsError::Diverged { time_s: t, dte_m: d });
+                return Err(DynamicsError::Diverged {
+                    time_s: t,
+                    dte_m: d,
+                });
             }
             this_rev.push(d);
         }
@@ -302,7 +345,11 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
                 .zip(&prev_rev)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max);
-            let den = this_rev.iter().map(|a| a.abs()).fold(0.0, f64::max).max(1e-300);
+            let den = this_rev
+                .iter()
+                .map(|a| a.abs())
+                .fold(0.0, f64::max)
+                .max(1e-300);
             settle_change = num / den;
             if settle_change < 1e-6 && revs >= 2 {
                 break;
@@ -312,7 +359,10 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
     }
     let settle_time = t;
     let fr = omega / (2.0 * PI);
-    let rec_revs = opts.record_revolutions.unwrap_or_else(|| fr.ceil() as u32).max(1);
+    let rec_revs = opts
+        .record_revolutions
+        .unwrap_or_else(|| fr.ceil() as u32)
+        .max(1);
     let n = (steps_per_rev * rec_revs as u64) as usize;
     let mut r = Response {
         dt_s: dt,
@@ -345,7 +395,10 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
         let d = rb1 * y[0] - rb2 * y[1] - e;
         let dd = rb1 * y[2] - rb2 * y[3] - de;
         if !d.is_finite() || d.abs() > 1e4 * scale + 1.0 {
-            return Err(DynamicsError::Diverged { time_s: t, dte_m: d });
+            return Err(DynamicsError::Diverged {
+                time_s: t,
+                dte_m: d,
+            });
         }
         let a = rhs(t, &y, &ex);
         // δ̈ = r_b1 ẍ1 − r_b2 ẍ2 − ë
@@ -357,10 +410,9 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
         } else if d < 0.0 {
             r.separated_samples += 1;
         }
-        // Friction power: −M1 ω1 + M2 ω2 with ω the total speeds.
-        let w1 = omega + y[2];
-        let w2 = omega * rb1 / rb2 + y[3];
-        let pf = -mu * f.abs() * ex[1] * w1 + mu * f.abs() * ex[2] * w2;
+        // Friction power −M1 ω1 + M2 ω2 = −μ F Σ w |v_s|.
+        let (a1, a2, _) = friction(&y, &ex);
+        let pf = -mu * f.abs() * a1 * (omega + y[2]) + mu * f.abs() * a2 * (omega2 + y[3]);
         r.time_s.push(t - t_rec0);
         r.dte_m.push(d);
         r.velocity_m_s.push(dd);
@@ -374,7 +426,12 @@ pub fn simulate(model: &Torsional, mesh: &impl MeshExcitation, opts: &SolverOpti
 }
 
 fn add(y: &[f64; 4], k: &[f64; 4], h: f64) -> [f64; 4] {
-    [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3]]
+    [
+        y[0] + h * k[0],
+        y[1] + h * k[1],
+        y[2] + h * k[2],
+        y[3] + h * k[3],
+    ]
 }
 
 /// Headline figures of a response.
@@ -394,7 +451,9 @@ impl Response {
         let (lo, hi) = self
             .dte_m
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
         Peaks {
             max_dte_m: mx(&self.dte_m),
             max_velocity_m_s: mx(&self.velocity_m_s),
@@ -420,10 +479,9 @@ impl Response {
             .chunks_exact(per_rev)
             .enumerate()
             .map(|(c, chunk)| {
-                let (i, _) = chunk
-                    .iter()
-                    .enumerate()
-                    .fold((0, 0.0), |(bi, bv), (i, v)| if v.abs() > bv { (i, v.abs()) } else { (bi, bv) });
+                let (i, _) = chunk.iter().enumerate().fold((0, 0.0), |(bi, bv), (i, v)| {
+                    if v.abs() > bv { (i, v.abs()) } else { (bi, bv) }
+                });
                 self.time_s[c * per_rev + i]
             })
             .collect();

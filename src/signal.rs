@@ -57,7 +57,11 @@ pub fn amplitude_spectrum(x: &[f64], fs: f64, window: Window) -> Spectrum {
         .enumerate()
         .map(|(k, c)| {
             let a = c.norm() / gain;
-            if k == 0 || (n % 2 == 0 && k == n / 2) { a } else { 2.0 * a }
+            if k == 0 || (n % 2 == 0 && k == n / 2) {
+                a
+            } else {
+                2.0 * a
+            }
         })
         .collect();
     let df = fs / n as f64;
@@ -110,7 +114,8 @@ impl Spectrum {
     /// Largest amplitude within ±`tol_hz` of `f`: (frequency, amplitude).
     pub fn peak_near(&self, f: f64, tol_hz: f64) -> (f64, f64) {
         let lo = ((f - tol_hz) / self.resolution_hz).floor().max(0.0) as usize;
-        let hi = (((f + tol_hz) / self.resolution_hz).ceil() as usize).min(self.amplitude.len() - 1);
+        let hi =
+            (((f + tol_hz) / self.resolution_hz).ceil() as usize).min(self.amplitude.len() - 1);
         (lo..=hi)
             .map(|k| (self.freq_hz[k], self.amplitude[k]))
             .fold((f, 0.0), |b, p| if p.1 > b.1 { p } else { b })
@@ -170,7 +175,11 @@ pub fn cepstrum(x: &[f64], fs: f64) -> (Vec<f64>, Vec<f64>) {
     let fwd = planner.plan_fft_forward(n);
     let mean = x.iter().sum::<f64>() / n as f64;
     let w = Window::Hann.coefficients(n);
-    let mut buf: Vec<Complex<f64>> = x.iter().zip(&w).map(|(&v, w)| Complex::new((v - mean) * w, 0.0)).collect();
+    let mut buf: Vec<Complex<f64>> = x
+        .iter()
+        .zip(&w)
+        .map(|(&v, w)| Complex::new((v - mean) * w, 0.0))
+        .collect();
     fwd.process(&mut buf);
     let floor = buf.iter().map(|c| c.norm()).fold(0.0, f64::max) * 1e-12 + 1e-300;
     for c in buf.iter_mut() {
@@ -280,13 +289,20 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
     // One revolution: order k = bin k. Spectrum amplitudes of the TSA:
     let mut buf = y.clone();
     let spec = rfft(&mut buf);
-    let amp = |k: usize| if k < spec.len() { 2.0 * spec[k].norm() / n as f64 } else { 0.0 };
+    let amp = |k: usize| {
+        if k < spec.len() {
+            2.0 * spec[k].norm() / n as f64
+        } else {
+            0.0
+        }
+    };
     let regular = filter_orders(&y, |k| !(is_mesh(k) || is_shaft(k)));
     let residual = filter_orders(&y, |k| is_mesh(k) || is_shaft(k));
     let difference = filter_orders(&y, |k| {
         is_mesh(k) || is_shaft(k) || (k > 0 && (is_mesh(k + 1) || (k >= 1 && is_mesh(k - 1))))
     });
-    let pp = y.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) - y.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    let pp = y.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+        - y.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let mesh_sum: f64 = (1..=h_max).map(|h| amp(h * teeth)).sum();
     // NA4: residual of each revolution, normalised by the mean variance of all.
     let revs = x.len() / samples_per_rev;

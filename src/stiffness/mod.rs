@@ -310,6 +310,7 @@ impl MeshModel {
             total_n_per_m: Vec::with_capacity(n),
             pair_n_per_m: vec![Vec::with_capacity(n); slots],
             contact_length_m: Vec::with_capacity(n),
+            friction_share: [Vec::with_capacity(n), Vec::with_capacity(n)],
             friction_arm_m: [Vec::with_capacity(n), Vec::with_capacity(n)],
             slices: self.slices,
             revolutions,
@@ -330,19 +331,19 @@ impl MeshModel {
                 len += p.contact_length_m;
             }
             c.contact_length_m.push(len);
-            let (mut a1, mut a2) = (0.0, 0.0);
-            let loa = self.pair.line_of_action_m;
+            let (mut kg, mut kx) = ([0.0; 2], [0.0; 2]);
             let pitch = self.pair.roll_pitch_m;
             self.for_each_slice(th, |pair, j, _z, s| {
                 let x1 = self.pair.roll_start_m + s;
-                let lam = if x1 < pitch { -1.0 } else { 1.0 };
+                let g = usize::from(x1 >= pitch);
                 let kj = self.slice_stiffness(pair, j, s, faulty);
-                a1 += lam * kj * x1;
-                a2 += lam * kj * (loa - x1);
+                kg[g] += kj;
+                kx[g] += kj * x1;
             });
-            let kk = k.max(1e-300);
-            c.friction_arm_m[0].push(if k > 0.0 { a1 / kk } else { 0.0 });
-            c.friction_arm_m[1].push(if k > 0.0 { a2 / kk } else { 0.0 });
+            for g in 0..2 {
+                c.friction_share[g].push(if k > 0.0 { kg[g] / k } else { 0.0 });
+                c.friction_arm_m[g].push(if kg[g] > 0.0 { kx[g] / kg[g] } else { pitch });
+            }
         }
         c
     }
@@ -356,11 +357,11 @@ pub struct StiffnessCurve {
     /// Stiffness of each pair, in columns by pair number J mod (number of columns).
     pub pair_n_per_m: Vec<Vec<f64>>,
     pub contact_length_m: Vec<f64>,
-    /// Load-weighted signed friction arms on pinion and gear,
-    /// `A_i = Σ_j λ_j k_j X_i,j / Σ_j k_j`, with `X_1` the distance of the slice's
-    /// contact point from T1, `X_2` from T2, and `λ = −1` before the pitch point
-    /// (approach), `+1` after (recess): the friction moments are `M_i = μ F A_i`
-    /// (gear-physics.md §7).
+    /// Friction data (gear-physics.md §7): for the slices in contact before the
+    /// pitch point (approach, index 0) and after it (recess, index 1), their
+    /// share of the stiffness `w = Σ k_j / k` and their load-weighted mean
+    /// distance from T1, `X̄1 = Σ k_j X1_j / Σ k_j`.
+    pub friction_share: [Vec<f64>; 2],
     pub friction_arm_m: [Vec<f64>; 2],
     pub slices: usize,
     pub revolutions: u32,
@@ -379,8 +380,9 @@ impl StiffnessCurve {
     pub fn mean(&self) -> f64 {
         self.total_n_per_m.iter().sum::<f64>() / self.total_n_per_m.len().max(1) as f64
     }
-    /// Stiffness and friction arms at pinion angle `theta` (periodic, linear interpolation).
-    pub fn at(&self, theta: f64) -> [f64; 3] {
+    /// `[k, w_approach, X̄1_approach, w_recess, X̄1_recess]` at pinion angle
+    /// `theta` (periodic, linear interpolation).
+    pub fn at(&self, theta: f64) -> [f64; 5] {
         let n = self.total_n_per_m.len();
         let period = 2.0 * std::f64::consts::PI * self.revolutions as f64;
         let x = theta.rem_euclid(period) / period * n as f64;
@@ -389,7 +391,9 @@ impl StiffnessCurve {
         let l = |v: &[f64]| v[i] * (1.0 - w) + v[(i + 1) % n] * w;
         [
             l(&self.total_n_per_m),
+            l(&self.friction_share[0]),
             l(&self.friction_arm_m[0]),
+            l(&self.friction_share[1]),
             l(&self.friction_arm_m[1]),
         ]
     }

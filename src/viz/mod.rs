@@ -3,7 +3,8 @@
 //! archetypes, lays out a blueprint and saves the file atomically.
 //!
 //! Entity tree (timeline `time`, simulated seconds):
-//! * `gears/pinion`, `gears/gear`: `Mesh3D` (static) + `Transform3D` per frame;
+//! * `gears/pinion`, `gears/gear_axis/gear`: `Mesh3D` (static) + `Transform3D` per frame
+//!   (`gears/gear_axis` carries the static centre-distance translation);
 //!   broken teeth in a warning colour.
 //! * `gears/contact_lines`: `LineStrips3D` per frame, coloured by the load each slice carries;
 //!   `gears/mesh_force`: `Arrows3D` along the line of action.
@@ -17,8 +18,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use rerun::blueprint::{
-    BarChartView, Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TimePanel,
-    TimeSeriesView, Vertical,
+    BarChartView, Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView,
+    TimePanel, TimeSeriesView, Vertical,
 };
 
 use crate::analysis::{self, Condition, RunResult};
@@ -50,7 +51,8 @@ fn blueprint(layout: Layout) -> Blueprint {
     let stiff = TimeSeriesView::new("Mesh stiffness [N/m]").with_origin("/stiffness");
     let dte = TimeSeriesView::new("Dynamic transmission error [µm]").with_origin("/response/dte");
     let vel = TimeSeriesView::new("Vibration velocity [mm/s]").with_origin("/response/velocity");
-    let acc = TimeSeriesView::new("Vibration acceleration [m/s²]").with_origin("/response/acceleration");
+    let acc =
+        TimeSeriesView::new("Vibration acceleration [m/s²]").with_origin("/response/acceleration");
     let spectra = Tabs::new([
         BarChartView::new("Acceleration spectrum, faulty [m/s²]")
             .with_origin("/spectrum/acceleration/faulty")
@@ -72,9 +74,15 @@ fn blueprint(layout: Layout) -> Blueprint {
             .into(),
     ]);
     let notes = Tabs::new([
-        TextDocumentView::new("What to look at").with_origin("/notes/guide").into(),
-        TextDocumentView::new("Indicators").with_origin("/notes/indicators").into(),
-        TextDocumentView::new("Consistency report").with_origin("/notes/consistency").into(),
+        TextDocumentView::new("What to look at")
+            .with_origin("/notes/guide")
+            .into(),
+        TextDocumentView::new("Indicators")
+            .with_origin("/notes/indicators")
+            .into(),
+        TextDocumentView::new("Consistency report")
+            .with_origin("/notes/consistency")
+            .into(),
     ]);
     let root: rerun::blueprint::ContainerLike = match layout {
         Layout::Teach => Vertical::new([
@@ -164,14 +172,30 @@ fn mesh3d(m: &GearMesh, faults: &FaultMap, member: Member, base: [u8; 3]) -> rer
         .collect();
     rerun::Mesh3D::new(m.positions.iter().copied())
         .with_vertex_normals(m.normals.iter().copied())
-        .with_triangle_indices(m.triangles.iter().map(|t| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t))))
+        .with_triangle_indices(
+            m.triangles
+                .iter()
+                .map(|t| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t))),
+        )
         .with_vertex_colors(colors)
 }
 
-fn log_meshes(rec: &rerun::RecordingStream, pair: &GearPair, faults: &FaultMap, pm: &GearMesh, gm: &GearMesh) -> Result<()> {
+fn log_meshes(
+    rec: &rerun::RecordingStream,
+    pair: &GearPair,
+    faults: &FaultMap,
+    pm: &GearMesh,
+    gm: &GearMesh,
+) -> Result<()> {
     rec.log_static("gears", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    rec.log_static("gears/pinion", &mesh3d(pm, faults, Member::Pinion, [150, 160, 175]))?;
-    rec.log_static("gears/gear", &mesh3d(gm, faults, Member::Gear, [190, 175, 140]))?;
+    rec.log_static(
+        "gears/pinion",
+        &mesh3d(pm, faults, Member::Pinion, [150, 160, 175]),
+    )?;
+    rec.log_static(
+        "gears/gear_axis/gear",
+        &mesh3d(gm, faults, Member::Gear, [190, 175, 140]),
+    )?;
     // Base circles and the line of action, static guides.
     let a = pair.centre_distance_m as f32;
     let circle = |cx: f32, r: f64| -> Vec<[f32; 3]> {
@@ -189,7 +213,10 @@ fn log_meshes(rec: &rerun::RecordingStream, pair: &GearPair, faults: &FaultMap, 
         &rerun::LineStrips3D::new([
             circle(0.0, pair.gears[0].base_radius_m),
             circle(a, pair.gears[1].base_radius_m),
-            vec![[t1[0] as f32, t1[1] as f32, 0.0], [t2[0] as f32, t2[1] as f32, 0.0]],
+            vec![
+                [t1[0] as f32, t1[1] as f32, 0.0],
+                [t2[0] as f32, t2[1] as f32, 0.0],
+            ],
         ])
         .with_colors([rerun::Color::from_rgb(120, 120, 120)])
         .with_radii([rerun::Radius::new_ui_points(0.5)]),
@@ -218,11 +245,11 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             .columns_of_unit_batches()?,
     )?;
     rec.log_static(
-        "gears/gear",
+        "gears/gear_axis",
         &rerun::Transform3D::from_translation([pair.centre_distance_m as f32, 0.0, 0.0]),
     )?;
     rec.send_columns(
-        "gears/gear",
+        "gears/gear_axis/gear",
         [time_col()],
         rerun::Transform3D::update_fields()
             .with_many_rotation_axis_angle(poses.iter().map(|p| rot(p.1)))
@@ -231,9 +258,14 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     // Contact lines of the faulty run (the healthy one if there is no fault).
     let faulty = result.faulty.is_some();
     let model = &result.model;
-    let k_ref = model.pair_stiffness_per_width(0.5 * pair.path_of_contact_m()) * pair.face_width_m / model.slices as f64;
+    let k_ref = model.pair_stiffness_per_width(0.5 * pair.path_of_contact_m()) * pair.face_width_m
+        / model.slices as f64;
     let z1i = z1 as i64;
-    let broken_pair = |j: i64| case.faults.iter().any(|f| f.on == Member::Pinion && j.rem_euclid(z1i) == f.tooth as i64);
+    let broken_pair = |j: i64| {
+        case.faults
+            .iter()
+            .any(|f| f.on == Member::Pinion && j.rem_euclid(z1i) == f.tooth as i64)
+    };
     let path = pair.path_of_contact_m();
     rec.log_static(
         "plane_of_action/active_zone",
@@ -241,7 +273,10 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             [pair.roll_start_m as f32 * 1e3, 0.0],
             [pair.roll_end_m as f32 * 1e3, 0.0],
             [pair.roll_end_m as f32 * 1e3, pair.face_width_m as f32 * 1e3],
-            [pair.roll_start_m as f32 * 1e3, pair.face_width_m as f32 * 1e3],
+            [
+                pair.roll_start_m as f32 * 1e3,
+                pair.face_width_m as f32 * 1e3,
+            ],
             [pair.roll_start_m as f32 * 1e3, 0.0],
         ]])
         .with_colors([rerun::Color::from_rgb(140, 140, 140)])
@@ -274,11 +309,18 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
                 rerun::Color::from_rgb(255, g, 40)
             };
             let (z0, z1) = ((c.z_m - 0.5 * db) as f32, (c.z_m + 0.5 * db) as f32);
-            strips3.push(vec![[p[0] as f32, p[1] as f32, z0], [p[0] as f32, p[1] as f32, z1]]);
+            strips3.push(vec![
+                [p[0] as f32, p[1] as f32, z0],
+                [p[0] as f32, p[1] as f32, z1],
+            ]);
             colors3.push(col);
             let r = c.roll_m as f32 * 1e3;
             strips2.push(vec![[r, z0 * 1e3], [r, z1 * 1e3]]);
-            colors2.push(if broken_pair(c.pair) && faulty { rerun::Color::from_rgb(230, 40, 30) } else { col });
+            colors2.push(if broken_pair(c.pair) && faulty {
+                rerun::Color::from_rgb(230, 40, 30)
+            } else {
+                col
+            });
             fsum += c.stiffness_n_per_m;
             fx += c.stiffness_n_per_m * p[0];
             fy += c.stiffness_n_per_m * p[1];
@@ -294,13 +336,14 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             "plane_of_action/contact_lines",
             &rerun::LineStrips2D::new(strips2)
                 .with_colors(colors2)
-                .with_radii([rerun::Radius::new_scene_units(0.35)]),
+                .with_radii([rerun::Radius::new_scene_units(0.12)]),
         )?;
         if fsum > 0.0 {
             let (s, co) = pair.working_pressure_angle_rad.sin_cos();
             // Force on the gear along the line of action, 1 cm per 10 kN.
             let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
-            let idx = ((times[i] / cond.response.dt_s) as usize).min(cond.response.force_n.len().saturating_sub(1));
+            let idx = ((times[i] / cond.response.dt_s) as usize)
+                .min(cond.response.force_n.len().saturating_sub(1));
             let f = cond.response.force_n.get(idx).copied().unwrap_or(0.0);
             let len = (f / 1e4 * 0.01) as f32;
             rec.log(
@@ -317,7 +360,12 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     Ok(())
 }
 
-fn series_style(rec: &rerun::RecordingStream, path: &str, name: &str, color: [u8; 3]) -> Result<()> {
+fn series_style(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    name: &str,
+    color: [u8; 3],
+) -> Result<()> {
     rec.log_static(
         path,
         &rerun::SeriesLines::new()
@@ -328,10 +376,18 @@ fn series_style(rec: &rerun::RecordingStream, path: &str, name: &str, color: [u8
     Ok(())
 }
 
-fn send_series(rec: &rerun::RecordingStream, path: &str, t: &[f64], v: impl Iterator<Item = f64>) -> Result<()> {
+fn send_series(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    t: &[f64],
+    v: impl Iterator<Item = f64>,
+) -> Result<()> {
     rec.send_columns(
         path,
-        [rerun::TimeColumn::new_duration_secs("time", t.iter().copied())],
+        [rerun::TimeColumn::new_duration_secs(
+            "time",
+            t.iter().copied(),
+        )],
         rerun::Scalars::new(v).columns_of_unit_batches()?,
     )?;
     Ok(())
@@ -339,9 +395,15 @@ fn send_series(rec: &rerun::RecordingStream, path: &str, t: &[f64], v: impl Iter
 
 fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> Result<()> {
     let z1 = case.pair.gears[0].teeth;
-    let conds: Vec<&Condition> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+    let conds: Vec<&Condition> = std::iter::once(&result.healthy)
+        .chain(result.faulty.iter())
+        .collect();
     for c in conds {
-        let color = if c.label == "healthy" { HEALTHY } else { FAULTY };
+        let color = if c.label == "healthy" {
+            HEALTHY
+        } else {
+            FAULTY
+        };
         let r = &c.response;
         let n = ((SHOWN_REVOLUTIONS * z1 * r.steps_per_mesh) as usize).min(r.time_s.len());
         let t = &r.time_s[..n];
@@ -364,8 +426,14 @@ fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     );
     if let Some(&t_end) = t_end {
         for (name, v) in [
-            ("single_contact_level", result.stiffness.spur_single_level_n_per_m),
-            ("double_contact_level", result.stiffness.spur_double_level_n_per_m),
+            (
+                "single_contact_level",
+                result.stiffness.spur_single_level_n_per_m,
+            ),
+            (
+                "double_contact_level",
+                result.stiffness.spur_double_level_n_per_m,
+            ),
         ] {
             let path = format!("stiffness/{name}");
             rec.log_static(
@@ -381,7 +449,13 @@ fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     Ok(())
 }
 
-fn bar(rec: &rerun::RecordingStream, path: &str, x: &[f64], y: &[f64], color: [u8; 3]) -> Result<()> {
+fn bar(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    x: &[f64],
+    y: &[f64],
+    color: [u8; 3],
+) -> Result<()> {
     rec.log_static(
         path,
         &rerun::BarChart::new(y)
@@ -394,9 +468,15 @@ fn bar(rec: &rerun::RecordingStream, path: &str, x: &[f64], y: &[f64], color: [u
 fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
     let fm = result.mesh_frequency_hz;
     let fr = result.rotation_frequency_hz;
-    let conds: Vec<&Condition> = std::iter::once(&result.healthy).chain(result.faulty.iter()).collect();
+    let conds: Vec<&Condition> = std::iter::once(&result.healthy)
+        .chain(result.faulty.iter())
+        .collect();
     for c in &conds {
-        let color = if c.label == "healthy" { HEALTHY } else { FAULTY };
+        let color = if c.label == "healthy" {
+            HEALTHY
+        } else {
+            FAULTY
+        };
         let crop = |s: &crate::signal::Spectrum, fmax: f64, scale: f64| -> (Vec<f64>, Vec<f64>) {
             s.freq_hz
                 .iter()
@@ -406,14 +486,32 @@ fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
                 .unzip()
         };
         let (x, y) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
-        bar(rec, &format!("spectrum/acceleration/{}", c.label), &x, &y, color)?;
+        bar(
+            rec,
+            &format!("spectrum/acceleration/{}", c.label),
+            &x,
+            &y,
+            color,
+        )?;
         let (x, y) = crop(&c.spectrum_dte, 3.5 * fm, 1e6);
         bar(rec, &format!("spectrum/dte/{}", c.label), &x, &y, color)?;
         let orders: Vec<f64> = x.iter().map(|f| f / fr).collect();
         let (_, ya) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
-        bar(rec, &format!("spectrum/order/{}", c.label), &orders, &ya, color)?;
+        bar(
+            rec,
+            &format!("spectrum/order/{}", c.label),
+            &orders,
+            &ya,
+            color,
+        )?;
         let (x, y) = crop(&c.envelope_spectrum, 12.0 * fr, 1.0);
-        bar(rec, &format!("spectrum/envelope/{}", c.label), &x, &y, color)?;
+        bar(
+            rec,
+            &format!("spectrum/envelope/{}", c.label),
+            &x,
+            &y,
+            color,
+        )?;
     }
     // Short-time spectrum of the faulty acceleration, one per revolution.
     let c = conds[conds.len() - 1];
@@ -422,23 +520,47 @@ fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
     let win = spr.max(64);
     let mut start = 0;
     while start + win <= r.acceleration_m_s2.len() && start < spr * SHOWN_REVOLUTIONS as usize {
-        let s = crate::signal::amplitude_spectrum(&r.acceleration_m_s2[start..start + win], r.sample_rate_hz(), crate::signal::Window::Hann);
-        let (x, y): (Vec<f64>, Vec<f64>) = s.freq_hz.iter().zip(&s.amplitude).filter(|(f, _)| **f <= 3.5 * fm).map(|(f, a)| (*f, *a)).unzip();
+        let s = crate::signal::amplitude_spectrum(
+            &r.acceleration_m_s2[start..start + win],
+            r.sample_rate_hz(),
+            crate::signal::Window::Hann,
+        );
+        let (x, y): (Vec<f64>, Vec<f64>) = s
+            .freq_hz
+            .iter()
+            .zip(&s.amplitude)
+            .filter(|(f, _)| **f <= 3.5 * fm)
+            .map(|(f, a)| (*f, *a))
+            .unzip();
         rec.set_duration_secs("time", r.time_s[start + win - 1]);
-        rec.log("spectrum/short_time", &rerun::BarChart::new(y.as_slice()).with_abscissa(x.as_slice()))?;
+        rec.log(
+            "spectrum/short_time",
+            &rerun::BarChart::new(y.as_slice()).with_abscissa(x.as_slice()),
+        )?;
         start += spr / 2;
     }
     rec.reset_time();
     Ok(())
 }
 
-fn log_notes(rec: &rerun::RecordingStream, case: &Case, result: &RunResult, report: &crate::report::ConsistencyReport) -> Result<()> {
+fn log_notes(
+    rec: &rerun::RecordingStream,
+    case: &Case,
+    result: &RunResult,
+    report: &crate::report::ConsistencyReport,
+) -> Result<()> {
     let md = crate::analysis::markdown_summary(case, result);
     rec.log_static("notes/guide", &rerun::TextDocument::from_markdown(md.guide))?;
-    rec.log_static("notes/indicators", &rerun::TextDocument::from_markdown(md.indicators))?;
+    rec.log_static(
+        "notes/indicators",
+        &rerun::TextDocument::from_markdown(md.indicators),
+    )?;
     let mut cons = String::from("```text\n");
     cons += &report.to_string();
     cons += "```\n";
-    rec.log_static("notes/consistency", &rerun::TextDocument::from_markdown(cons))?;
+    rec.log_static(
+        "notes/consistency",
+        &rerun::TextDocument::from_markdown(cons),
+    )?;
     Ok(())
 }

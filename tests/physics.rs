@@ -1,0 +1,694 @@
+//! Physics tests against analytic limits, published values and invariants.
+//! Runs without Rerun: `cargo test --no-default-features`.
+
+use gearscope::config::Case;
+use gearscope::dynamics::{self, FnExcitation, SolverOptions, Torsional};
+use gearscope::gear::fault::FaultMap;
+use gearscope::gear::{Member, mass, mesh};
+use gearscope::signal::{self, Window};
+use gearscope::stiffness::{MeshModel, pe};
+
+fn preset(name: &str) -> Case {
+    Case::from_preset(name).expect("preset parses")
+}
+
+fn with(name: &str, edit: impl Fn(&mut String)) -> Case {
+    let mut t = gearscope::presets::get(name).expect("preset").to_string();
+    edit(&mut t);
+    Case::from_toml(&t).expect("edited preset parses")
+}
+
+// ---------- geometry ----------
+
+#[test]
+fn seed_geometry_matches_hand_computation() {
+    let c = preset("seed");
+    let p = &c.pair;
+    // Hand computation (ISO 21771): m_t = 3.175/cos(0.2443), α_t = atan(tan 20°/cos β).
+    let beta: f64 = 0.2443;
+    let mt = 3.175 / beta.cos();
+    let at = (20f64.to_radians().tan() / beta.cos()).atan();
+    let r1 = 19.0 * mt / 2.0;
+    let r2 = 48.0 * mt / 2.0;
+    let (rb1, rb2) = (r1 * at.cos(), r2 * at.cos());
+    let (ra1, ra2) = (r1 + 3.175, r2 + 3.175);
+    let a = r1 + r2;
+    let ea = ((ra1 * ra1 - rb1 * rb1).sqrt() + (ra2 * ra2 - rb2 * rb2).sqrt() - a * at.sin())
+        / (std::f64::consts::PI * mt * at.cos());
+    assert!((p.gears[0].base_radius_m * 1e3 - rb1).abs() < 1e-9);
+    assert!((p.gears[0].root_radius_m * 1e3 - (r1 - 1.25 * 3.175)).abs() < 1e-9);
+    assert!((p.centre_distance_m * 1e3 - a).abs() < 1e-9);
+    assert!((p.contact_ratio_transverse - ea).abs() < 1e-9);
+    // The paper's table: r_b = 29.11 mm and r_f = 27.12 mm fit the unshifted helical pair.
+    assert!((p.gears[0].base_radius_m * 1e3 - 29.11).abs() < 0.01);
+    assert!((p.gears[0].root_radius_m * 1e3 - 27.12).abs() < 0.01);
+    // ε_β = b sin β / (π m_n)
+    assert!((p.overlap_ratio - 16.0 * beta.sin() / (std::f64::consts::PI * 3.175)).abs() < 1e-12);
+}
+
+#[test]
+fn alberta_spur_pair_standard_values() {
+    // University of Alberta test pair (Tian 2004): a = (19+48)·3.175/2, ε_α = 1.6456 (gear-physics.md §5.2).
+    let p = preset("seed-spur").pair;
+    assert!((p.centre_distance_m * 1e3 - 106.3625).abs() < 1e-9);
+    assert!(
+        (p.contact_ratio_transverse - 1.6456).abs() < 1e-4,
+        "{}",
+        p.contact_ratio_transverse
+    );
+    assert!((p.gears[1].root_radius_m * 1e3 - (76.2 - 1.25 * 3.175)).abs() < 1e-9);
+}
+
+#[test]
+fn profile_shift_round_trip() {
+    let c = with("seed", |t| {
+        *t = t.replace("pinion_profile_shift = 0.0", "pinion_profile_shift = 0.3");
+        *t = t.replace("gear_profile_shift = 0.0", "gear_profile_shift = -0.1");
+    });
+    let p = &c.pair;
+    let xs = gearscope::gear::geometry::shift_sum_for_centre_distance(
+        p.zero_backlash_centre_distance_m,
+        p.reference_centre_distance_m,
+        p.transverse_pressure_angle_rad,
+        p.normal_pressure_angle_rad,
+        67.0,
+    );
+    assert!((xs - 0.2).abs() < 1e-10, "{xs}");
+    assert!(p.zero_backlash_centre_distance_m > p.reference_centre_distance_m);
+}
+
+#[test]
+fn fillet_meets_involute_at_the_form_circle() {
+    for name in ["seed", "seed-spur"] {
+        let p = preset(name).pair;
+        for g in &p.gears {
+            let (_, p1) = g.profile.fillet_range();
+            let [x, y] = g.profile.fillet_xy(p1);
+            let r = (x * x + y * y).sqrt();
+            let th = y.atan2(x);
+            assert!(r >= g.base_radius_m, "form circle above the base circle");
+            assert!(
+                (th - g.involute_half_angle(r)).abs() * r < 1e-8,
+                "gap {} m",
+                (th - g.involute_half_angle(r)) * r
+            );
+            let (_, h0) = g.profile.root_point();
+            let (x0, _) = g.profile.root_point();
+            assert!(
+                ((x0 * x0 + h0 * h0).sqrt() - g.root_radius_m).abs() < 1e-9,
+                "fillet ends on the root circle"
+            );
+        }
+    }
+}
+
+#[test]
+fn meshes_are_closed_and_read_back_watertight() {
+    let c = preset("seed");
+    let f = FaultMap::new(&c.faults);
+    let dir = tempfile::tempdir().unwrap();
+    for m in [Member::Pinion, Member::Gear] {
+        let res = mesh::MeshResolution::auto(&c.pair, 12);
+        let gm = mesh::build(&c.pair, m, &f, res);
+        assert!(gm.volume_m3() > 0.0, "outward winding");
+        let path = dir.path().join(format!("{}.stl", m.name()));
+        gm.write_stl(&path).unwrap();
+        let mut file = std::fs::File::open(&path).unwrap();
+        let back = stl_io::read_stl(&mut file).unwrap();
+        back.validate()
+            .expect("watertight, consistently wound, no zero-area face");
+        assert_eq!(back.faces.len(), gm.triangles.len());
+    }
+}
+
+#[test]
+fn broken_tooth_removes_material() {
+    let c = preset("seed");
+    let res = mesh::MeshResolution::auto(&c.pair, 12);
+    let healthy = mesh::build(&c.pair, Member::Pinion, &FaultMap::default(), res);
+    let broken = mesh::build(&c.pair, Member::Pinion, &FaultMap::new(&c.faults), res);
+    let dv = healthy.volume_m3() - broken.volume_m3();
+    // One tooth above the root circle: roughly (r_a − r_f) × mean thickness × b, about 1/19 of the teeth ring.
+    let p = &c.pair.gears[0];
+    let teeth_ring = std::f64::consts::PI
+        * (p.tip_radius_m.powi(2) - p.root_radius_m.powi(2))
+        * c.pair.face_width_m
+        * 0.5;
+    let expect = teeth_ring / 19.0;
+    assert!(
+        (dv / expect - 1.0).abs() < 0.25,
+        "removed {dv} vs about {expect}"
+    );
+}
+
+#[test]
+fn ring_mass_properties_match_the_formula() {
+    // A gear mesh with a huge bore is nearly a thin ring of teeth; instead check a
+    // plain cylinder built from the same sweep machinery: polar inertia m (ro² + ri²)/2.
+    let (ro, ri, b, rho) = (0.05f64, 0.02f64, 0.01f64, 7850.0);
+    let n = 256;
+    let mut m = gearscope::gear::mesh::GearMesh::default();
+    for (k, r) in [ro, ri].iter().enumerate() {
+        for l in 0..2 {
+            for i in 0..n {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                m.positions.push([
+                    (r * a.cos()) as f32,
+                    (r * a.sin()) as f32,
+                    (l as f64 * b) as f32,
+                ]);
+            }
+        }
+        let _ = k;
+    }
+    let idx = |ring: u32, layer: u32, i: u32| ring * 2 * n as u32 + layer * n as u32 + i % n as u32;
+    for i in 0..n as u32 {
+        // outer side, inner side, bottom, top
+        m.triangles
+            .push([idx(0, 0, i), idx(0, 0, i + 1), idx(0, 1, i + 1)]);
+        m.triangles
+            .push([idx(0, 0, i), idx(0, 1, i + 1), idx(0, 1, i)]);
+        m.triangles
+            .push([idx(1, 0, i), idx(1, 1, i + 1), idx(1, 0, i + 1)]);
+        m.triangles
+            .push([idx(1, 0, i), idx(1, 1, i), idx(1, 1, i + 1)]);
+        m.triangles
+            .push([idx(0, 0, i), idx(1, 0, i), idx(1, 0, i + 1)]);
+        m.triangles
+            .push([idx(0, 0, i), idx(1, 0, i + 1), idx(0, 0, i + 1)]);
+        m.triangles
+            .push([idx(0, 1, i), idx(1, 1, i + 1), idx(1, 1, i)]);
+        m.triangles
+            .push([idx(0, 1, i), idx(0, 1, i + 1), idx(1, 1, i + 1)]);
+    }
+    let props = mass::body_props(&m, rho);
+    let exact = mass::disc_inertia_kg_m2(ro, ri, b, rho);
+    // The 256-gon loses (1 − sin(2π/n)/(2π/n)) of the area: ~1e-4.
+    assert!(
+        (props.polar_inertia_kg_m2 / exact - 1.0).abs() < 1e-3,
+        "{} vs {exact}",
+        props.polar_inertia_kg_m2
+    );
+}
+
+#[test]
+fn seed_meshes_do_not_interfere_and_the_check_sees_overlap() {
+    let c = preset("seed");
+    let i = mass::interference(&c.pair, &FaultMap::default(), 20e-6);
+    assert_eq!(i.max_penetration_m, 0.0);
+    // Moving the gear 20 µm closer must penetrate by about 20 µm · sin α_wt.
+    let expect = 20e-6 * c.pair.working_pressure_angle_rad.sin();
+    assert!(
+        (i.max_penetration_when_closer_m / expect - 1.0).abs() < 0.3,
+        "{}",
+        i.max_penetration_when_closer_m
+    );
+}
+
+// ---------- stiffness ----------
+
+fn curve(c: &Case, slices: usize, faulty: bool) -> Vec<f64> {
+    let f = FaultMap::new(&c.faults);
+    MeshModel::new(&c.pair, &c.material, &c.model, &f, slices)
+        .curve(faulty, 1)
+        .total_n_per_m
+}
+
+#[test]
+fn spur_limit_is_independent_of_slice_count() {
+    let c = preset("seed-spur");
+    let a = curve(&c, 1, false);
+    for n in [3, 16, 37] {
+        let b = curve(&c, n, false);
+        for (x, y) in a.iter().zip(&b) {
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1.0),
+                "N = {n}: {x} vs {y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn helical_code_at_zero_helix_equals_spur_code() {
+    // The seed pair with β = 0 given in degrees must equal seed-spur (β = 0 in rad), same E.
+    let a = with("seed", |t| {
+        *t = t.replace("helix_angle_rad = 0.2443", "helix_angle_deg = 0.0")
+    });
+    let b = with("seed-spur", |t| {
+        *t = t.replace("youngs_modulus_gpa = 206.8", "youngs_modulus_gpa = 206.0")
+    });
+    let (ka, kb) = (curve(&a, 32, false), curve(&b, 1, false));
+    for (x, y) in ka.iter().zip(&kb) {
+        assert!((x - y).abs() < 1e-9 * x, "{x} vs {y}");
+    }
+}
+
+#[test]
+fn stiffness_without_foundation_is_independent_of_module() {
+    let base = |m: f64| {
+        with("seed-spur", |t| {
+            *t = t.replace(
+                "normal_module_mm = 3.175",
+                &format!("normal_module_mm = {m}"),
+            );
+            *t = t.replace("fillet_foundation = true", "fillet_foundation = false");
+            *t = t.replace(
+                "pinion_bore_radius_mm = 10.0",
+                &format!("pinion_bore_radius_mm = {}", 10.0 * m / 3.175),
+            );
+            *t = t.replace(
+                "gear_bore_radius_mm = 20.0",
+                &format!("gear_bore_radius_mm = {}", 20.0 * m / 3.175),
+            );
+        })
+    };
+    let (a, b) = (curve(&base(3.175), 1, false), curve(&base(6.0), 1, false));
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x / y - 1.0).abs() < 1e-6, "{x} vs {y}");
+    }
+}
+
+#[test]
+fn stiffness_is_linear_in_face_width() {
+    let a = preset("seed-spur");
+    let b = with("seed-spur", |t| {
+        *t = t.replace("face_width_mm = 16.0", "face_width_mm = 32.0")
+    });
+    for (x, y) in curve(&a, 1, false).iter().zip(&curve(&b, 1, false)) {
+        assert!((y / x - 2.0).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn spur_double_contact_fraction_is_contact_ratio_minus_one() {
+    let c = preset("seed-spur");
+    let m = MeshModel::new(&c.pair, &c.material, &c.model, &FaultMap::default(), 1);
+    let n = 20000;
+    let period = std::f64::consts::TAU / 19.0;
+    let mut pairs = Vec::new();
+    let double = (0..n)
+        .filter(|i| {
+            m.at(period * (*i as f64 + 0.5) / n as f64, false, &mut pairs);
+            pairs.len() == 2
+        })
+        .count();
+    let frac = double as f64 / n as f64;
+    assert!(
+        (frac - (c.pair.contact_ratio_transverse - 1.0)).abs() < 2e-4,
+        "{frac}"
+    );
+}
+
+#[test]
+fn missing_tooth_leaves_the_single_pair_level() {
+    // Full-depth, full-width break: where the broken tooth should share the load,
+    // the faulty stiffness equals the other pair alone (the single-pair level).
+    for name in ["seed-spur", "seed"] {
+        let c = preset(name);
+        let f = FaultMap::new(&c.faults);
+        let m = MeshModel::new(&c.pair, &c.material, &c.model, &f, 32);
+        let (mut ph, mut pf) = (Vec::new(), Vec::new());
+        let mut checked = 0;
+        for i in 0..3600 {
+            let th = i as f64 * std::f64::consts::TAU / 3600.0;
+            let kh = m.at(th, false, &mut ph);
+            let kf = m.at(th, true, &mut pf);
+            let broken: f64 = ph
+                .iter()
+                .filter(|p| p.pair.rem_euclid(19) == 0)
+                .map(|p| p.stiffness_n_per_m)
+                .sum();
+            assert!(
+                (kf - (kh - broken)).abs() < 1e-6 * kh,
+                "{name} θ={th}: {kf} vs {}",
+                kh - broken
+            );
+            if broken > 0.0 && ph.len() == 2 {
+                checked += 1;
+            }
+        }
+        assert!(checked > 10);
+        // Mean loss of one tooth in z1 = 19: exactly 1/19 of the healthy mean.
+        let (h, fl) = (curve(&c, 32, false), curve(&c, 32, true));
+        let (mh, mf) = (h.iter().sum::<f64>(), fl.iter().sum::<f64>());
+        assert!(
+            ((mh - mf) / mh - 1.0 / 19.0).abs() < 2e-3,
+            "{}",
+            (mh - mf) / mh
+        );
+    }
+}
+
+#[test]
+fn crack_stiffness_falls_monotonically_with_depth() {
+    let mut last = f64::INFINITY;
+    for q in [0.2, 0.6, 1.0, 1.5, 2.0] {
+        let c = with("seed-crack", |t| {
+            *t = t.replace("crack_depth_mm = 1.5", &format!("crack_depth_mm = {q}"))
+        });
+        let k: f64 = curve(&c, 16, true).iter().sum();
+        assert!(k < last, "q = {q}: {k} ≥ {last}");
+        last = k;
+    }
+}
+
+#[test]
+fn cartesian_base_circle_beam_matches_tian_closed_form() {
+    // Gear tooth with root above base circle is not Tian's case; take the pinion
+    // with the base-circle beam and subtract the straight root segment, which is
+    // analytic (gear-physics.md §1.4), then compare the involute part with Tian.
+    let c = preset("seed-spur");
+    let g = &c.pair.gears[0];
+    let model = pe::ToothModel::new(
+        g,
+        &c.material,
+        gearscope::config::ToothBeam::InvoluteFromBaseCircle,
+        false,
+    )
+    .with_panels(64);
+    let rc = 0.5 * (g.base_radius_m + g.tip_radius_m) + 1e-3;
+    let (a1, xc, yc) = model.contact(rc);
+    let t = model.terms(rc, None);
+    let e = c.material.youngs_modulus_pa;
+    let nu = c.material.poisson_ratio;
+    let a2 = g.half_angle_base_rad;
+    let rb = g.base_radius_m;
+    let hb = rb * a2.sin();
+    let x1 = rb * a2.cos();
+    let x0 = (g.root_radius_m.powi(2) - hb * hb).sqrt();
+    // Root segment integrals, closed form.
+    let m = |x: f64| a1.cos() * (xc - x) - a1.sin() * yc;
+    let i = (2.0 * hb).powi(3) / 12.0;
+    let bend_root = (m(x0).powi(3) - m(x1).powi(3)) / (3.0 * a1.cos() * e * i);
+    let g_mod = e / (2.0 * (1.0 + nu));
+    let shear_root = 1.2 * a1.cos().powi(2) * (x1 - x0) / (g_mod * 2.0 * hb);
+    let [b, s, _a] = pe::tian_closed_form(a1, a2, e, nu, 64);
+    assert!(
+        ((t.bending - bend_root) / b - 1.0).abs() < 1e-6,
+        "{} vs {b}",
+        t.bending - bend_root
+    );
+    assert!(
+        ((t.shear - shear_root) / s - 1.0).abs() < 1e-6,
+        "{} vs {s}",
+        t.shear - shear_root
+    );
+}
+
+#[test]
+fn pe_mean_is_near_iso_6336() {
+    // ISO 6336-1 c_γα·b is an empirical mean mesh stiffness; the PE model with the
+    // fillet foundation should lie within ±25 % of it (published comparisons,
+    // e.g. Sainsot et al. 2004, report the same order of agreement).
+    for name in ["seed", "seed-spur"] {
+        let c = preset(name);
+        let r = gearscope::stiffness::report(&c);
+        let ratio = r.healthy.mean() / r.iso.mesh_n_per_m;
+        assert!((0.75..1.25).contains(&ratio), "{name}: {ratio}");
+    }
+}
+
+#[test]
+fn hertz_term_is_constant_yang_lin() {
+    let c = preset("seed");
+    let m = MeshModel::new(&c.pair, &c.material, &c.model, &FaultMap::default(), 8);
+    let (h0, _, _) = m.pair_terms(0.0);
+    let (h1, _, _) = m.pair_terms(c.pair.path_of_contact_m() * 0.7);
+    assert_eq!(h0, h1);
+    let e = 206e9;
+    assert!((h0 - 4.0 * (1.0 - 0.09) / (std::f64::consts::PI * e)).abs() < 1e-25);
+}
+
+// ---------- dynamics ----------
+
+fn tors(k: f64) -> Torsional {
+    let c = preset("seed");
+    let mut t = Torsional::from_case(&c, [184e-6, 7500e-6]);
+    t.friction_coefficient = 0.0;
+    t.ste_amplitude_m = 0.0;
+    let _ = k;
+    t
+}
+
+#[test]
+fn static_deflection_equals_load_over_stiffness() {
+    let k = 3e8;
+    let t = tors(k);
+    let ex = FnExcitation {
+        f: |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    };
+    let r = dynamics::simulate(
+        &t,
+        &ex,
+        &SolverOptions {
+            record_revolutions: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let f0 = t.pinion_torque_nm / t.base_radius_m[0];
+    for d in &r.dte_m {
+        assert!((d / (f0 / k) - 1.0).abs() < 1e-9, "{d}");
+    }
+}
+
+#[test]
+fn free_vibration_frequency_is_sqrt_k_over_me() {
+    let k = 3e8;
+    let mut t = tors(k);
+    t.mesh_damping_ratio = 0.0;
+    // k(0) = 2k sets the initial static deflection to half the equilibrium: free vibration about F/k.
+    let ex = FnExcitation {
+        f: |th: f64| [if th == 0.0 { 2.0 * k } else { k }, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    };
+    let r = dynamics::simulate(
+        &t,
+        &ex,
+        &SolverOptions {
+            record_revolutions: Some(4),
+            max_settle_revolutions: 2,
+            steps_per_mesh: Some(256),
+        },
+    )
+    .unwrap();
+    let f0 = t.pinion_torque_nm / t.base_radius_m[0] / k;
+    let crossings: Vec<f64> = r
+        .dte_m
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| (w[0] - f0) < 0.0 && (w[1] - f0) >= 0.0)
+        .map(|(i, w)| r.time_s[i] + r.dt_s * (f0 - w[0]) / (w[1] - w[0]))
+        .collect();
+    let n = crossings.len();
+    let f = (n - 1) as f64 / (crossings[n - 1] - crossings[0]);
+    let expect = (k / t.equivalent_mass_kg()).sqrt() / std::f64::consts::TAU;
+    assert!((f / expect - 1.0).abs() < 1e-4, "{f} vs {expect}");
+    // The paper's M_e = 0.188 kg follows from its inertias and the helical base radii.
+    assert!((t.equivalent_mass_kg() - 0.188).abs() < 0.001);
+}
+
+fn final_dte(t: &Torsional, ex: &impl dynamics::MeshExcitation, steps: u32) -> f64 {
+    let r = dynamics::simulate(
+        t,
+        ex,
+        &SolverOptions {
+            record_revolutions: Some(1),
+            max_settle_revolutions: 2,
+            steps_per_mesh: Some(steps),
+        },
+    )
+    .unwrap();
+    *r.dte_m.last().unwrap()
+}
+
+#[test]
+fn rk4_converges_at_fourth_order_smooth_and_stepped() {
+    let k = 2.5e8;
+    let t = tors(k);
+    let smooth = FnExcitation {
+        f: move |th: f64| [k * (1.0 + 0.2 * (19.0 * th).sin()), 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: 1.2 * k,
+    };
+    // Square-wave stiffness with its jumps on step boundaries (per-step rule).
+    let stepped = FnExcitation {
+        f: move |th: f64| {
+            let ph = (19.0 * th / std::f64::consts::TAU).fract();
+            [if ph < 0.5 { 1.2 * k } else { 0.8 * k }, 0.0, 0.0, 0.0, 0.0]
+        },
+        mean: k,
+        max: 1.2 * k,
+    };
+    for (name, order) in [
+        ("smooth", order_of(&t, &smooth)),
+        ("stepped", order_of(&t, &stepped)),
+    ] {
+        assert!((3.6..4.6).contains(&order), "{name}: order {order}");
+    }
+}
+
+fn order_of(t: &Torsional, ex: &impl dynamics::MeshExcitation) -> f64 {
+    let reference = final_dte(t, ex, 1024);
+    let e1 = (final_dte(t, ex, 64) - reference).abs();
+    let e2 = (final_dte(t, ex, 128) - reference).abs();
+    (e1 / e2).log2()
+}
+
+#[test]
+fn seed_fault_gives_impulses_once_per_revolution_and_dissipative_friction() {
+    for (name, rev) in [("seed", 60.0 / 3785.0), ("seed-fast", 60.0 / 5785.0)] {
+        let c = preset(name);
+        let r = gearscope::analysis::run(&c, None).unwrap();
+        let f = r.faulty.as_ref().unwrap();
+        let s = f.impulse_spacing_s.unwrap();
+        assert!((s / rev - 1.0).abs() < 1e-3, "{name}: {s} vs {rev}");
+        assert!(f.response.friction_power_w.iter().all(|p| *p <= 1e-9));
+        assert!((f.sidebands.measured_spacing_hz / r.rotation_frequency_hz - 1.0).abs() < 0.01);
+        assert!(f.indicators.fm4 > 2.0 * r.healthy.indicators.fm4);
+    }
+}
+
+#[test]
+fn coarse_step_is_rejected() {
+    let k = 3e8;
+    let t = tors(k);
+    let ex = FnExcitation {
+        f: |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    };
+    let e = dynamics::simulate(
+        &t,
+        &ex,
+        &SolverOptions {
+            steps_per_mesh: Some(8),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(e, dynamics::DynamicsError::StepTooCoarse { .. }));
+}
+
+// ---------- signal ----------
+
+#[test]
+fn window_amplitude_correction_reads_the_sine_amplitude() {
+    let fs = 1000.0;
+    let n = 4000;
+    let x: Vec<f64> = (0..n)
+        .map(|i| 2.5 * (std::f64::consts::TAU * 50.0 * i as f64 / fs).sin())
+        .collect();
+    for w in [Window::Rectangular, Window::Hann, Window::FlatTop] {
+        let s = signal::amplitude_spectrum(&x, fs, w);
+        let (f, a) = s.peak_near(50.0, 1.0);
+        assert!((f - 50.0).abs() < 1e-9);
+        assert!((a - 2.5).abs() < 1e-3 * 2.5, "{w:?}: {a}");
+    }
+    // Half a bin off: flat-top keeps the amplitude within 0.2 % (0.017 dB), Hann loses ~15 % (1.42 dB).
+    let x: Vec<f64> = (0..n)
+        .map(|i| 2.5 * (std::f64::consts::TAU * 50.125 * i as f64 / fs).sin())
+        .collect();
+    let (_, a) = signal::amplitude_spectrum(&x, fs, Window::FlatTop).peak_near(50.0, 1.0);
+    assert!((a - 2.5).abs() < 5e-3, "{a}");
+    let (_, h) = signal::amplitude_spectrum(&x, fs, Window::Hann).peak_near(50.0, 1.0);
+    assert!((h / 2.5 - 0.849).abs() < 0.01, "{h}");
+}
+
+fn gaussian(n: usize, seed: u64) -> Vec<f64> {
+    // xorshift + Box–Muller
+    let mut s = seed;
+    let mut u = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let (a, b) = (u().max(1e-300), u());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        })
+        .collect()
+}
+
+#[test]
+fn welch_psd_satisfies_parseval() {
+    let x = gaussian(1 << 16, 7);
+    let fs = 2000.0;
+    let p = signal::welch_psd(&x, fs, 1024);
+    let var = x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
+    let area: f64 = p.amplitude.iter().sum::<f64>() * p.resolution_hz;
+    assert!((area / var - 1.0).abs() < 0.03, "{area} vs {var}");
+}
+
+#[test]
+fn white_noise_indicators_take_their_gaussian_values() {
+    let x = gaussian(1 << 18, 42);
+    let ind = signal::indicators(&x, 1 << 12, 19, 3);
+    // Over the TSA of 64 revolutions the noise stays Gaussian.
+    assert!(
+        (ind.kurtosis - 3.0).abs() < 0.3,
+        "kurtosis {}",
+        ind.kurtosis
+    );
+    assert!((ind.fm4 - 3.0).abs() < 0.3, "FM4 {}", ind.fm4);
+    assert!((ind.na4 - 3.0).abs() < 0.4, "NA4 {}", ind.na4);
+    assert!((ind.m6a - 15.0).abs() < 3.0, "M6A {}", ind.m6a);
+    assert!((ind.m8a - 105.0).abs() < 35.0, "M8A {}", ind.m8a);
+}
+
+#[test]
+fn tsa_suppresses_a_non_synchronous_tone() {
+    let spr = 1000;
+    let revs = 64;
+    let x: Vec<f64> = (0..spr * revs)
+        .map(|i| (std::f64::consts::TAU * 37.37 * i as f64 / spr as f64).sin())
+        .collect();
+    let y = signal::tsa(&x, spr);
+    let rms = (y.iter().map(|v| v * v).sum::<f64>() / spr as f64).sqrt();
+    assert!(rms < 0.7071 * 2.0 / (revs as f64).sqrt(), "{rms}");
+}
+
+#[test]
+fn envelope_recovers_amplitude_modulation() {
+    let fs = 10000.0;
+    let n = 10000;
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / fs;
+            (1.0 + 0.5 * (std::f64::consts::TAU * 20.0 * t).cos())
+                * (std::f64::consts::TAU * 1000.0 * t).sin()
+        })
+        .collect();
+    let env = signal::envelope(&x);
+    for i in n / 10..9 * n / 10 {
+        let t = i as f64 / fs;
+        let e = 1.0 + 0.5 * (std::f64::consts::TAU * 20.0 * t).cos();
+        assert!((env[i] - e).abs() < 1e-6, "{} vs {e}", env[i]);
+    }
+}
+
+#[test]
+fn sidebands_of_an_am_mesh_tone() {
+    let fs = 20000.0;
+    let (fm, fr) = (1198.6, 63.08);
+    let n = (fs / fr * 64.0) as usize;
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / fs;
+            (1.0 + 0.4 * (std::f64::consts::TAU * fr * t).cos())
+                * (std::f64::consts::TAU * fm * t).cos()
+        })
+        .collect();
+    let s = signal::amplitude_spectrum(&x, fs, Window::FlatTop);
+    let sb = signal::sidebands(&s, fm, fr, 1, 1);
+    assert!((sb.measured_spacing_hz - fr).abs() < s.resolution_hz);
+    let amp = |j: i32| sb.lines.iter().find(|l| l.order == j).unwrap().amplitude;
+    assert!((amp(0) - 1.0).abs() < 0.01);
+    assert!((amp(1) - 0.2).abs() < 0.01 && (amp(-1) - 0.2).abs() < 0.01);
+}
