@@ -197,7 +197,8 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
 pub fn indicator_table(r: &RunResult) -> String {
     use std::fmt::Write;
     let h = &r.healthy.indicators;
-    let rows: Vec<(&str, fn(&Indicators) -> f64)> = vec![
+    type Row = (&'static str, fn(&Indicators) -> f64);
+    let rows: Vec<Row> = vec![
         ("RMS (m/s²)", |i| i.rms),
         ("peak (m/s²)", |i| i.peak),
         ("crest factor", |i| i.crest_factor),

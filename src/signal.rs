@@ -57,7 +57,7 @@ pub fn amplitude_spectrum(x: &[f64], fs: f64, window: Window) -> Spectrum {
         .enumerate()
         .map(|(k, c)| {
             let a = c.norm() / gain;
-            if k == 0 || (n % 2 == 0 && k == n / 2) {
+            if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 a
             } else {
                 2.0 * a
@@ -131,7 +131,7 @@ pub fn envelope(x: &[f64]) -> Vec<f64> {
     let mut buf: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
     fwd.process(&mut buf);
     for (k, c) in buf.iter_mut().enumerate() {
-        let h = if k == 0 || (n % 2 == 0 && k == n / 2) {
+        let h = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
             1.0
         } else if k < n.div_ceil(2) {
             2.0
@@ -160,7 +160,7 @@ pub fn bandpass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
     let c2r = planner.plan_fft_inverse(n);
     let mut out = c2r.make_output_vec();
     spec[0].im = 0.0;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         let last = spec.len() - 1;
         spec[last].im = 0.0;
     }
@@ -222,7 +222,7 @@ fn filter_orders(y: &[f64], remove: impl Fn(usize) -> bool) -> Vec<f64> {
     let c2r = planner.plan_fft_inverse(n);
     let mut out = c2r.make_output_vec();
     spec[0].im = 0.0;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         let l = spec.len() - 1;
         spec[l].im = 0.0;
     }
@@ -284,7 +284,7 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
     let y = tsa(x, samples_per_rev);
     let n = y.len();
     let h_max = harmonics.min(n / 2 / teeth.max(1));
-    let is_mesh = |k: usize| k > 0 && k % teeth == 0 && k / teeth <= h_max;
+    let is_mesh = |k: usize| k > 0 && k.is_multiple_of(teeth) && k / teeth <= h_max;
     let is_shaft = |k: usize| k <= 2; // shaft order 1, 2 and mean
     // One revolution: order k = bin k. Spectrum amplitudes of the TSA:
     let mut buf = y.clone();

@@ -651,7 +651,10 @@ fn tsa_suppresses_a_non_synchronous_tone() {
         .collect();
     let y = signal::tsa(&x, spr);
     let rms = (y.iter().map(|v| v * v).sum::<f64>() / spr as f64).sqrt();
-    assert!(rms < 0.7071 * 2.0 / (revs as f64).sqrt(), "{rms}");
+    assert!(
+        rms < std::f64::consts::FRAC_1_SQRT_2 * 2.0 / (revs as f64).sqrt(),
+        "{rms}"
+    );
 }
 
 #[test]
@@ -666,10 +669,10 @@ fn envelope_recovers_amplitude_modulation() {
         })
         .collect();
     let env = signal::envelope(&x);
-    for i in n / 10..9 * n / 10 {
+    for (i, v) in env.iter().enumerate().take(9 * n / 10).skip(n / 10) {
         let t = i as f64 / fs;
         let e = 1.0 + 0.5 * (std::f64::consts::TAU * 20.0 * t).cos();
-        assert!((env[i] - e).abs() < 1e-6, "{} vs {e}", env[i]);
+        assert!((v - e).abs() < 1e-6, "{v} vs {e}");
     }
 }
 

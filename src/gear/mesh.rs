@@ -155,9 +155,9 @@ pub fn build(pair: &GearPair, member: Member, faults: &FaultMap, res: MeshResolu
     // Bore: a cylinder with as many points as a fraction of the outline.
     let nb = (ring / 4).max(48);
     let bore_base = mesh.positions.len() as u32;
-    for l in 0..=layers {
+    for (l, ring_l) in rings.iter().enumerate() {
         let zz = b * l as f64 / layers as f64;
-        let start = rings[l][0][1];
+        let start = ring_l[0][1];
         for j in 0..nb {
             let ang = start + 2.0 * PI * j as f64 / nb as f64;
             mesh.positions.push(to_xyz(g.bore_radius_m, ang, zz));

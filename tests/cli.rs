@@ -1,0 +1,284 @@
+//! Command-line behaviour: bad input gives one line and exit code 2, failed
+//! runs leave no file, the consistency report finds the paper's inconsistencies.
+
+use assert_cmd::Command;
+
+fn gearscope() -> Command {
+    Command::cargo_bin("gearscope").expect("binary built")
+}
+
+fn seed_with(edit: impl Fn(String) -> String) -> String {
+    edit(gearscope::presets::get("seed").expect("seed").to_string())
+}
+
+/// (what, config text, expected fragment of the one-line error)
+fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
+    vec![
+        ("malformed TOML", "[pair\nfoo".into(), "config:"),
+        (
+            "unknown key",
+            seed_with(|t| t.replace("[pair]", "[pair]\ncolour = 3")),
+            "unknown field `colour`",
+        ),
+        (
+            "wrong type",
+            seed_with(|t| t.replace("pinion_teeth = 19", "pinion_teeth = \"19\"")),
+            "config:",
+        ),
+        (
+            "missing key",
+            seed_with(|t| t.replace("face_width_mm = 16.0", "")),
+            "face_width_mm",
+        ),
+        (
+            "NaN",
+            seed_with(|t| t.replace("face_width_mm = 16.0", "face_width_mm = nan")),
+            "pair.face_width_mm",
+        ),
+        (
+            "infinite",
+            seed_with(|t| t.replace("speed_rpm = 3785.0", "speed_rpm = inf")),
+            "operating.speed_rpm",
+        ),
+        (
+            "negative size",
+            seed_with(|t| t.replace("normal_module_mm = 3.175", "normal_module_mm = -3.175")),
+            "pair.normal_module_mm",
+        ),
+        (
+            "zero face width",
+            seed_with(|t| t.replace("face_width_mm = 16.0", "face_width_mm = 0.0")),
+            "must be > 0",
+        ),
+        (
+            "too few teeth",
+            seed_with(|t| t.replace("pinion_teeth = 19", "pinion_teeth = 4")),
+            "pair.pinion_teeth",
+        ),
+        (
+            "helix out of range",
+            seed_with(|t| t.replace("helix_angle_rad = 0.2443", "helix_angle_rad = 1.2")),
+            "pair.helix_angle_rad",
+        ),
+        (
+            "contact ratio below 1",
+            seed_with(|t| {
+                t.replace("addendum_coefficient = 1.0", "addendum_coefficient = 0.5")
+                    .replace(
+                        "normal_pressure_angle_deg = 20.0",
+                        "normal_pressure_angle_deg = 30.0",
+                    )
+            }),
+            "contact ratio",
+        ),
+        (
+            "pointed tip",
+            seed_with(|t| {
+                t.replace("pinion_profile_shift = 0.0", "pinion_profile_shift = 1.5")
+                    .replace("addendum_coefficient = 1.0", "addendum_coefficient = 1.5")
+            }),
+            "pointed",
+        ),
+        (
+            "fault on a missing tooth",
+            seed_with(|t| t.replace("tooth = 0", "tooth = 19")),
+            "fault[0].tooth",
+        ),
+        (
+            "break larger than the tooth",
+            seed_with(|t| {
+                t.replace(
+                    "remaining_height_at_start = 0.0",
+                    "remaining_height_at_start = -0.5",
+                )
+            }),
+            "remaining_height_at_start",
+        ),
+        (
+            "crack through the tooth",
+            gearscope::presets::get("seed-crack")
+                .unwrap()
+                .replace("crack_depth_mm = 1.5", "crack_depth_mm = 9.0"),
+            "reaches the tooth centreline",
+        ),
+        (
+            "step too coarse",
+            seed_with(|t| {
+                t.replace(
+                    "ste_amplitude_um = 0.0",
+                    "ste_amplitude_um = 0.0\nsteps_per_mesh_period = 4",
+                )
+            }),
+            "dynamics.steps_per_mesh_period",
+        ),
+        (
+            "bore larger than root",
+            seed_with(|t| {
+                t.replace(
+                    "pinion_bore_radius_mm = 10.0",
+                    "pinion_bore_radius_mm = 40.0",
+                )
+            }),
+            "pair.pinion_bore_radius_mm",
+        ),
+        (
+            "bad hand",
+            seed_with(|t| t.replace("pinion_hand = \"right\"", "pinion_hand = \"up\"")),
+            "pair.pinion_hand",
+        ),
+    ]
+}
+
+#[test]
+fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for (what, text, expect) in bad_inputs() {
+        let cfg = dir.path().join("bad.toml");
+        std::fs::write(&cfg, &text).unwrap();
+        let out = dir.path().join("out.rrd");
+        let o = gearscope().args(["check"]).arg(&cfg).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{what}: not one line: {err}"
+        );
+        assert!(err.contains(expect), "{what}: `{expect}` not in `{err}`");
+        assert!(!err.contains("panicked"), "{what}");
+        let _ = out;
+    }
+}
+
+#[test]
+fn output_folder_that_does_not_exist_is_exit_code_2_and_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("missing/sub/g.rrd");
+    let o = gearscope()
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+    assert!(!out.exists());
+}
+
+#[test]
+fn failed_run_leaves_no_file_and_keeps_a_good_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.rrd");
+    std::fs::write(&out, b"good").unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, seed_with(|t| t.replace("tooth = 0", "tooth = 99"))).unwrap();
+    let o = gearscope()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(std::fs::read(&out).unwrap(), b"good");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".part"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn check_explains_the_papers_inconsistencies() {
+    let o = gearscope().args(["check", "--json"]).output().unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let text = v["findings"].to_string();
+    assert!(
+        text.contains("106.3625") && text.contains("109.6174"),
+        "{text}"
+    );
+    assert!(text.contains("spur pair"));
+    assert!(
+        text.contains("-0.904"),
+        "shift sum for the stated centre distance"
+    );
+    assert!(text.contains("tip clearance coefficient c*"));
+    let strict = gearscope().args(["check", "--strict"]).output().unwrap();
+    assert_eq!(strict.status.code(), Some(2));
+}
+
+#[test]
+fn geometry_writes_watertight_stl() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = gearscope()
+        .args(["geometry", "--stl"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["pinion.stl", "gear.stl"] {
+        let mut f = std::fs::File::open(dir.path().join(name)).unwrap();
+        stl_io::read_stl(&mut f).unwrap().validate().unwrap();
+    }
+}
+
+#[test]
+fn presets_and_config_round_trip() {
+    let o = gearscope().arg("presets").output().unwrap();
+    let list = String::from_utf8_lossy(&o.stdout).to_string();
+    for name in gearscope::presets::names() {
+        assert!(list.contains(name));
+        let c = gearscope()
+            .args(["config", "--preset", name])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&c.stdout);
+        assert!(gearscope::config::Case::from_toml(&text).is_ok(), "{name}");
+    }
+    let bad = gearscope()
+        .args(["config", "--preset", "nope"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn stiffness_csv_has_the_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("k.csv");
+    let o = gearscope()
+        .args(["stiffness", "--csv"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = std::fs::read_to_string(&p).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.starts_with("pinion_angle_deg,healthy_n_per_m") && header.contains("faulty_n_per_m")
+    );
+    assert_eq!(text.lines().count(), 3601);
+}
+
+#[cfg(feature = "viz")]
+#[test]
+fn default_run_writes_a_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.rrd");
+    let sum = dir.path().join("s.json");
+    let o = gearscope()
+        .current_dir(dir.path())
+        .args(["run", "--quiet", "--summary"])
+        .arg(&sum)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&out).unwrap().len() > 100_000);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sum).unwrap()).unwrap();
+    let spacing = v["conditions"][1]["sideband_spacing_hz"].as_f64().unwrap();
+    assert!((spacing - 3785.0 / 60.0).abs() < 0.1, "{spacing}");
+}
