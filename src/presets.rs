@@ -24,7 +24,7 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
     ),
     (
         "seed-overlap1",
-        "the seed pair with face width 41.23 mm, so the overlap ratio ε_β = 1",
+        "the seed pair with face width 41.24 mm, so the overlap ratio ε_β = 1",
         include_str!("../assets/presets/seed-overlap1.toml"),
     ),
     (
