@@ -4,9 +4,8 @@
 
 use crate::config::Case;
 use crate::dynamics::{self, Peaks, Response, SolverOptions, Torsional};
-use crate::gear::fault::FaultMap;
 use crate::signal::{self, Indicators, Sidebands, Spectrum, Window};
-use crate::stiffness::{self, MeshModel, StiffnessReport};
+use crate::stiffness::{self, StiffnessReport};
 
 /// One simulated condition (healthy or faulty).
 #[derive(Debug, Clone)]
@@ -27,7 +26,6 @@ pub struct Condition {
 #[derive(Debug, Clone)]
 pub struct RunResult {
     pub stiffness: StiffnessReport,
-    pub model: MeshModel,
     pub torsional: Torsional,
     pub inertia_source: &'static str,
     pub healthy: Condition,
@@ -95,14 +93,6 @@ pub fn run(
     mesh_inertia: Option<[f64; 2]>,
 ) -> Result<RunResult, dynamics::DynamicsError> {
     let st = stiffness::report(case);
-    let faults = FaultMap::new(&case.faults);
-    let model = MeshModel::new(
-        &case.pair,
-        &case.material,
-        &case.model,
-        &faults,
-        st.slices.slices,
-    );
     let (inertia, source) = match (
         case.dynamics.pinion_inertia_kg_m2,
         case.dynamics.gear_inertia_kg_m2,
@@ -146,7 +136,6 @@ pub fn run(
         healthy: analyse("healthy", healthy, case),
         faulty: faulty.map(|r| analyse("faulty", r, case)),
         stiffness: st,
-        model,
         torsional: tors,
         inertia_source: source,
         mesh_frequency_hz: fm,

@@ -300,8 +300,7 @@ pub fn simulate(
     let mut step: u64 = 0;
     let scale = static_dte.abs().max(1e-9);
     let eps = 1e-9 * dt;
-    let advance = |y: &mut [f64; 4], t: f64, step: u64| -> [f64; 5] {
-        let _ = step;
+    let advance = |y: &mut [f64; 4], t: f64| -> [f64; 5] {
         let ex0 = mesh.at(omega * (t + eps));
         let exm = mesh.at(omega * (t + 0.5 * dt));
         let ex1 = mesh.at(omega * (t + dt - eps));
@@ -326,7 +325,7 @@ pub fn simulate(
     while revs < opts.max_settle_revolutions.max(2) {
         let mut this_rev = Vec::with_capacity(steps_per_rev as usize);
         for _ in 0..steps_per_rev {
-            advance(&mut y, t, step);
+            advance(&mut y, t);
             step += 1;
             t = step as f64 * dt;
             let d = dte_of(&y, t);
@@ -388,7 +387,7 @@ pub fn simulate(
     }
     let t_rec0 = t;
     for _ in 0..n {
-        let ex = advance(&mut y, t, step);
+        let ex = advance(&mut y, t);
         step += 1;
         t = step as f64 * dt;
         let (e, de) = ste(t);

@@ -146,13 +146,20 @@ pub fn envelope(x: &[f64]) -> Vec<f64> {
 
 /// Ideal band-pass by FFT masking between `lo` and `hi` Hz.
 pub fn bandpass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
+    let df = fs / x.len() as f64;
+    mask_bins(x, |k| {
+        let f = k as f64 * df;
+        f < lo || f > hi
+    })
+}
+
+/// Zero the real-FFT bins `k` with `remove(k)` and transform back.
+fn mask_bins(x: &[f64], remove: impl Fn(usize) -> bool) -> Vec<f64> {
     let n = x.len();
     let mut buf = x.to_vec();
     let mut spec = rfft(&mut buf);
-    let df = fs / n as f64;
     for (k, c) in spec.iter_mut().enumerate() {
-        let f = k as f64 * df;
-        if f < lo || f > hi {
+        if remove(k) {
             *c = Complex::new(0.0, 0.0);
         }
     }
@@ -205,29 +212,6 @@ pub fn tsa(x: &[f64], samples_per_rev: usize) -> Vec<f64> {
         }
     }
     y.iter().map(|v| v / revs.max(1) as f64).collect()
-}
-
-/// Remove orders (multiples of the revolution frequency) from one revolution of
-/// TSA: keeps the complement of `remove(order) == true`.
-fn filter_orders(y: &[f64], remove: impl Fn(usize) -> bool) -> Vec<f64> {
-    let n = y.len();
-    let mut buf = y.to_vec();
-    let mut spec = rfft(&mut buf);
-    for (k, c) in spec.iter_mut().enumerate() {
-        if remove(k) {
-            *c = Complex::new(0.0, 0.0);
-        }
-    }
-    let mut planner = RealFftPlanner::<f64>::new();
-    let c2r = planner.plan_fft_inverse(n);
-    let mut out = c2r.make_output_vec();
-    spec[0].im = 0.0;
-    if n.is_multiple_of(2) {
-        let l = spec.len() - 1;
-        spec[l].im = 0.0;
-    }
-    let _ = c2r.process(&mut spec, &mut out);
-    out.iter().map(|v| v / n as f64).collect()
 }
 
 fn moment_ratio(d: &[f64], p: i32) -> f64 {
@@ -286,7 +270,7 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
     let h_max = harmonics.min(n / 2 / teeth.max(1));
     let is_mesh = |k: usize| k > 0 && k.is_multiple_of(teeth) && k / teeth <= h_max;
     let is_shaft = |k: usize| k <= 2; // shaft order 1, 2 and mean
-    // One revolution: order k = bin k. Spectrum amplitudes of the TSA:
+    // One revolution of TSA: bin k is shaft order k, so masking bins removes orders.
     let mut buf = y.clone();
     let spec = rfft(&mut buf);
     let amp = |k: usize| {
@@ -296,9 +280,9 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
             0.0
         }
     };
-    let regular = filter_orders(&y, |k| !(is_mesh(k) || is_shaft(k)));
-    let residual = filter_orders(&y, |k| is_mesh(k) || is_shaft(k));
-    let difference = filter_orders(&y, |k| {
+    let regular = mask_bins(&y, |k| !(is_mesh(k) || is_shaft(k)));
+    let residual = mask_bins(&y, |k| is_mesh(k) || is_shaft(k));
+    let difference = mask_bins(&y, |k| {
         is_mesh(k) || is_shaft(k) || (k > 0 && (is_mesh(k + 1) || (k >= 1 && is_mesh(k - 1))))
     });
     let pp = y.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
@@ -310,7 +294,7 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
     let mut last_res = residual.clone();
     for r in 0..revs {
         let seg = &x[r * samples_per_rev..(r + 1) * samples_per_rev];
-        let res = filter_orders(seg, |k| is_mesh(k) || is_shaft(k));
+        let res = mask_bins(seg, |k| is_mesh(k) || is_shaft(k));
         var_sum += rms(&res).powi(2);
         last_res = res;
     }
@@ -319,7 +303,7 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
     let m4 = last_res.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n as f64;
     let na4 = m4 / mean_var.powi(2).max(1e-300);
     // NB4: envelope of the band mesh ± 1 shaft orders... use the band (z−3 .. z+3) orders.
-    let band = filter_orders(&y, |k| k + 3 < teeth || k > teeth + 3);
+    let band = mask_bins(&y, |k| k + 3 < teeth || k > teeth + 3);
     let env = envelope(&band);
     let env_m = env.iter().sum::<f64>() / n as f64;
     let env_d: Vec<f64> = env.iter().map(|v| v - env_m).collect();

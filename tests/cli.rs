@@ -135,7 +135,6 @@ fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
     for (what, text, expect) in bad_inputs() {
         let cfg = dir.path().join("bad.toml");
         std::fs::write(&cfg, &text).unwrap();
-        let out = dir.path().join("out.rrd");
         let o = gearscope().args(["check"]).arg(&cfg).output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
@@ -146,7 +145,6 @@ fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
         );
         assert!(err.contains(expect), "{what}: `{expect}` not in `{err}`");
         assert!(!err.contains("panicked"), "{what}");
-        let _ = out;
     }
 }
 

@@ -148,7 +148,7 @@ fn ring_mass_properties_match_the_formula() {
     let (ro, ri, b, rho) = (0.05f64, 0.02f64, 0.01f64, 7850.0);
     let n = 256;
     let mut m = gearscope::gear::mesh::GearMesh::default();
-    for (k, r) in [ro, ri].iter().enumerate() {
+    for r in [ro, ri] {
         for l in 0..2 {
             for i in 0..n {
                 let a = i as f64 / n as f64 * std::f64::consts::TAU;
@@ -159,7 +159,6 @@ fn ring_mass_properties_match_the_formula() {
                 ]);
             }
         }
-        let _ = k;
     }
     let idx = |ring: u32, layer: u32, i: u32| ring * 2 * n as u32 + layer * n as u32 + i % n as u32;
     for i in 0..n as u32 {
@@ -422,24 +421,29 @@ fn hertz_term_is_constant_yang_lin() {
 
 // ---------- dynamics ----------
 
-fn tors(k: f64) -> Torsional {
+/// The seed pair's torsional model (paper inertias) without friction and STE.
+fn tors() -> Torsional {
     let c = preset("seed");
     let mut t = Torsional::from_case(&c, [184e-6, 7500e-6]);
     t.friction_coefficient = 0.0;
     t.ste_amplitude_m = 0.0;
-    let _ = k;
     t
+}
+
+/// A mesh of constant stiffness `k` without friction.
+fn constant_mesh(k: f64) -> FnExcitation<impl Fn(f64) -> [f64; 5]> {
+    FnExcitation {
+        f: move |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    }
 }
 
 #[test]
 fn static_deflection_equals_load_over_stiffness() {
     let k = 3e8;
-    let t = tors(k);
-    let ex = FnExcitation {
-        f: |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
-        mean: k,
-        max: k,
-    };
+    let t = tors();
+    let ex = constant_mesh(k);
     let r = dynamics::simulate(
         &t,
         &ex,
@@ -458,7 +462,7 @@ fn static_deflection_equals_load_over_stiffness() {
 #[test]
 fn free_vibration_frequency_is_sqrt_k_over_me() {
     let k = 3e8;
-    let mut t = tors(k);
+    let mut t = tors();
     t.mesh_damping_ratio = 0.0;
     // k(0) = 2k sets the initial static deflection to half the equilibrium: free vibration about F/k.
     let ex = FnExcitation {
@@ -509,7 +513,7 @@ fn final_dte(t: &Torsional, ex: &impl dynamics::MeshExcitation, steps: u32) -> f
 #[test]
 fn rk4_converges_at_fourth_order_smooth_and_stepped() {
     let k = 2.5e8;
-    let t = tors(k);
+    let t = tors();
     let smooth = FnExcitation {
         f: move |th: f64| [k * (1.0 + 0.2 * (19.0 * th).sin()), 0.0, 0.0, 0.0, 0.0],
         mean: k,
@@ -556,12 +560,8 @@ fn seed_fault_gives_impulses_once_per_revolution_and_dissipative_friction() {
 #[test]
 fn coarse_step_is_rejected() {
     let k = 3e8;
-    let t = tors(k);
-    let ex = FnExcitation {
-        f: |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
-        mean: k,
-        max: k,
-    };
+    let t = tors();
+    let ex = constant_mesh(k);
     let e = dynamics::simulate(
         &t,
         &ex,

@@ -261,13 +261,30 @@ impl MeshModel {
 
     /// Total mesh stiffness and the pairs in contact at pinion angle `theta`.
     pub fn at(&self, theta: f64, faulty: bool, pairs: &mut Vec<PairState>) -> f64 {
+        self.state(theta, faulty, pairs, &mut [[0.0; 2]; 2])
+    }
+
+    /// As [`Self::at`], and accumulates per friction group (approach 0, recess 1)
+    /// `friction[g] = [Σ k_j, Σ k_j X1_j]` over the slices in contact.
+    fn state(
+        &self,
+        theta: f64,
+        faulty: bool,
+        pairs: &mut Vec<PairState>,
+        friction: &mut [[f64; 2]; 2],
+    ) -> f64 {
         pairs.clear();
         let db = self.pair.face_width_m / self.slices as f64;
         let line = db / self.pair.base_helix_angle_rad.cos();
+        let pitch = self.pair.roll_pitch_m;
         let mut total = 0.0;
         self.for_each_slice(theta, |pair, j, _z, s| {
             let k = self.slice_stiffness(pair, j, s, faulty);
             total += k;
+            let x1 = self.pair.roll_start_m + s;
+            let g = &mut friction[usize::from(x1 >= pitch)];
+            g[0] += k;
+            g[1] += k * x1;
             let len = if k > 0.0 { line } else { 0.0 };
             match pairs.iter_mut().find(|p| p.pair == pair) {
                 Some(p) => {
@@ -316,9 +333,11 @@ impl MeshModel {
             revolutions,
         };
         let mut pairs = Vec::new();
+        let pitch = self.pair.roll_pitch_m;
         for i in 0..n {
             let th = i as f64 * dtheta;
-            let k = self.at(th, faulty, &mut pairs);
+            let mut friction = [[0.0; 2]; 2];
+            let k = self.state(th, faulty, &mut pairs, &mut friction);
             c.angle_rad.push(th);
             c.total_n_per_m.push(k);
             for col in c.pair_n_per_m.iter_mut() {
@@ -331,18 +350,9 @@ impl MeshModel {
                 len += p.contact_length_m;
             }
             c.contact_length_m.push(len);
-            let (mut kg, mut kx) = ([0.0; 2], [0.0; 2]);
-            let pitch = self.pair.roll_pitch_m;
-            self.for_each_slice(th, |pair, j, _z, s| {
-                let x1 = self.pair.roll_start_m + s;
-                let g = usize::from(x1 >= pitch);
-                let kj = self.slice_stiffness(pair, j, s, faulty);
-                kg[g] += kj;
-                kx[g] += kj * x1;
-            });
-            for g in 0..2 {
-                c.friction_share[g].push(if k > 0.0 { kg[g] / k } else { 0.0 });
-                c.friction_arm_m[g].push(if kg[g] > 0.0 { kx[g] / kg[g] } else { pitch });
+            for (g, [kg, kx]) in friction.into_iter().enumerate() {
+                c.friction_share[g].push(if k > 0.0 { kg / k } else { 0.0 });
+                c.friction_arm_m[g].push(if kg > 0.0 { kx / kg } else { pitch });
             }
         }
         c
@@ -458,6 +468,9 @@ pub fn converge_slices(
 /// Everything the `stiffness` command reports.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct StiffnessReport {
+    /// The converged slice model the curves come from (reused by the dynamics and visuals).
+    #[serde(skip)]
+    pub model: MeshModel,
     pub slices: SliceConvergence,
     pub quad_panels: usize,
     pub healthy: StiffnessCurve,
@@ -515,18 +528,14 @@ pub fn report(case: &crate::config::Case) -> StiffnessReport {
     let (mut single, mut double) = (f64::INFINITY, 0.0f64);
     for i in 0..n {
         let s = path * i as f64 / n as f64;
-        let k1 = model.pair_stiffness_per_width(s) * b;
-        let mut k = k1;
+        let mut k = model.pair_stiffness_per_width(s) * b;
+        let mut pairs = 1;
         for o in [-pbt, pbt] {
             if (0.0..path).contains(&(s + o)) {
                 k += model.pair_stiffness_per_width(s + o) * b;
+                pairs += 1;
             }
         }
-        let pairs = [-pbt, pbt]
-            .iter()
-            .filter(|o| (0.0..path).contains(&(s + **o)))
-            .count()
-            + 1;
         if pairs == 1 {
             single = single.min(k);
         } else {
@@ -536,6 +545,7 @@ pub fn report(case: &crate::config::Case) -> StiffnessReport {
     StiffnessReport {
         slices: conv,
         quad_panels: model.quad_panels,
+        model,
         healthy,
         faulty,
         iso: iso::iso_6336(case),

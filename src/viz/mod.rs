@@ -257,7 +257,7 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     )?;
     // Contact lines of the faulty run (the healthy one if there is no fault).
     let faulty = result.faulty.is_some();
-    let model = &result.model;
+    let model = &result.stiffness.model;
     let k_ref = model.pair_stiffness_per_width(0.5 * pair.path_of_contact_m()) * pair.face_width_m
         / model.slices as f64;
     let z1i = z1 as i64;
@@ -266,7 +266,6 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             .iter()
             .any(|f| f.on == Member::Pinion && j.rem_euclid(z1i) == f.tooth as i64)
     };
-    let path = pair.path_of_contact_m();
     rec.log_static(
         "plane_of_action/active_zone",
         &rerun::LineStrips2D::new([[
@@ -289,7 +288,6 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             .with_colors([rerun::Color::from_rgb(90, 90, 200)])
             .with_labels(["pitch point"]),
     )?;
-    let _ = path;
     for (i, &th) in thetas.iter().enumerate() {
         rec.set_duration_secs("time", times[i]);
         let contacts = model.slice_contacts(th, faulty);
@@ -465,6 +463,16 @@ fn bar(
     Ok(())
 }
 
+/// The part of a spectrum up to `fmax`, amplitudes times `scale`: (frequencies, amplitudes).
+fn crop(s: &crate::signal::Spectrum, fmax: f64, scale: f64) -> (Vec<f64>, Vec<f64>) {
+    s.freq_hz
+        .iter()
+        .zip(&s.amplitude)
+        .filter(|(f, _)| **f <= fmax)
+        .map(|(f, a)| (*f, a * scale))
+        .unzip()
+}
+
 fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
     let fm = result.mesh_frequency_hz;
     let fr = result.rotation_frequency_hz;
@@ -477,33 +485,24 @@ fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
         } else {
             FAULTY
         };
-        let crop = |s: &crate::signal::Spectrum, fmax: f64, scale: f64| -> (Vec<f64>, Vec<f64>) {
-            s.freq_hz
-                .iter()
-                .zip(&s.amplitude)
-                .filter(|(f, _)| **f <= fmax)
-                .map(|(f, a)| (*f, a * scale))
-                .unzip()
-        };
-        let (x, y) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
+        let (f_acc, a_acc) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
         bar(
             rec,
             &format!("spectrum/acceleration/{}", c.label),
-            &x,
-            &y,
+            &f_acc,
+            &a_acc,
             color,
         )?;
-        let (x, y) = crop(&c.spectrum_dte, 3.5 * fm, 1e6);
-        bar(rec, &format!("spectrum/dte/{}", c.label), &x, &y, color)?;
-        let orders: Vec<f64> = x.iter().map(|f| f / fr).collect();
-        let (_, ya) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
+        let orders: Vec<f64> = f_acc.iter().map(|f| f / fr).collect();
         bar(
             rec,
             &format!("spectrum/order/{}", c.label),
             &orders,
-            &ya,
+            &a_acc,
             color,
         )?;
+        let (x, y) = crop(&c.spectrum_dte, 3.5 * fm, 1e6);
+        bar(rec, &format!("spectrum/dte/{}", c.label), &x, &y, color)?;
         let (x, y) = crop(&c.envelope_spectrum, 12.0 * fr, 1.0);
         bar(
             rec,
@@ -525,13 +524,7 @@ fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
             r.sample_rate_hz(),
             crate::signal::Window::Hann,
         );
-        let (x, y): (Vec<f64>, Vec<f64>) = s
-            .freq_hz
-            .iter()
-            .zip(&s.amplitude)
-            .filter(|(f, _)| **f <= 3.5 * fm)
-            .map(|(f, a)| (*f, *a))
-            .unzip();
+        let (x, y) = crop(&s, 3.5 * fm, 1.0);
         rec.set_duration_secs("time", r.time_s[start + win - 1]);
         rec.log(
             "spectrum/short_time",
