@@ -38,6 +38,10 @@ pub trait MeshExcitation {
     /// Mean stiffness (for the damping coefficient and the step choice).
     fn mean_stiffness(&self) -> f64;
     fn max_stiffness(&self) -> f64;
+    /// Period of the excitation in pinion angle: a whole number of revolutions.
+    fn period_rad(&self) -> f64 {
+        2.0 * PI
+    }
 }
 
 impl MeshExcitation for crate::stiffness::StiffnessCurve {
@@ -49,6 +53,9 @@ impl MeshExcitation for crate::stiffness::StiffnessCurve {
     }
     fn max_stiffness(&self) -> f64 {
         self.max()
+    }
+    fn period_rad(&self) -> f64 {
+        2.0 * PI * self.revolutions as f64
     }
 }
 
@@ -238,6 +245,9 @@ pub fn simulate(
     let mu = model.friction_coefficient;
     let bl = model.backlash_m;
     let ste = |t: f64| -> (f64, f64) {
+        if model.ste_amplitude_m == 0.0 {
+            return (0.0, 0.0);
+        }
         let w = 2.0 * PI * fm;
         (
             model.ste_amplitude_m * (w * t).sin(),
@@ -299,11 +309,23 @@ pub fn simulate(
     let mut t = 0.0;
     let mut step: u64 = 0;
     let scale = static_dte.abs().max(1e-9);
+    // The mesh excitation at the three stage times of every step of one
+    // excitation period, tabulated once: the step is an integer fraction of the
+    // mesh period, so step i and step i + period see the same mesh angles.
     let eps = 1e-9 * dt;
-    let advance = |y: &mut [f64; 4], t: f64| -> [f64; 5] {
-        let ex0 = mesh.at(omega * (t + eps));
-        let exm = mesh.at(omega * (t + 0.5 * dt));
-        let ex1 = mesh.at(omega * (t + dt - eps));
+    let period_steps = ((mesh.period_rad() / omega / dt).round() as u64).max(1);
+    let table: Vec<[[f64; 5]; 3]> = (0..period_steps)
+        .map(|i| {
+            let t = i as f64 * dt;
+            [
+                mesh.at(omega * (t + eps)),
+                mesh.at(omega * (t + 0.5 * dt)),
+                mesh.at(omega * (t + dt - eps)),
+            ]
+        })
+        .collect();
+    let advance = |y: &mut [f64; 4], t: f64, step: u64| -> [f64; 5] {
+        let [ex0, exm, ex1] = table[(step % period_steps) as usize];
         let k1 = rhs(t, y, &ex0);
         let y2 = add(y, &k1, 0.5 * dt);
         let k2 = rhs(t + 0.5 * dt, &y2, &exm);
@@ -325,7 +347,7 @@ pub fn simulate(
     while revs < opts.max_settle_revolutions.max(2) {
         let mut this_rev = Vec::with_capacity(steps_per_rev as usize);
         for _ in 0..steps_per_rev {
-            advance(&mut y, t);
+            advance(&mut y, t, step);
             step += 1;
             t = step as f64 * dt;
             let d = dte_of(&y, t);
@@ -387,7 +409,7 @@ pub fn simulate(
     }
     let t_rec0 = t;
     for _ in 0..n {
-        let ex = advance(&mut y, t);
+        let ex = advance(&mut y, t, step);
         step += 1;
         t = step as f64 * dt;
         let (e, de) = ste(t);

@@ -1,0 +1,68 @@
+//! Benchmarks of the hot paths (divan): `cargo bench --no-default-features --bench core`.
+
+use gearscope::config::Case;
+use gearscope::dynamics::{self, SolverOptions, Torsional};
+use gearscope::gear::fault::FaultMap;
+use gearscope::signal::{self, Window};
+use gearscope::stiffness::MeshModel;
+
+fn main() {
+    divan::main();
+}
+
+fn seed() -> Case {
+    Case::from_preset("seed").expect("seed preset")
+}
+
+/// Build the slice model (compliance tables) at the converged slice count (64 for `seed`).
+#[divan::bench]
+fn stiffness_model_build(bencher: divan::Bencher) {
+    let c = seed();
+    let f = FaultMap::new(&c.faults);
+    bencher.bench(|| MeshModel::new(&c.pair, &c.material, &c.model, &f, 64));
+}
+
+/// One full pinion revolution at 0.1° (3600 angles), healthy and faulty, 64 slices.
+#[divan::bench]
+fn stiffness_revolution_healthy_and_faulty(bencher: divan::Bencher) {
+    let c = seed();
+    let f = FaultMap::new(&c.faults);
+    let m = MeshModel::new(&c.pair, &c.material, &c.model, &f, 64);
+    bencher.bench(|| (m.curve(false, 1), m.curve(true, 1)));
+}
+
+/// RK4 on the seed case (faulty, friction on): 20 pinion revolutions recorded after
+/// 2 settling revolutions, 22 × 19 × 128 = 53 504 steps, output stored.
+#[divan::bench]
+fn rk4_torsional_53504_steps(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let t = Torsional::from_case(&c, [184e-6, 7500e-6]);
+    let faulty = r.faulty.expect("seed has a fault");
+    let opts = SolverOptions {
+        steps_per_mesh: Some(128),
+        record_revolutions: Some(20),
+        max_settle_revolutions: 2,
+    };
+    bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
+}
+
+/// Spectrum (Hann) and all indicators of a 2^20-sample signal.
+#[divan::bench]
+fn spectra_and_indicators_2_20(bencher: divan::Bencher) {
+    let n = 1 << 20;
+    let spr = 1 << 12;
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / spr as f64;
+            (std::f64::consts::TAU * 19.0 * t).sin()
+                * (1.0 + 0.3 * (std::f64::consts::TAU * t).cos())
+                + 0.01 * ((i * 7919 % 1000) as f64 / 1000.0 - 0.5)
+        })
+        .collect();
+    bencher.bench(|| {
+        let s = signal::amplitude_spectrum(&x, spr as f64 * 63.0, Window::Hann);
+        let i = signal::indicators(&x, spr, 19, 3);
+        (s.amplitude.len(), i.fm4)
+    });
+}
