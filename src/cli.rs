@@ -60,6 +60,12 @@ pub struct RunArgs {
     /// Output recording.
     #[arg(long, default_value = "gearscope.rrd")]
     pub out: PathBuf,
+    /// Start a viewer (`rerun` on PATH) and stream to it instead of writing a file.
+    #[arg(long, conflicts_with = "connect")]
+    pub spawn: bool,
+    /// Stream to a running viewer instead of writing a file (default: rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, num_args = 0..=1, value_name = "URL")]
+    pub connect: Option<Option<String>>,
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
@@ -422,7 +428,10 @@ fn write_stiffness_csv(path: &Path, r: &gearscope::stiffness::StiffnessReport) -
 
 fn cmd_run(a: RunArgs) -> Result<()> {
     let case = load(&a.source)?;
-    gearscope::io::check_writable_target(&a.out)?;
+    let streaming = a.spawn || a.connect.is_some();
+    if !streaming {
+        gearscope::io::check_writable_target(&a.out)?;
+    }
     if let Some(p) = &a.summary {
         gearscope::io::check_writable_target(p)?;
     }
@@ -435,9 +444,8 @@ fn cmd_run(a: RunArgs) -> Result<()> {
         )));
     }
     let t0 = std::time::Instant::now();
-    let result = run_recording(&case, &a.out, a.layout)?;
+    let result = run_recording(&case, &a)?;
     if !a.quiet {
-        let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
         println!("{}", gearscope::analysis::headline_table(&case, &result));
         println!("{}", gearscope::analysis::indicator_table(&result));
         if let Some(f) = &result.faulty {
@@ -449,12 +457,17 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 result.rotation_frequency_hz
             );
         }
-        eprintln!(
-            "wrote {} ({:.1} MB) in {:.2} s",
-            a.out.display(),
-            size as f64 / 1e6,
-            t0.elapsed().as_secs_f64()
-        );
+        if streaming {
+            eprintln!("streamed in {:.2} s", t0.elapsed().as_secs_f64());
+        } else {
+            let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
+            eprintln!(
+                "wrote {} ({:.1} MB) in {:.2} s",
+                a.out.display(),
+                size as f64 / 1e6,
+                t0.elapsed().as_secs_f64()
+            );
+        }
     }
     if let Some(p) = &a.summary {
         let conds: Vec<_> = std::iter::once(&result.healthy)
@@ -521,24 +534,22 @@ fn cmd_run(a: RunArgs) -> Result<()> {
 }
 
 #[cfg(feature = "viz")]
-fn run_recording(
-    case: &Case,
-    out: &Path,
-    layout: LayoutArg,
-) -> Result<gearscope::analysis::RunResult> {
+fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
+    use gearscope::viz::Sink;
     let res = resolution(case);
-    let layout = match layout {
+    let layout = match a.layout {
         LayoutArg::Teach => gearscope::viz::Layout::Teach,
         LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
     };
-    gearscope::viz::save_run(case, res, out, layout)
+    let sink = match (&a.connect, a.spawn) {
+        (Some(url), _) => Sink::Connect(url.clone()),
+        (None, true) => Sink::Spawn,
+        (None, false) => Sink::File(a.out.clone()),
+    };
+    gearscope::viz::record(case, res, &sink, layout)
 }
 
 #[cfg(not(feature = "viz"))]
-fn run_recording(
-    _case: &Case,
-    _out: &Path,
-    _layout: LayoutArg,
-) -> Result<gearscope::analysis::RunResult> {
+fn run_recording(_case: &Case, _a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
     Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
 }

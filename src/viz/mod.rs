@@ -14,8 +14,6 @@
 //! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor.
 //! * `notes/*`: `TextDocument` markdown.
 
-use std::path::Path;
-
 use anyhow::{Context, Result};
 use rerun::blueprint::{
     BarChartView, Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView,
@@ -111,35 +109,88 @@ fn blueprint(layout: Layout) -> Blueprint {
         .with_auto_views(false)
 }
 
-/// Compute everything and save the recording to `out` (atomically).
-pub fn save_run(case: &Case, res: MeshResolution, out: &Path, layout: Layout) -> Result<RunResult> {
+/// Where the recording goes.
+#[derive(Debug, Clone)]
+pub enum Sink {
+    /// A `.rrd` file, written to a temporary name and renamed.
+    File(std::path::PathBuf),
+    /// Start a viewer (`rerun` on PATH) and stream to it.
+    Spawn,
+    /// Stream to a running viewer (default URL when `None`).
+    Connect(Option<String>),
+}
+
+/// Everything a recording is made of, computed once.
+pub struct Prepared {
+    pub result: RunResult,
+    pub pinion: GearMesh,
+    pub gear: GearMesh,
+    pub report: crate::report::ConsistencyReport,
+}
+
+/// Build the meshes (whose inertias stand in for missing config inertias) and run the analysis.
+pub fn prepare(case: &Case, res: MeshResolution) -> Result<Prepared> {
     let faults = FaultMap::new(&case.faults);
-    let pm = mesh::build(&case.pair, Member::Pinion, &faults, res);
-    let gm = mesh::build(&case.pair, Member::Gear, &faults, res);
+    let pinion = mesh::build(&case.pair, Member::Pinion, &faults, res);
+    let gear = mesh::build(&case.pair, Member::Gear, &faults, res);
     let rho = case.material.density_kg_m3;
     let mesh_inertia = [
-        crate::gear::mass::body_props(&pm, rho).polar_inertia_kg_m2,
-        crate::gear::mass::body_props(&gm, rho).polar_inertia_kg_m2,
+        crate::gear::mass::body_props(&pinion, rho).polar_inertia_kg_m2,
+        crate::gear::mass::body_props(&gear, rho).polar_inertia_kg_m2,
     ];
-    let result = analysis::run(case, Some(mesh_inertia))?;
-    let report = crate::report::consistency(case);
-    let tmp = crate::io::temp_path(out);
-    let write = || -> Result<()> {
-        let rec = rerun::RecordingStreamBuilder::new("gearscope")
-            .with_blueprint(blueprint(layout))
-            .save(&tmp)
-            .context("opening the recording")?;
-        log_all(&rec, case, &result, &pm, &gm, &report)?;
+    Ok(Prepared {
+        result: analysis::run(case, Some(mesh_inertia))?,
+        pinion,
+        gear,
+        report: crate::report::consistency(case),
+    })
+}
+
+/// Whether an executable named `rerun` is on PATH.
+fn viewer_on_path() -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()))
+}
+
+/// Compute everything and send the recording to `sink`.
+pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> Result<RunResult> {
+    let p = prepare(case, res)?;
+    let builder = rerun::RecordingStreamBuilder::new("gearscope").with_blueprint(blueprint(layout));
+    let log = |rec: rerun::RecordingStream| -> Result<()> {
+        log_all(&rec, case, &p.result, &p.pinion, &p.gear, &p.report)?;
         rec.flush_blocking().context("flushing the recording")?;
-        drop(rec);
-        std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))?;
         Ok(())
     };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
+    match sink {
+        Sink::File(out) => {
+            let tmp = crate::io::temp_path(out);
+            let write = || -> Result<()> {
+                log(builder.save(&tmp).context("opening the recording")?)?;
+                std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))
+            };
+            if let Err(e) = write() {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e);
+            }
+        }
+        Sink::Spawn => {
+            if !viewer_on_path() {
+                anyhow::bail!(
+                    "--spawn: no `rerun` viewer on PATH (install one with `pip install rerun-sdk==0.36.3`, or save a file with --out)"
+                );
+            }
+            log(builder.spawn().context("starting the viewer")?)?;
+        }
+        Sink::Connect(url) => {
+            let rec = match url {
+                Some(u) => builder.connect_grpc_opts(u.clone()),
+                None => builder.connect_grpc(),
+            }
+            .context("connecting to the viewer")?;
+            log(rec)?;
+        }
     }
-    Ok(result)
+    Ok(p.result)
 }
 
 /// Log everything into `rec` (also used with the in-memory sink in tests).
