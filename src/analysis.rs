@@ -52,37 +52,105 @@ pub fn paper_row(case: &Case) -> Option<(f64, f64, f64)> {
         .map(|r| (r.2, r.3, r.4))
 }
 
+/// Diagnostics of one signal: what `run` computes for each condition and what
+/// `analyze` computes for a user's own measurement.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Diagnosis {
+    pub sample_rate_hz: f64,
+    /// Samples per revolution after angular resampling (whole revolutions are analysed).
+    pub samples_per_revolution: usize,
+    pub revolutions: usize,
+    pub mesh_frequency_hz: f64,
+    pub rotation_frequency_hz: f64,
+    #[serde(skip)]
+    pub spectrum: Spectrum,
+    #[serde(skip)]
+    pub envelope_spectrum: Spectrum,
+    #[serde(skip)]
+    pub cepstrum: (Vec<f64>, Vec<f64>),
+    /// Cepstrum at the rahmonics k / f_r, k = 1..=5: (quefrency s, value).
+    pub rahmonics: Vec<(f64, f64)>,
+    pub sidebands: Sidebands,
+    pub indicators: Indicators,
+}
+
+/// Resample `x` (rate `fs`) to a whole number of samples per revolution of a
+/// shaft turning at `fr` by linear interpolation (angular resampling at constant
+/// speed), and cut it to whole revolutions. Returns (signal, new rate, samples per revolution).
+pub fn resample_to_revolutions(x: &[f64], fs: f64, fr: f64) -> (Vec<f64>, f64, usize) {
+    let spr_f = fs / fr;
+    let spr = spr_f.round().max(8.0) as usize;
+    let fs2 = spr as f64 * fr;
+    let y: Vec<f64> = if (spr_f - spr as f64).abs() < 1e-9 {
+        x.to_vec()
+    } else {
+        let n2 = ((x.len() - 1) as f64 * fs2 / fs).floor() as usize + 1;
+        (0..n2)
+            .map(|i| {
+                let pos = i as f64 * fs / fs2;
+                let k = (pos.floor() as usize).min(x.len() - 2);
+                let w = pos - k as f64;
+                x[k] * (1.0 - w) + x[k + 1] * w
+            })
+            .collect()
+    };
+    let revs = y.len() / spr;
+    (y[..revs * spr].to_vec(), fs2, spr)
+}
+
+/// Spectrum, envelope spectrum, cepstrum, mesh sidebands and condition indicators
+/// of a signal sampled at `fs` from a gear of `teeth` teeth turning at `fr`.
+pub fn diagnose(x: &[f64], fs: f64, fr: f64, teeth: usize, window: Window) -> Diagnosis {
+    let (y, fs, spr) = resample_to_revolutions(x, fs, fr);
+    let fm = teeth as f64 * fr;
+    let spectrum = signal::amplitude_spectrum(&y, fs, window);
+    let band = signal::bandpass(&y, fs, fm - 5.5 * fr, fm + 5.5 * fr);
+    let envelope_spectrum = signal::amplitude_spectrum(&signal::envelope(&band), fs, window);
+    let cepstrum = signal::cepstrum(&y, fs);
+    let rahmonics = (1..=5)
+        .filter_map(|k| {
+            let q = k as f64 / fr;
+            let i = (q * fs).round() as usize;
+            cepstrum.1.get(i).map(|v| (q, *v))
+        })
+        .collect();
+    Diagnosis {
+        sample_rate_hz: fs,
+        samples_per_revolution: spr,
+        revolutions: y.len() / spr,
+        mesh_frequency_hz: fm,
+        rotation_frequency_hz: fr,
+        sidebands: signal::sidebands(&spectrum, fm, fr, 3, 3),
+        indicators: signal::indicators(&y, spr, teeth, 3),
+        spectrum,
+        envelope_spectrum,
+        cepstrum,
+        rahmonics,
+    }
+}
+
 fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
     let fs = r.sample_rate_hz();
     let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
-    let fm = case
-        .pair
-        .mesh_frequency_hz(case.operating.pinion_speed_rad_s);
-    let spectrum_dte = signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann);
-    let spectrum_acc = signal::amplitude_spectrum(&r.acceleration_m_s2, fs, Window::Hann);
-    let band = signal::bandpass(&r.acceleration_m_s2, fs, fm - 5.5 * fr, fm + 5.5 * fr);
-    let env = signal::envelope(&band);
-    let envelope_spectrum = signal::amplitude_spectrum(&env, fs, Window::Hann);
-    let cepstrum = signal::cepstrum(&r.acceleration_m_s2, fs);
-    let sidebands = signal::sidebands(&spectrum_acc, fm, fr, 3, 3);
-    let spr = (fs / fr).round() as usize;
-    let indicators = signal::indicators(
+    let d = diagnose(
         &r.acceleration_m_s2,
-        spr,
+        fs,
+        fr,
         case.pair.gears[0].teeth as usize,
-        3,
+        Window::Hann,
     );
+    let spectrum_dte = signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann);
     let impulse_spacing_s = r.impulse_spacing(case.operating.pinion_speed_rad_s);
     Condition {
         label,
         peaks: r.peaks(),
         response: r,
         spectrum_dte,
-        spectrum_acc,
-        envelope_spectrum,
-        cepstrum,
-        sidebands,
-        indicators,
+        spectrum_acc: d.spectrum,
+        envelope_spectrum: d.envelope_spectrum,
+        cepstrum: d.cepstrum,
+        sidebands: d.sidebands,
+        indicators: d.indicators,
         impulse_spacing_s,
     }
 }

@@ -33,6 +33,8 @@ pub enum Command {
     Geometry(GeometryArgs),
     /// Time-varying mesh stiffness, healthy and faulty, beside ISO 6336.
     Stiffness(StiffnessArgs),
+    /// Diagnose a measured signal: spectrum, mesh sidebands, envelope, cepstrum, condition indicators.
+    Analyze(AnalyzeArgs),
     /// List the built-in presets.
     Presets,
     /// Print a preset as a starting run file.
@@ -125,6 +127,34 @@ pub struct StiffnessArgs {
     pub json: bool,
 }
 
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// CSV file: one column of samples (give --sample-rate), or time (s) and value columns.
+    pub file: PathBuf,
+    /// Shaft speed of the gear of interest.
+    #[arg(long)]
+    pub rpm: f64,
+    /// Teeth of the gear of interest (mesh order).
+    #[arg(long)]
+    pub teeth: u32,
+    /// Sample rate, for a file with one column of samples.
+    #[arg(long)]
+    pub sample_rate: Option<f64>,
+    /// Spectral window.
+    #[arg(long, value_enum, default_value = "hann")]
+    pub window: WindowArg,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum WindowArg {
+    Rectangular,
+    Hann,
+    FlatTop,
+}
+
 /// An error the user caused (bad argument, output folder missing): exit code 2.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -170,6 +200,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Check(a) => cmd_check(a),
         Command::Geometry(a) => cmd_geometry(a),
         Command::Stiffness(a) => cmd_stiffness(a),
+        Command::Analyze(a) => cmd_analyze(a),
         Command::Presets => {
             for (name, desc, _) in gearscope::presets::PRESETS {
                 println!("{name:<15} {desc}");
@@ -552,4 +583,143 @@ fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunRes
 #[cfg(not(feature = "viz"))]
 fn run_recording(_case: &Case, _a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
     Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
+}
+
+/// Read a signal from CSV: (samples, sample rate).
+fn read_signal(path: &Path, sample_rate: Option<f64>) -> Result<(Vec<f64>, f64)> {
+    let bad = |m: String| UsageError(format!("{}: {m}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let parsed: Result<Vec<f64>, _> = line
+            .split([',', ';', '\t'])
+            .map(|f| f.trim().parse::<f64>())
+            .collect();
+        match parsed {
+            Ok(v) if v.iter().all(|x| x.is_finite()) => rows.push(v),
+            Ok(_) => return Err(bad(format!("line {}: not a finite number", i + 1)).into()),
+            // A header line before the data is allowed.
+            Err(_) if rows.is_empty() => continue,
+            Err(_) => return Err(bad(format!("line {}: not a number", i + 1)).into()),
+        }
+    }
+    let cols = rows.first().map_or(0, |r| r.len());
+    if rows.len() < 64 || rows.iter().any(|r| r.len() != cols) {
+        return Err(bad("need at least 64 rows with the same number of columns".into()).into());
+    }
+    match (cols, sample_rate) {
+        (1, Some(fs)) if fs.is_finite() && fs > 0.0 => {
+            Ok((rows.iter().map(|r| r[0]).collect(), fs))
+        }
+        (1, _) => Err(UsageError(
+            "--sample-rate: must be given and > 0 Hz for a file with one column".into(),
+        )
+        .into()),
+        (2, _) => {
+            let n = rows.len();
+            let dt = (rows[n - 1][0] - rows[0][0]) / (n - 1) as f64;
+            let uniform = rows
+                .windows(2)
+                .all(|w| ((w[1][0] - w[0][0]) / dt - 1.0).abs() < 1e-3);
+            if dt.is_nan() || dt <= 0.0 || !uniform {
+                return Err(bad("the time column must increase in equal steps".into()).into());
+            }
+            Ok((rows.iter().map(|r| r[1]).collect(), 1.0 / dt))
+        }
+        (c, _) => Err(bad(format!(
+            "{c} columns: expected 1 (samples) or 2 (time, value)"
+        ))
+        .into()),
+    }
+}
+
+fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
+    if !(a.rpm.is_finite() && a.rpm > 0.0 && a.rpm <= 1e5) {
+        bail!(UsageError(format!(
+            "--rpm = {}: allowed range is (0, 100000] rpm",
+            a.rpm
+        )));
+    }
+    if !(2..=1000).contains(&a.teeth) {
+        bail!(UsageError(format!(
+            "--teeth = {}: allowed range is [2, 1000]",
+            a.teeth
+        )));
+    }
+    let (x, fs) = read_signal(&a.file, a.sample_rate)?;
+    let fr = a.rpm / 60.0;
+    if x.len() as f64 / fs * fr < 2.0 {
+        bail!(UsageError(format!(
+            "{}: {:.2} revolutions recorded; need at least 2 at {} rpm",
+            a.file.display(),
+            x.len() as f64 / fs * fr,
+            a.rpm
+        )));
+    }
+    if fs < 2.5 * a.teeth as f64 * fr {
+        bail!(UsageError(format!(
+            "sample rate {fs:.1} Hz is below 2.5 × the mesh frequency {:.1} Hz",
+            a.teeth as f64 * fr
+        )));
+    }
+    let window = match a.window {
+        WindowArg::Rectangular => gearscope::signal::Window::Rectangular,
+        WindowArg::Hann => gearscope::signal::Window::Hann,
+        WindowArg::FlatTop => gearscope::signal::Window::FlatTop,
+    };
+    let d = gearscope::analysis::diagnose(&x, fs, fr, a.teeth as usize, window);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&d)?);
+        return Ok(());
+    }
+    println!(
+        "{} revolutions × {} samples (resampled at {:.2} Hz); mesh frequency {:.2} Hz, rotation {:.3} Hz, resolution {:.3} Hz",
+        d.revolutions,
+        d.samples_per_revolution,
+        d.sample_rate_hz,
+        d.mesh_frequency_hz,
+        d.rotation_frequency_hz,
+        d.spectrum.resolution_hz
+    );
+    println!(
+        "measured sideband spacing {:.3} Hz; sideband/carrier ratio around harmonics 1-3: {:?}",
+        d.sidebands.measured_spacing_hz, d.sidebands.sideband_ratio
+    );
+    println!(
+        "{:>9} {:>6} {:>12} {:>12} {:>12}",
+        "harmonic", "order", "expected Hz", "found Hz", "amplitude"
+    );
+    for l in &d.sidebands.lines {
+        println!(
+            "{:>9} {:>6} {:>12.2} {:>12.2} {:>12.4e}",
+            l.harmonic, l.order, l.expected_hz, l.found_hz, l.amplitude
+        );
+    }
+    let i = &d.indicators;
+    println!(
+        "RMS {:.4e}  crest {:.3}  kurtosis {:.3}  FM0 {:.3}  FM4 {:.3}  M6A {:.2}  M8A {:.1}  NA4 {:.3}  NB4 {:.3}  ER {:.3}  SLF {:.4}  SI {:.4e}",
+        i.rms,
+        i.crest_factor,
+        i.kurtosis,
+        i.fm0,
+        i.fm4,
+        i.m6a,
+        i.m8a,
+        i.na4,
+        i.nb4,
+        i.energy_ratio,
+        i.sideband_level_factor,
+        i.sideband_index
+    );
+    let r: Vec<String> = d
+        .rahmonics
+        .iter()
+        .map(|(q, v)| format!("{:.4} s: {v:.4}", q))
+        .collect();
+    println!("cepstrum at the rahmonics k/f_r: {}", r.join(", "));
+    Ok(())
 }

@@ -346,7 +346,8 @@ pub struct Sidebands {
     pub mesh_frequency_hz: f64,
     pub rotation_frequency_hz: f64,
     pub lines: Vec<Line>,
-    /// Mean spacing between neighbouring sidebands found, Hz.
+    /// Mean spacing between neighbouring lines that stand out of the spectrum
+    /// (> 10× its median), Hz; NaN when fewer than two stand out.
     pub measured_spacing_hz: f64,
     /// Sum of sideband amplitudes (orders ±1..±J) around each harmonic over the harmonic's amplitude.
     pub sideband_ratio: Vec<f64>,
@@ -355,13 +356,19 @@ pub struct Sidebands {
 /// Locate `k f_m + j f_r` for k = 1..=`harmonics`, |j| ≤ `orders`.
 pub fn sidebands(s: &Spectrum, fm: f64, fr: f64, harmonics: i32, orders: i32) -> Sidebands {
     let tol = (0.25 * fr).max(s.resolution_hz);
+    // A line stands out when it exceeds 10× the median amplitude of the spectrum
+    // and is a peak inside its search window: only such lines measure the spacing
+    // (an absent sideband's "peak" is noise or a neighbour's leakage at the window edge).
+    let mut sorted: Vec<f64> = s.amplitude.clone();
+    sorted.sort_by(f64::total_cmp);
+    let floor = 10.0 * sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
     let mut lines = Vec::new();
     let mut ratio = Vec::new();
     let mut spacings = Vec::new();
     for k in 1..=harmonics {
         let mut sum = 0.0;
         let mut carrier = 0.0;
-        let mut prev: Option<f64> = None;
+        let mut prev: Option<(i32, f64)> = None;
         for j in -orders..=orders {
             let f = k as f64 * fm + j as f64 * fr;
             if f <= 0.0 || f >= *s.freq_hz.last().unwrap_or(&0.0) {
@@ -373,10 +380,12 @@ pub fn sidebands(s: &Spectrum, fm: f64, fr: f64, harmonics: i32, orders: i32) ->
             } else {
                 sum += a;
             }
-            if let Some(p) = prev {
-                spacings.push(ff - p);
+            if a > floor && (ff - f).abs() < tol - 1.5 * s.resolution_hz {
+                if let Some((pj, pf)) = prev {
+                    spacings.push((ff - pf) / (j - pj) as f64);
+                }
+                prev = Some((j, ff));
             }
-            prev = Some(ff);
             lines.push(Line {
                 harmonic: k,
                 order: j,
@@ -387,7 +396,11 @@ pub fn sidebands(s: &Spectrum, fm: f64, fr: f64, harmonics: i32, orders: i32) ->
         }
         ratio.push(sum / carrier.max(1e-300));
     }
-    let spacing = spacings.iter().sum::<f64>() / spacings.len().max(1) as f64;
+    let spacing = if spacings.is_empty() {
+        f64::NAN
+    } else {
+        spacings.iter().sum::<f64>() / spacings.len() as f64
+    };
     Sidebands {
         mesh_frequency_hz: fm,
         rotation_frequency_hz: fr,

@@ -280,3 +280,128 @@ fn default_run_writes_a_recording() {
     let spacing = v["conditions"][1]["sideband_spacing_hz"].as_f64().unwrap();
     assert!((spacing - 3785.0 / 60.0).abs() < 0.1, "{spacing}");
 }
+
+/// An amplitude-modulated mesh tone (z = 19 at 3785 rpm) written as CSV.
+fn am_signal_csv(dir: &std::path::Path, fs: f64, with_time: bool) -> std::path::PathBuf {
+    let fr = 3785.0 / 60.0;
+    let fm = 19.0 * fr;
+    let n = (fs / fr * 40.0) as usize;
+    let mut text = String::from(if with_time {
+        "time_s,accel\n"
+    } else {
+        "accel\n"
+    });
+    for i in 0..n {
+        let t = i as f64 / fs;
+        let v = (1.0 + 0.4 * (std::f64::consts::TAU * fr * t).cos())
+            * (std::f64::consts::TAU * fm * t).cos();
+        if with_time {
+            text += &format!("{t:.9},{v:.9}\n");
+        } else {
+            text += &format!("{v:.9}\n");
+        }
+    }
+    let p = dir.join(if with_time { "tv.csv" } else { "v.csv" });
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn analyze_finds_the_sideband_spacing_of_a_measured_signal() {
+    let dir = tempfile::tempdir().unwrap();
+    // 20 kHz is not a whole number of samples per revolution: angular resampling is exercised.
+    for (file, extra) in [
+        (am_signal_csv(dir.path(), 20000.0, true), vec![]),
+        (
+            am_signal_csv(dir.path(), 20000.0, false),
+            vec!["--sample-rate", "20000"],
+        ),
+    ] {
+        let o = gearscope()
+            .arg("analyze")
+            .arg(&file)
+            .args(["--rpm", "3785", "--teeth", "19", "--json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let spacing = v["sidebands"]["measured_spacing_hz"].as_f64().unwrap();
+        assert!((spacing - 3785.0 / 60.0).abs() < 0.5, "{spacing}");
+        let lines = v["sidebands"]["lines"].as_array().unwrap();
+        let amp = |j: i64| {
+            lines
+                .iter()
+                .find(|l| l["harmonic"] == 1 && l["order"] == j)
+                .unwrap()["amplitude"]
+                .as_f64()
+                .unwrap()
+        };
+        // Hann window: within 2 % after resampling.
+        assert!(
+            (amp(0) - 1.0).abs() < 0.02 && (amp(1) - 0.2).abs() < 0.01,
+            "{} {}",
+            amp(0),
+            amp(1)
+        );
+    }
+}
+
+#[test]
+fn analyze_rejects_bad_input_with_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = am_signal_csv(dir.path(), 20000.0, false);
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                one.display().to_string(),
+                "--rpm".into(),
+                "3785".into(),
+                "--teeth".into(),
+                "19".into(),
+            ],
+            "--sample-rate",
+        ),
+        (
+            vec![
+                one.display().to_string(),
+                "--rpm".into(),
+                "0".into(),
+                "--teeth".into(),
+                "19".into(),
+            ],
+            "--rpm",
+        ),
+        (
+            vec![
+                one.display().to_string(),
+                "--rpm".into(),
+                "3785".into(),
+                "--teeth".into(),
+                "19".into(),
+                "--sample-rate".into(),
+                "2000".into(),
+            ],
+            "below 2.5",
+        ),
+        (
+            vec![
+                dir.path().join("none.csv").display().to_string(),
+                "--rpm".into(),
+                "3785".into(),
+                "--teeth".into(),
+                "19".into(),
+            ],
+            "none.csv",
+        ),
+    ];
+    for (args, expect) in cases {
+        let o = gearscope().arg("analyze").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(expect) && err.trim_end().lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}
