@@ -32,6 +32,10 @@ pub struct RunResult {
     pub faulty: Option<Condition>,
     pub mesh_frequency_hz: f64,
     pub rotation_frequency_hz: f64,
+    /// ISO 6336-2 nominal contact stress at the configured torque, Pa.
+    pub contact_stress_pa: f64,
+    /// Load and model warnings (torque beyond what the teeth carry, contact loss, ...).
+    pub warnings: Vec<String>,
 }
 
 /// The paper's result table (max DTE mm, velocity mm/s, acceleration mm/s²) for
@@ -200,7 +204,31 @@ pub fn run(
         .pair
         .mesh_frequency_hz(case.operating.pinion_speed_rad_s);
     let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
+    let contact_stress_pa = crate::stiffness::iso::nominal_contact_stress_pa(case);
+    let mut warnings = Vec::new();
+    if contact_stress_pa > crate::stiffness::iso::CONTACT_STRESS_LIMIT_PA {
+        warnings.push(format!(
+            "torque {:.0} N·m gives an ISO 6336-2 nominal contact stress of {:.0} MPa, {:.1}× the {:.0} MPa a case-hardened steel carries: the teeth would fail; the linear model's figures are formal only",
+            case.operating.pinion_torque_nm,
+            contact_stress_pa / 1e6,
+            contact_stress_pa / crate::stiffness::iso::CONTACT_STRESS_LIMIT_PA,
+            crate::stiffness::iso::CONTACT_STRESS_LIMIT_PA / 1e6
+        ));
+    }
+    for (label, r) in [("healthy", Some(&healthy)), ("faulty", faulty.as_ref())] {
+        if let Some(r) = r
+            && r.separated_samples + r.back_contact_samples > 0
+        {
+            warnings.push(format!(
+                "{label}: the teeth separate in {:.2} % of the recorded samples ({} in back-flank contact)",
+                100.0 * (r.separated_samples + r.back_contact_samples) as f64 / r.time_s.len() as f64,
+                r.back_contact_samples
+            ));
+        }
+    }
     Ok(RunResult {
+        contact_stress_pa,
+        warnings,
         healthy: analyse("healthy", healthy, case),
         faulty: faulty.map(|r| analyse("faulty", r, case)),
         stiffness: st,
@@ -358,7 +386,7 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         st.slices.slices,
         st.iso.mesh_n_per_m
     );
-    for w in &st.warnings {
+    for w in st.warnings.iter().chain(&r.warnings) {
         let _ = writeln!(g, "> warning: {w}\n");
     }
     let tr = &r.torsional;

@@ -479,6 +479,9 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     if !a.quiet {
         println!("{}", gearscope::analysis::headline_table(&case, &result));
         println!("{}", gearscope::analysis::indicator_table(&result));
+        for w in &result.warnings {
+            eprintln!("warning: {w}");
+        }
         if let Some(f) = &result.faulty {
             println!(
                 "impulse spacing {:.5} s (one pinion revolution {:.5} s); sideband spacing {:.2} Hz (f_r {:.2} Hz)",
@@ -508,6 +511,8 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             "mesh_frequency_hz": result.mesh_frequency_hz,
             "rotation_frequency_hz": result.rotation_frequency_hz,
             "paper_faulty": gearscope::analysis::paper_row(&case),
+            "contact_stress_mpa": result.contact_stress_pa / 1e6,
+            "warnings": result.warnings,
             "conditions": conds.iter().map(|c| serde_json::json!({
                 "label": c.label,
                 "peaks": c.peaks,

@@ -67,3 +67,33 @@ pub fn iso_6336(case: &Case) -> IsoStiffness {
         outside_validity: x1 < x2 || !(-0.5..=2.0).contains(&(x1 + x2)),
     }
 }
+
+/// Allowable contact stress used for the load warning: σ_H,lim of case-hardened
+/// steel, ISO 6336-5 quality MQ (about 1500 MPa).
+pub const CONTACT_STRESS_LIMIT_PA: f64 = 1500e6;
+
+/// ISO 6336-2 nominal contact stress `σ_H0 = Z_H Z_E Z_ε Z_β √(F_t (u+1) / (d1 b u))`
+/// with `Z_H = √(2 cos β_b / (cos² α_t tan α_wt))`, `Z_E = √(E / (2π (1 − ν²)))`
+/// (both gears of one material), `Z_ε = √((4 − ε_α)(1 − ε_β)/3 + ε_β/ε_α)` for
+/// ε_β < 1 (else `√(1/ε_α)`), `Z_β = √(cos β)`, `F_t = T1 / r1`. Pa.
+pub fn nominal_contact_stress_pa(case: &Case) -> f64 {
+    let p = &case.pair;
+    let at = p.transverse_pressure_angle_rad;
+    let zh = (2.0 * p.base_helix_angle_rad.cos()
+        / (at.cos().powi(2) * p.working_pressure_angle_rad.tan()))
+    .sqrt();
+    let m = &case.material;
+    let ze = (m.youngs_modulus_pa / (2.0 * std::f64::consts::PI * (1.0 - m.poisson_ratio.powi(2))))
+        .sqrt();
+    let (ea, eb) = (p.contact_ratio_transverse, p.overlap_ratio);
+    let zeps = if eb < 1.0 {
+        ((4.0 - ea) * (1.0 - eb) / 3.0 + eb / ea).sqrt()
+    } else {
+        (1.0 / ea).sqrt()
+    };
+    let zb = p.helix_angle_rad.cos().sqrt();
+    let r1 = p.gears[0].pitch_radius_m;
+    let ft = case.operating.pinion_torque_nm / r1;
+    let u = p.ratio();
+    zh * ze * zeps * zb * (ft * (u + 1.0) / (2.0 * r1 * p.face_width_m * u)).sqrt()
+}
