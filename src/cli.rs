@@ -33,6 +33,8 @@ pub enum Command {
     Geometry(GeometryArgs),
     /// Time-varying mesh stiffness, healthy and faulty, beside ISO 6336.
     Stiffness(StiffnessArgs),
+    /// Two runs in one recording, overlaid (A's gears in 3D). Each is a run file or a preset name.
+    Compare(CompareArgs),
     /// Diagnose a measured signal: spectrum, mesh sidebands, envelope, cepstrum, condition indicators.
     Analyze(AnalyzeArgs),
     /// List the built-in presets.
@@ -128,6 +130,24 @@ pub struct StiffnessArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// First run: a TOML file or a preset name.
+    pub a: String,
+    /// Second run: a TOML file or a preset name.
+    pub b: String,
+    /// Output recording.
+    #[arg(long, default_value = "compare.rrd")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value = "diagnose")]
+    pub layout: LayoutArg,
+    /// Start a viewer and stream to it instead of writing a file.
+    #[arg(long)]
+    pub spawn: bool,
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
 pub struct AnalyzeArgs {
     /// CSV file: one column of samples (give --sample-rate), or time (s) and value columns.
     pub file: PathBuf,
@@ -201,6 +221,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Geometry(a) => cmd_geometry(a),
         Command::Stiffness(a) => cmd_stiffness(a),
         Command::Analyze(a) => cmd_analyze(a),
+        Command::Compare(a) => cmd_compare(a),
         Command::Presets => {
             for (name, desc, _) in gearscope::presets::PRESETS {
                 println!("{name:<15} {desc}");
@@ -727,4 +748,60 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         .collect();
     println!("cepstrum at the rahmonics k/f_r: {}", r.join(", "));
     Ok(())
+}
+
+/// A run file if `what` is an existing path, else a preset name.
+fn load_either(what: &str) -> Result<Case> {
+    let path = Path::new(what);
+    if path.is_file() {
+        load(&Source {
+            config: Some(path.to_path_buf()),
+            preset: None,
+        })
+    } else if gearscope::presets::get(what).is_some() {
+        Ok(Case::from_preset(what)?)
+    } else {
+        Err(UsageError(format!(
+            "`{what}` is neither a file nor a preset (presets: {})",
+            gearscope::presets::names().join(", ")
+        ))
+        .into())
+    }
+}
+
+#[cfg(feature = "viz")]
+fn cmd_compare(a: CompareArgs) -> Result<()> {
+    let (ca, cb) = (load_either(&a.a)?, load_either(&a.b)?);
+    let sink = if a.spawn {
+        gearscope::viz::Sink::Spawn
+    } else {
+        gearscope::io::check_writable_target(&a.out)?;
+        gearscope::viz::Sink::File(a.out.clone())
+    };
+    let layout = match a.layout {
+        LayoutArg::Teach => gearscope::viz::Layout::Teach,
+        LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
+    };
+    let (ra, rb) = gearscope::viz::record_compare(&ca, &cb, resolution(&ca), &sink, layout)?;
+    if !a.quiet {
+        for (name, c, r) in [("A", &ca, &ra), ("B", &cb, &rb)] {
+            println!(
+                "{name}: {}\n{}",
+                c.title,
+                gearscope::analysis::headline_table(c, r)
+            );
+        }
+        if !a.spawn {
+            eprintln!("wrote {}", a.out.display());
+        }
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "viz"))]
+fn cmd_compare(a: CompareArgs) -> Result<()> {
+    // Still validate both inputs, so a bad file is reported as such.
+    load_either(&a.a)?;
+    load_either(&a.b)?;
+    Err(UsageError("this gearscope was built without the `viz` feature".into()).into())
 }

@@ -405,3 +405,22 @@ fn analyze_rejects_bad_input_with_exit_code_2() {
         );
     }
 }
+
+#[cfg(feature = "viz")]
+#[test]
+fn compare_writes_one_recording_of_two_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.rrd");
+    let o = gearscope()
+        .args(["compare", "seed", "seed-crack", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::metadata(&out).unwrap().len() > 100_000);
+    let bad = gearscope()
+        .args(["compare", "seed", "no-such-run"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

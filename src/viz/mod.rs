@@ -43,7 +43,41 @@ pub enum Layout {
     Diagnose,
 }
 
-fn blueprint(layout: Layout) -> Blueprint {
+/// One condition shown in the recording: entity key, display name, colour.
+pub struct Trace<'a> {
+    pub key: String,
+    pub name: String,
+    pub color: [u8; 3],
+    pub cond: &'a Condition,
+}
+
+/// The traces of one run (healthy, then faulty), keys prefixed by `prefix_` when given.
+pub fn traces<'a>(
+    result: &'a RunResult,
+    prefix: Option<(&str, &str, [[u8; 3]; 2])>,
+) -> Vec<Trace<'a>> {
+    let (pk, pn, colors) = prefix.unwrap_or(("", "", [HEALTHY, FAULTY]));
+    std::iter::once(&result.healthy)
+        .chain(result.faulty.iter())
+        .zip(colors)
+        .map(|(c, color)| Trace {
+            key: if pk.is_empty() {
+                c.label.to_string()
+            } else {
+                format!("{pk}_{}", c.label)
+            },
+            name: if pn.is_empty() {
+                c.label.to_string()
+            } else {
+                format!("{pn} {}", c.label)
+            },
+            color,
+            cond: c,
+        })
+        .collect()
+}
+
+fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
     let gears = Spatial3DView::new("Gears (broken tooth red)").with_origin("/gears");
     let plane = Spatial2DView::new("Plane of action [mm]").with_origin("/plane_of_action");
     let stiff = TimeSeriesView::new("Mesh stiffness [N/m]").with_origin("/stiffness");
@@ -51,26 +85,43 @@ fn blueprint(layout: Layout) -> Blueprint {
     let vel = TimeSeriesView::new("Vibration velocity [mm/s]").with_origin("/response/velocity");
     let acc =
         TimeSeriesView::new("Vibration acceleration [m/s²]").with_origin("/response/acceleration");
-    let spectra = Tabs::new([
-        BarChartView::new("Acceleration spectrum, faulty [m/s²]")
-            .with_origin("/spectrum/acceleration/faulty")
-            .into(),
-        BarChartView::new("Acceleration spectrum, healthy [m/s²]")
-            .with_origin("/spectrum/acceleration/healthy")
-            .into(),
-        BarChartView::new("Order spectrum, faulty")
-            .with_origin("/spectrum/order/faulty")
-            .into(),
-        BarChartView::new("Envelope spectrum, faulty")
-            .with_origin("/spectrum/envelope/faulty")
-            .into(),
-        BarChartView::new("Short-time spectrum (follows the cursor)")
+    // Acceleration spectra, the last trace (the faulty one) first; then its
+    // order, envelope, short-time and DTE spectra.
+    let mut tabs: Vec<rerun::blueprint::ContainerLike> = traces
+        .iter()
+        .rev()
+        .map(|t| {
+            BarChartView::new(format!("Acceleration spectrum, {} [m/s²]", t.name))
+                .with_origin(format!("/spectrum/acceleration/{}", t.key))
+                .into()
+        })
+        .collect();
+    if let Some(t) = traces.last() {
+        tabs.push(
+            BarChartView::new(format!("Order spectrum, {}", t.name))
+                .with_origin(format!("/spectrum/order/{}", t.key))
+                .into(),
+        );
+        tabs.push(
+            BarChartView::new(format!("Envelope spectrum, {}", t.name))
+                .with_origin(format!("/spectrum/envelope/{}", t.key))
+                .into(),
+        );
+        tabs.push(
+            BarChartView::new(format!(
+                "Short-time spectrum, {} (follows the cursor)",
+                t.name
+            ))
             .with_origin("/spectrum/short_time")
             .into(),
-        BarChartView::new("DTE spectrum, faulty [µm]")
-            .with_origin("/spectrum/dte/faulty")
-            .into(),
-    ]);
+        );
+        tabs.push(
+            BarChartView::new(format!("DTE spectrum, {} [µm]", t.name))
+                .with_origin(format!("/spectrum/dte/{}", t.key))
+                .into(),
+        );
+    }
+    let spectra = Tabs::new(tabs);
     let notes = Tabs::new([
         TextDocumentView::new("What to look at")
             .with_origin("/notes/guide")
@@ -152,12 +203,16 @@ fn viewer_on_path() -> bool {
         .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join("rerun").is_file()))
 }
 
-/// Compute everything and send the recording to `sink`.
-pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> Result<RunResult> {
-    let p = prepare(case, res)?;
-    let builder = rerun::RecordingStreamBuilder::new("gearscope").with_blueprint(blueprint(layout));
-    let log = |rec: rerun::RecordingStream| -> Result<()> {
-        log_all(&rec, case, &p.result, &p.pinion, &p.gear, &p.report)?;
+/// Open a recording on `sink`, fill it with `log` and flush; a file is written
+/// to a temporary name and renamed, and removed if anything fails.
+fn send(
+    layout_bp: Blueprint,
+    sink: &Sink,
+    log: impl FnOnce(&rerun::RecordingStream) -> Result<()>,
+) -> Result<()> {
+    let builder = rerun::RecordingStreamBuilder::new("gearscope").with_blueprint(layout_bp);
+    let fill = |rec: rerun::RecordingStream| -> Result<()> {
+        log(&rec)?;
         rec.flush_blocking().context("flushing the recording")?;
         Ok(())
     };
@@ -165,7 +220,7 @@ pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> 
         Sink::File(out) => {
             let tmp = crate::io::temp_path(out);
             let write = || -> Result<()> {
-                log(builder.save(&tmp).context("opening the recording")?)?;
+                fill(builder.save(&tmp).context("opening the recording")?)?;
                 std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))
             };
             if let Err(e) = write() {
@@ -179,7 +234,7 @@ pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> 
                     "--spawn: no `rerun` viewer on PATH (install one with `pip install rerun-sdk==0.36.3`, or save a file with --out)"
                 );
             }
-            log(builder.spawn().context("starting the viewer")?)?;
+            fill(builder.spawn().context("starting the viewer")?)?;
         }
         Sink::Connect(url) => {
             let rec = match url {
@@ -187,10 +242,67 @@ pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> 
                 None => builder.connect_grpc(),
             }
             .context("connecting to the viewer")?;
-            log(rec)?;
+            fill(rec)?;
         }
     }
+    Ok(())
+}
+
+/// Compute everything and send the recording to `sink`.
+pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> Result<RunResult> {
+    let p = prepare(case, res)?;
+    send(blueprint(layout, &traces(&p.result, None)), sink, |rec| {
+        log_all(rec, case, &p.result, &p.pinion, &p.gear, &p.report)
+    })?;
     Ok(p.result)
+}
+
+const B_COLORS: [[u8; 3]; 2] = [[50, 110, 220], [255, 150, 30]];
+
+/// Two arbitrary runs in one recording: their responses and stiffness overlaid,
+/// their spectra side by side in tabs, A's gears in 3D, both notes.
+pub fn record_compare(
+    a: &Case,
+    b: &Case,
+    res: MeshResolution,
+    sink: &Sink,
+    layout: Layout,
+) -> Result<(RunResult, RunResult)> {
+    let pa = prepare(a, res)?;
+    let pb = prepare(b, res)?;
+    let ta = traces(&pa.result, Some(("a", "A", [HEALTHY, FAULTY])));
+    let tb = traces(&pb.result, Some(("b", "B", B_COLORS)));
+    let all: Vec<Trace> = ta.into_iter().chain(tb).collect();
+    send(blueprint(layout, &all), sink, |rec| {
+        let faults = FaultMap::new(&a.faults);
+        log_meshes(rec, &a.pair, &faults, &pa.pinion, &pa.gear)?;
+        log_motion(rec, a, &pa.result)?;
+        log_series(rec, a, &pa.result, &all)?;
+        log_spectra(rec, &all)?;
+        let (ma, mb) = (
+            crate::analysis::markdown_summary(a, &pa.result),
+            crate::analysis::markdown_summary(b, &pb.result),
+        );
+        let guide = format!(
+            "# Comparison\n\n**A** (3D view, red/green) against **B** (orange/blue) overlaid on one timeline.\n\n## A\n{}\n\n## B\n{}",
+            ma.guide, mb.guide
+        );
+        rec.log_static("notes/guide", &rerun::TextDocument::from_markdown(guide))?;
+        rec.log_static(
+            "notes/indicators",
+            &rerun::TextDocument::from_markdown(format!(
+                "## A\n{}\n## B\n{}",
+                ma.indicators, mb.indicators
+            )),
+        )?;
+        let cons = format!("```text\nA: {}\nB: {}```\n", pa.report, pb.report);
+        rec.log_static(
+            "notes/consistency",
+            &rerun::TextDocument::from_markdown(cons),
+        )?;
+        Ok(())
+    })?;
+    Ok((pa.result, pb.result))
 }
 
 /// Log everything into `rec` (also used with the in-memory sink in tests).
@@ -205,8 +317,9 @@ pub fn log_all(
     let faults = FaultMap::new(&case.faults);
     log_meshes(rec, &case.pair, &faults, pm, gm)?;
     log_motion(rec, case, result)?;
-    log_series(rec, case, result)?;
-    log_spectra(rec, result)?;
+    let tr = traces(result, None);
+    log_series(rec, case, result, &tr)?;
+    log_spectra(rec, &tr)?;
     log_notes(rec, case, result, report)?;
     Ok(())
 }
@@ -442,18 +555,15 @@ fn send_series(
     Ok(())
 }
 
-fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> Result<()> {
+fn log_series(
+    rec: &rerun::RecordingStream,
+    case: &Case,
+    result: &RunResult,
+    traces: &[Trace],
+) -> Result<()> {
     let z1 = case.pair.gears[0].teeth;
-    let conds: Vec<&Condition> = std::iter::once(&result.healthy)
-        .chain(result.faulty.iter())
-        .collect();
-    for c in conds {
-        let color = if c.label == "healthy" {
-            HEALTHY
-        } else {
-            FAULTY
-        };
-        let r = &c.response;
+    for tr in traces {
+        let r = &tr.cond.response;
         let n = ((SHOWN_REVOLUTIONS * z1 * r.steps_per_mesh) as usize).min(r.time_s.len());
         let t = &r.time_s[..n];
         for (group, scale, values) in [
@@ -462,8 +572,8 @@ fn log_series(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             ("response/acceleration", 1.0, &r.acceleration_m_s2),
             ("stiffness", 1.0, &r.stiffness_n_per_m),
         ] {
-            let path = format!("{group}/{}", c.label);
-            series_style(rec, &path, c.label, color)?;
+            let path = format!("{group}/{}", tr.key);
+            series_style(rec, &path, &tr.name, tr.color)?;
             send_series(rec, &path, t, values[..n].iter().map(|v| v * scale))?;
         }
     }
@@ -524,22 +634,17 @@ fn crop(s: &crate::signal::Spectrum, fmax: f64, scale: f64) -> (Vec<f64>, Vec<f6
         .unzip()
 }
 
-fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
-    let fm = result.mesh_frequency_hz;
-    let fr = result.rotation_frequency_hz;
-    let conds: Vec<&Condition> = std::iter::once(&result.healthy)
-        .chain(result.faulty.iter())
-        .collect();
-    for c in &conds {
-        let color = if c.label == "healthy" {
-            HEALTHY
-        } else {
-            FAULTY
-        };
+fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
+    for tr in traces {
+        let (c, color, key) = (tr.cond, tr.color, &tr.key);
+        let (fm, fr) = (
+            c.sidebands.mesh_frequency_hz,
+            c.sidebands.rotation_frequency_hz,
+        );
         let (f_acc, a_acc) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
         bar(
             rec,
-            &format!("spectrum/acceleration/{}", c.label),
+            &format!("spectrum/acceleration/{key}"),
             &f_acc,
             &a_acc,
             color,
@@ -547,25 +652,25 @@ fn log_spectra(rec: &rerun::RecordingStream, result: &RunResult) -> Result<()> {
         let orders: Vec<f64> = f_acc.iter().map(|f| f / fr).collect();
         bar(
             rec,
-            &format!("spectrum/order/{}", c.label),
+            &format!("spectrum/order/{key}"),
             &orders,
             &a_acc,
             color,
         )?;
         let (x, y) = crop(&c.spectrum_dte, 3.5 * fm, 1e6);
-        bar(rec, &format!("spectrum/dte/{}", c.label), &x, &y, color)?;
+        bar(rec, &format!("spectrum/dte/{key}"), &x, &y, color)?;
         let (x, y) = crop(&c.envelope_spectrum, 12.0 * fr, 1.0);
-        bar(
-            rec,
-            &format!("spectrum/envelope/{}", c.label),
-            &x,
-            &y,
-            color,
-        )?;
+        bar(rec, &format!("spectrum/envelope/{key}"), &x, &y, color)?;
     }
     // Short-time spectrum of the faulty acceleration, one per revolution.
-    let c = conds[conds.len() - 1];
-    let r = &c.response;
+    let Some(last) = traces.last() else {
+        return Ok(());
+    };
+    let r = &last.cond.response;
+    let (fm, fr) = (
+        last.cond.sidebands.mesh_frequency_hz,
+        last.cond.sidebands.rotation_frequency_hz,
+    );
     let spr = (r.sample_rate_hz() / fr).round() as usize;
     let win = spr.max(64);
     let mut start = 0;
