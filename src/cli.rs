@@ -365,6 +365,16 @@ fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
     }
     if let Some(p) = &a.csv {
         write_stiffness_csv(p, &r)?;
+        let terms = p.with_file_name(format!(
+            "{}_terms.csv",
+            p.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "stiffness".into())
+        ));
+        write_terms_csv(&terms, &case, &r)?;
+        if !a.json {
+            println!("wrote {} and {}", p.display(), terms.display());
+        }
     }
     Ok(())
 }
@@ -435,6 +445,53 @@ pub fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessReport) ->
         let _ = writeln!(s, "warning: {w}");
     }
     s
+}
+
+/// Compliance of each energy term of one healthy tooth pair over its path of
+/// contact, for the full face width (m/N), against the pinion rotation since the
+/// pair entered mesh.
+fn write_terms_csv(
+    path: &Path,
+    case: &Case,
+    r: &gearscope::stiffness::StiffnessReport,
+) -> Result<()> {
+    let p = &case.pair;
+    let b = p.face_width_m;
+    let n = 400;
+    gearscope::io::write_atomic(path, |w| {
+        use std::io::Write;
+        writeln!(
+            w,
+            "pinion_angle_from_entry_deg,roll_from_t1_mm,pinion_contact_radius_mm,gear_contact_radius_mm,hertz_m_per_n,pinion_bending_m_per_n,pinion_shear_m_per_n,pinion_axial_m_per_n,pinion_fillet_m_per_n,gear_bending_m_per_n,gear_shear_m_per_n,gear_axial_m_per_n,gear_fillet_m_per_n,pair_stiffness_n_per_m"
+        )?;
+        for i in 0..=n {
+            let s = p.path_of_contact_m() * i as f64 / n as f64 * (1.0 - 1e-12);
+            let (h, tp, tg) = r.model.pair_terms(s);
+            let xi = p.roll_start_m + s;
+            let radii = p.contact_radii(xi);
+            let k = r.model.pair_stiffness_per_width(s) * b;
+            writeln!(
+                w,
+                "{:.5},{:.5},{:.5},{:.5},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                (s / p.gears[0].base_radius_m).to_degrees(),
+                xi * 1e3,
+                radii[0] * 1e3,
+                radii[1] * 1e3,
+                h / b,
+                tp.bending / b,
+                tp.shear / b,
+                tp.axial / b,
+                tp.fillet / b,
+                tg.bending / b,
+                tg.shear / b,
+                tg.axial / b,
+                tg.fillet / b,
+                k
+            )?;
+        }
+        Ok(())
+    })?;
+    Ok(())
 }
 
 fn write_stiffness_csv(path: &Path, r: &gearscope::stiffness::StiffnessReport) -> Result<()> {

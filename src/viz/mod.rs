@@ -624,13 +624,23 @@ fn bar(
     Ok(())
 }
 
-/// The part of a spectrum up to `fmax`, amplitudes times `scale`: (frequencies, amplitudes).
+/// Bars a spectrum view shows at most; finer spectra are max-pooled so that
+/// every line stays visible as a bar (at the frequency of its largest bin).
+const MAX_BARS: usize = 700;
+
+/// The part of a spectrum up to `fmax`, amplitudes times `scale`, max-pooled
+/// to at most [`MAX_BARS`] bars: (frequencies, amplitudes).
 fn crop(s: &crate::signal::Spectrum, fmax: f64, scale: f64) -> (Vec<f64>, Vec<f64>) {
-    s.freq_hz
-        .iter()
-        .zip(&s.amplitude)
-        .filter(|(f, _)| **f <= fmax)
-        .map(|(f, a)| (*f, a * scale))
+    let n = s.freq_hz.iter().take_while(|f| **f <= fmax).count();
+    let group = n.div_ceil(MAX_BARS).max(1);
+    (0..n)
+        .step_by(group)
+        .map(|i| {
+            let j = (i..(i + group).min(n))
+                .max_by(|&p, &q| s.amplitude[p].total_cmp(&s.amplitude[q]))
+                .unwrap_or(i);
+            (s.freq_hz[j], s.amplitude[j] * scale)
+        })
         .unzip()
 }
 
