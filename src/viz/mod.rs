@@ -91,14 +91,14 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
         .iter()
         .rev()
         .map(|t| {
-            BarChartView::new(format!("Acceleration spectrum, {} [m/s²]", t.name))
+            BarChartView::new(format!("Acceleration spectrum, {} [dB re 1 µm/s²]", t.name))
                 .with_origin(format!("/spectrum/acceleration/{}", t.key))
                 .into()
         })
         .collect();
     if let Some(t) = traces.last() {
         tabs.push(
-            BarChartView::new(format!("Order spectrum, {}", t.name))
+            BarChartView::new(format!("Order spectrum, {} [dB re 1 µm/s²]", t.name))
                 .with_origin(format!("/spectrum/order/{}", t.key))
                 .into(),
         );
@@ -109,7 +109,7 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
         );
         tabs.push(
             BarChartView::new(format!(
-                "Short-time spectrum, {} (follows the cursor)",
+                "Short-time spectrum, {} [dB re 1 µm/s²] (follows the cursor)",
                 t.name
             ))
             .with_origin("/spectrum/short_time")
@@ -624,6 +624,11 @@ fn bar(
     Ok(())
 }
 
+/// Acceleration level `20 log10(a / 1 µm/s²)` (ISO 1683 reference), floored at 0 dB.
+fn acceleration_db(a: f64) -> f64 {
+    (20.0 * (a / 1e-6).max(1e-300).log10()).max(0.0)
+}
+
 /// Bars a spectrum view shows at most; finer spectra are max-pooled so that
 /// every line stays visible as a bar (at the frequency of its largest bin).
 const MAX_BARS: usize = 700;
@@ -651,7 +656,10 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
             c.sidebands.mesh_frequency_hz,
             c.sidebands.rotation_frequency_hz,
         );
+        // Acceleration level in dB re 1 µm/s² (ISO 1683), so sidebands 40 dB below
+        // the mesh line remain visible.
         let (f_acc, a_acc) = crop(&c.spectrum_acc, 3.5 * fm, 1.0);
+        let a_acc: Vec<f64> = a_acc.iter().map(|a| acceleration_db(*a)).collect();
         bar(
             rec,
             &format!("spectrum/acceleration/{key}"),
@@ -691,6 +699,7 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
             crate::signal::Window::Hann,
         );
         let (x, y) = crop(&s, 3.5 * fm, 1.0);
+        let y: Vec<f64> = y.iter().map(|a| acceleration_db(*a)).collect();
         rec.set_duration_secs("time", r.time_s[start + win - 1]);
         rec.log(
             "spectrum/short_time",
