@@ -35,6 +35,10 @@ pub enum Command {
     Stiffness(StiffnessArgs),
     /// Two runs in one recording, overlaid (A's gears in 3D). Each is a run file or a preset name.
     Compare(CompareArgs),
+    /// Run a parameter sweep in parallel; write one table (CSV and JSON Lines) and a recording.
+    Sweep(SweepArgs),
+    /// Join the JSON Lines tables of sweep shards into one table.
+    Merge(MergeArgs),
     /// Diagnose a measured signal: spectrum, mesh sidebands, envelope, cepstrum, condition indicators.
     Analyze(AnalyzeArgs),
     /// List the built-in presets.
@@ -130,6 +134,34 @@ pub struct StiffnessArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Sweep file (TOML): `base` plus `[[axis]]` tables.
+    pub file: PathBuf,
+    /// Output folder for sweep.csv, sweep.jsonl and sweep.rrd (shards: sweep-shard-I-of-N.*).
+    #[arg(long, default_value = ".")]
+    pub out_dir: PathBuf,
+    /// Run only shard I of N (1-based): points I-1, I-1+N, I-1+2N, ...
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Do not write the recording.
+    #[arg(long)]
+    pub no_recording: bool,
+    /// No progress bar or summary.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard tables (JSON Lines) to join.
+    #[arg(required = true)]
+    pub shards: Vec<PathBuf>,
+    /// Output prefix: writes PREFIX.csv and PREFIX.jsonl.
+    #[arg(long, default_value = "sweep")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
 pub struct CompareArgs {
     /// First run: a TOML file or a preset name.
     pub a: String,
@@ -222,6 +254,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Stiffness(a) => cmd_stiffness(a),
         Command::Analyze(a) => cmd_analyze(a),
         Command::Compare(a) => cmd_compare(a),
+        Command::Sweep(a) => cmd_sweep(a),
+        Command::Merge(a) => cmd_merge(a),
         Command::Presets => {
             for (name, desc, _) in gearscope::presets::PRESETS {
                 println!("{name:<15} {desc}");
@@ -861,4 +895,153 @@ fn cmd_compare(a: CompareArgs) -> Result<()> {
     load_either(&a.a)?;
     load_either(&a.b)?;
     Err(UsageError("this gearscope was built without the `viz` feature".into()).into())
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let bad = || UsageError(format!("--shard {s}: expected I/N with 1 ≤ I ≤ N"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || n == 0 || i > n {
+        return Err(bad().into());
+    }
+    Ok((i, n))
+}
+
+fn write_tables(prefix: &Path, axes: &[String], rows: &[gearscope::sweep::Row]) -> Result<()> {
+    let with = |ext: &str| {
+        let mut p = prefix.as_os_str().to_owned();
+        p.push(ext);
+        PathBuf::from(p)
+    };
+    gearscope::io::write_atomic(&with(".csv"), |w| {
+        gearscope::sweep::write_csv(w, axes, rows)
+    })?;
+    gearscope::io::write_atomic(&with(".jsonl"), |w| {
+        gearscope::sweep::write_jsonl(w, axes, rows)
+    })?;
+    Ok(())
+}
+
+fn cmd_sweep(a: SweepArgs) -> Result<()> {
+    use rayon::prelude::*;
+    let text = std::fs::read_to_string(&a.file)
+        .map_err(|e| UsageError(format!("cannot read `{}`: {e}", a.file.display())))?;
+    let dir = a.file.parent().unwrap_or(Path::new("."));
+    let sweep = gearscope::sweep::Sweep::from_toml(&text, dir)
+        .with_context(|| a.file.display().to_string())?;
+    if !a.out_dir.is_dir() {
+        bail!(UsageError(format!(
+            "--out-dir: folder `{}` does not exist",
+            a.out_dir.display()
+        )));
+    }
+    let (i, n) = match &a.shard {
+        Some(s) => parse_shard(s)?,
+        None => (1, 1),
+    };
+    let stem = if n == 1 {
+        "sweep".to_string()
+    } else {
+        format!("sweep-shard-{i}-of-{n}")
+    };
+    let prefix = a.out_dir.join(&stem);
+    let points = sweep.shard(i, n);
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(points.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} points, eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let t0 = std::time::Instant::now();
+    let rows: Vec<gearscope::sweep::Row> = points
+        .par_iter()
+        .map(|p| {
+            let r = gearscope::sweep::run_point(&sweep, p);
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let axes: Vec<String> = sweep.axes.iter().map(|x| x.key.clone()).collect();
+    write_tables(&prefix, &axes, &rows)?;
+    if !a.no_recording {
+        sweep_recording(&prefix, &axes, &rows)?;
+    }
+    if !a.quiet {
+        let failed = rows.iter().filter(|r| !r.error.is_empty()).count();
+        eprintln!(
+            "{} points ({} failed) in {:.1} s on {} threads; wrote {}.csv and .jsonl",
+            rows.len(),
+            failed,
+            t0.elapsed().as_secs_f64(),
+            rayon::current_num_threads(),
+            prefix.display()
+        );
+        for r in rows.iter().filter(|r| !r.error.is_empty()).take(5) {
+            eprintln!("point {} {:?}: {}", r.index, r.values, r.error);
+        }
+    }
+    Ok(())
+}
+
+#[cfg(feature = "viz")]
+fn sweep_recording(prefix: &Path, axes: &[String], rows: &[gearscope::sweep::Row]) -> Result<()> {
+    let mut p = prefix.as_os_str().to_owned();
+    p.push(".rrd");
+    gearscope::viz::record_sweep(axes, rows, &gearscope::viz::Sink::File(PathBuf::from(p)))
+}
+
+#[cfg(not(feature = "viz"))]
+fn sweep_recording(
+    _prefix: &Path,
+    _axes: &[String],
+    _rows: &[gearscope::sweep::Row],
+) -> Result<()> {
+    Ok(())
+}
+
+fn cmd_merge(a: MergeArgs) -> Result<()> {
+    let mut axes: Option<Vec<String>> = None;
+    let mut rows = Vec::new();
+    for f in &a.shards {
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| UsageError(format!("cannot read `{}`: {e}", f.display())))?;
+        let (ax, r) = gearscope::sweep::read_jsonl(&text)
+            .map_err(|e| UsageError(format!("{}: {e}", f.display())))?;
+        match &axes {
+            Some(x) if *x != ax => bail!(UsageError(format!(
+                "{}: axes {ax:?} differ from {x:?}",
+                f.display()
+            ))),
+            _ => axes = Some(ax),
+        }
+        rows.extend(r);
+    }
+    rows.sort_by_key(|r| r.index);
+    let before = rows.len();
+    rows.dedup_by_key(|r| r.index);
+    if rows.len() != before {
+        bail!(UsageError(format!(
+            "{} points appear in more than one shard",
+            before - rows.len()
+        )));
+    }
+    let axes = axes.unwrap_or_default();
+    write_tables(&a.out, &axes, &rows)?;
+    eprintln!(
+        "merged {} points from {} shards into {}.csv and .jsonl",
+        rows.len(),
+        a.shards.len(),
+        a.out.display()
+    );
+    Ok(())
 }

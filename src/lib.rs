@@ -25,6 +25,7 @@ pub mod presets;
 pub mod report;
 pub mod signal;
 pub mod stiffness;
+pub mod sweep;
 #[cfg(feature = "viz")]
 pub mod viz;
 

@@ -424,3 +424,63 @@ fn compare_writes_one_recording_of_two_runs() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn sweep_shards_merge_to_the_full_table_and_bad_points_do_not_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let sw = dir.path().join("sw.toml");
+    // The third value breaks the pinion tooth beyond the allowed range: that point must fail alone.
+    std::fs::write(
+        &sw,
+        "base = \"seed\"\n[[axis]]\nkeys = [\"fault[0].remaining_height_at_start\", \"fault[0].remaining_height_at_end\"]\nvalues = [0.0, 1.0, 1.5]\n[[axis]]\nkey = \"operating.speed_rpm\"\nvalues = [3785.0]\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let o = gearscope()
+            .arg("sweep")
+            .arg(&sw)
+            .arg("--out-dir")
+            .arg(dir.path())
+            .args(["--quiet", "--no-recording"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[]);
+    run(&["--shard", "1/2"]);
+    run(&["--shard", "2/2"]);
+    let merged = dir.path().join("merged");
+    let o = gearscope()
+        .arg("merge")
+        .arg(dir.path().join("sweep-shard-1-of-2.jsonl"))
+        .arg(dir.path().join("sweep-shard-2-of-2.jsonl"))
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let full = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("merged.csv")).unwrap(),
+        full
+    );
+    let lines: Vec<&str> = full.lines().collect();
+    assert_eq!(lines.len(), 4);
+    assert!(
+        lines[3].contains("remaining_height_at_start"),
+        "{}",
+        lines[3]
+    );
+    // FM4 of the tooth broken at the root far above that of the intact tooth (height 1).
+    let fm4 = |l: &str| l.split(',').nth(3 + 8).unwrap().parse::<f64>().unwrap();
+    assert!(fm4(lines[1]) > 2.0 * fm4(lines[2]));
+    // A shard out of range is refused.
+    let bad = gearscope()
+        .arg("sweep")
+        .arg(&sw)
+        .args(["--shard", "3/2"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

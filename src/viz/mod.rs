@@ -732,3 +732,58 @@ fn log_notes(
     )?;
     Ok(())
 }
+
+/// A sweep recording: each headline figure and indicator against each axis
+/// (mean over the other axes), as bar charts with the axis values as abscissa.
+pub fn record_sweep(axes: &[String], rows: &[crate::sweep::Row], sink: &Sink) -> Result<()> {
+    use rerun::blueprint::Grid;
+    let shown = [
+        "fm4",
+        "na4",
+        "kurtosis",
+        "sideband_level_factor",
+        "energy_ratio",
+        "max_dte_m",
+        "max_acceleration_m_s2",
+        "mean_stiffness_n_per_m",
+    ];
+    let mut views: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+    for a in axes {
+        for f in shown {
+            views.push(
+                BarChartView::new(format!("{f} vs {a}"))
+                    .with_origin(format!("/sweep/{}/{f}", a.replace(['.', '[', ']'], "_")))
+                    .into(),
+            );
+        }
+    }
+    let bp = Blueprint::new(Grid::new(views).with_grid_columns(4)).with_auto_views(false);
+    send(bp, sink, |rec| {
+        for (ai, a) in axes.iter().enumerate() {
+            let mut values: Vec<f64> = rows.iter().map(|r| r.values[ai]).collect();
+            values.sort_by(f64::total_cmp);
+            values.dedup();
+            for (fi, f) in crate::sweep::Row::FIELDS.iter().enumerate() {
+                let means: Vec<f64> = values
+                    .iter()
+                    .map(|v| {
+                        let pts: Vec<f64> = rows
+                            .iter()
+                            .filter(|r| r.values[ai] == *v && r.error.is_empty())
+                            .map(|r| r.figures()[fi])
+                            .filter(|x| x.is_finite())
+                            .collect();
+                        if pts.is_empty() {
+                            0.0
+                        } else {
+                            pts.iter().sum::<f64>() / pts.len() as f64
+                        }
+                    })
+                    .collect();
+                let path = format!("sweep/{}/{f}", a.replace(['.', '[', ']'], "_"));
+                bar(rec, &path, &values, &means, FAULTY)?;
+            }
+        }
+        Ok(())
+    })
+}

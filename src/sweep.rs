@@ -1,0 +1,493 @@
+//! Parameter sweeps: a base run file plus axes, every point run in parallel,
+//! one table row per point. Points are numbered in a fixed order (the last axis
+//! varies fastest), so `--shard I/N` picks the same points on every machine.
+//!
+//! ```toml
+//! base = "seed"                 # a preset name or a run file (relative to this file)
+//! [[axis]]
+//! key = "operating.speed_rpm"   # dotted key of the run file; fault[0].… for faults
+//! values = [2000.0, 3785.0, 5785.0]
+//! [[axis]]
+//! keys = ["fault[0].remaining_height_at_start", "fault[0].remaining_height_at_end"]
+//! range = { start = 0.0, stop = 1.0, count = 5 }
+//! ```
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Case, ConfigError, RawConfig};
+
+/// A sweep description.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Preset name or path of the base run file.
+    pub base: String,
+    #[serde(rename = "axis")]
+    pub axes: Vec<AxisSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// One dotted key, or
+    #[serde(default)]
+    pub key: Option<String>,
+    /// several keys set to the same value (e.g. both ends of a break line).
+    #[serde(default)]
+    pub keys: Option<Vec<String>>,
+    #[serde(default)]
+    pub values: Option<Vec<f64>>,
+    #[serde(default)]
+    pub range: Option<RangeSpec>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub start: f64,
+    pub stop: f64,
+    pub count: usize,
+}
+
+/// A validated axis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Axis {
+    /// The keys joined by `+` (the column name).
+    pub key: String,
+    pub keys: Vec<String>,
+    pub values: Vec<f64>,
+}
+
+/// A validated sweep: the base file as a TOML value and the axes.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub base: toml::Value,
+    pub axes: Vec<Axis>,
+}
+
+/// One point of the sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    pub index: usize,
+    /// Axis values, in axis order.
+    pub values: Vec<f64>,
+}
+
+fn bad(key: &str, v: impl std::fmt::Display, allowed: &str) -> ConfigError {
+    ConfigError::range(key, v, allowed)
+}
+
+impl Sweep {
+    /// Parse a sweep file; `dir` resolves a relative base path.
+    pub fn from_toml(text: &str, dir: &Path) -> Result<Sweep, ConfigError> {
+        let f: SweepFile =
+            toml::from_str(text).map_err(|e| ConfigError::Parse(e.message().replace('\n', " ")))?;
+        let base_text = match crate::presets::get(&f.base) {
+            Some(t) => t.to_string(),
+            None => std::fs::read_to_string(dir.join(&f.base)).map_err(|e| {
+                bad(
+                    "base",
+                    format!("\"{}\"", f.base),
+                    &format!("must be a preset name or a readable run file ({e})"),
+                )
+            })?,
+        };
+        let base: toml::Value = toml::from_str(&base_text)
+            .map_err(|e| ConfigError::Parse(e.message().replace('\n', " ")))?;
+        if f.axes.is_empty() {
+            return Err(bad("axis", "none", "give at least one [[axis]]"));
+        }
+        let mut axes = Vec::new();
+        for (i, a) in f.axes.iter().enumerate() {
+            let key = format!("axis[{i}]");
+            let keys = match (&a.key, &a.keys) {
+                (Some(k), None) => vec![k.clone()],
+                (None, Some(k)) if !k.is_empty() => k.clone(),
+                _ => {
+                    return Err(bad(
+                        &key,
+                        "keys",
+                        "give either `key = \"…\"` or a non-empty `keys = [\"…\"]`",
+                    ));
+                }
+            };
+            let values = match (&a.values, a.range) {
+                (Some(v), None) if !v.is_empty() && v.iter().all(|x| x.is_finite()) => v.clone(),
+                (None, Some(r))
+                    if r.count >= 1
+                        && r.count <= 100_000
+                        && r.start.is_finite()
+                        && r.stop.is_finite() =>
+                {
+                    (0..r.count)
+                        .map(|k| {
+                            if r.count == 1 {
+                                r.start
+                            } else {
+                                r.start + (r.stop - r.start) * k as f64 / (r.count - 1) as f64
+                            }
+                        })
+                        .collect()
+                }
+                _ => {
+                    return Err(bad(
+                        &key,
+                        keys.join("+"),
+                        "give either `values` (a non-empty list of finite numbers) or `range = {start, stop, count}` with 1 ≤ count ≤ 100000",
+                    ));
+                }
+            };
+            // The key must exist in the base file (or be a known optional key that
+            // deserializes): check by applying the first value.
+            let mut probe = base.clone();
+            for k in &keys {
+                set_key(&mut probe, k, values[0]).map_err(|m| bad(&format!("{key}.key"), k, &m))?;
+            }
+            axes.push(Axis {
+                key: keys.join("+"),
+                keys,
+                values,
+            });
+        }
+        let s = Sweep { base, axes };
+        if s.len() > 1_000_000 {
+            return Err(bad(
+                "axis",
+                s.len(),
+                "a sweep may have at most 1 000 000 points",
+            ));
+        }
+        Ok(s)
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Point `index` (last axis fastest).
+    pub fn point(&self, index: usize) -> Point {
+        let mut rest = index;
+        let mut values = vec![0.0; self.axes.len()];
+        for (i, a) in self.axes.iter().enumerate().rev() {
+            values[i] = a.values[rest % a.values.len()];
+            rest /= a.values.len();
+        }
+        Point { index, values }
+    }
+
+    /// Points of shard `i` of `n` (1-based `i`): every n-th point, deterministic.
+    pub fn shard(&self, i: usize, n: usize) -> Vec<Point> {
+        (0..self.len())
+            .filter(|k| k % n == i - 1)
+            .map(|k| self.point(k))
+            .collect()
+    }
+
+    /// The validated case of a point.
+    pub fn case(&self, p: &Point) -> Result<Case, ConfigError> {
+        let mut v = self.base.clone();
+        for (a, x) in self.axes.iter().zip(&p.values) {
+            for k in &a.keys {
+                set_key(&mut v, k, *x).map_err(|m| bad(k, x, &m))?;
+            }
+        }
+        let raw: RawConfig = v
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::Parse(e.message().replace('\n', " ")))?;
+        Case::from_raw(raw)
+    }
+}
+
+/// Set a dotted key (`a.b`, `fault[0].c`) of a TOML table to a number. Integer
+/// fields (teeth, tooth index, counts) get the rounded value.
+fn set_key(v: &mut toml::Value, key: &str, x: f64) -> Result<(), String> {
+    let mut cur = v;
+    let parts: Vec<&str> = key.split('.').collect();
+    for (n, part) in parts.iter().enumerate() {
+        let (name, index) = match part.find('[') {
+            Some(b) if part.ends_with(']') => {
+                let i: usize = part[b + 1..part.len() - 1]
+                    .parse()
+                    .map_err(|_| format!("bad index in `{part}`"))?;
+                (&part[..b], Some(i))
+            }
+            _ => (*part, None),
+        };
+        let table = cur
+            .as_table_mut()
+            .ok_or_else(|| format!("`{part}` is not inside a table"))?;
+        let last = n == parts.len() - 1;
+        if last && index.is_none() {
+            let is_int = matches!(table.get(name), Some(toml::Value::Integer(_)));
+            let known = table.contains_key(name) || is_optional_float(name);
+            if !known {
+                return Err(format!("no key `{name}` in the base run file"));
+            }
+            table.insert(
+                name.to_string(),
+                if is_int {
+                    toml::Value::Integer(x.round() as i64)
+                } else {
+                    toml::Value::Float(x)
+                },
+            );
+            return Ok(());
+        }
+        let next = table
+            .get_mut(name)
+            .ok_or_else(|| format!("no key `{name}` in the base run file"))?;
+        cur = match index {
+            Some(i) => next
+                .as_array_mut()
+                .and_then(|a| a.get_mut(i))
+                .ok_or_else(|| format!("`{name}[{i}]` does not exist in the base run file"))?,
+            None => next,
+        };
+    }
+    Err("empty key".into())
+}
+
+/// Optional float keys a sweep may set even when the base file leaves them out.
+fn is_optional_float(name: &str) -> bool {
+    matches!(
+        name,
+        "centre_distance_mm"
+            | "cutter_tip_radius_coefficient"
+            | "pinion_inertia_kg_mm2"
+            | "gear_inertia_kg_mm2"
+            | "remaining_height_at_start"
+            | "remaining_height_at_end"
+            | "break_start_axial"
+            | "break_end_axial"
+            | "crack_depth_mm"
+            | "crack_angle_deg"
+            | "crack_width_fraction"
+    )
+}
+
+/// The headline figures and indicators of one point.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Row {
+    pub index: usize,
+    pub values: Vec<f64>,
+    /// Empty when the point ran; the one-line reason otherwise.
+    pub error: String,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub mean_stiffness_n_per_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_dte_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_velocity_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub max_acceleration_m_s2: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub rms: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub crest_factor: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub kurtosis: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub fm0: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub fm4: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub m6a: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub m8a: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub na4: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub nb4: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub energy_ratio: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub sideband_level_factor: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub sideband_index: f64,
+    #[serde(deserialize_with = "nan_if_null")]
+    pub sideband_spacing_hz: f64,
+}
+
+impl Row {
+    fn failed(p: &Point, e: String) -> Row {
+        let n = f64::NAN;
+        Row {
+            index: p.index,
+            values: p.values.clone(),
+            error: e,
+            mean_stiffness_n_per_m: n,
+            max_dte_m: n,
+            max_velocity_m_s: n,
+            max_acceleration_m_s2: n,
+            rms: n,
+            crest_factor: n,
+            kurtosis: n,
+            fm0: n,
+            fm4: n,
+            m6a: n,
+            m8a: n,
+            na4: n,
+            nb4: n,
+            energy_ratio: n,
+            sideband_level_factor: n,
+            sideband_index: n,
+            sideband_spacing_hz: n,
+        }
+    }
+
+    /// Column names after the axis columns.
+    pub const FIELDS: [&'static str; 17] = [
+        "mean_stiffness_n_per_m",
+        "max_dte_m",
+        "max_velocity_m_s",
+        "max_acceleration_m_s2",
+        "rms",
+        "crest_factor",
+        "kurtosis",
+        "fm0",
+        "fm4",
+        "m6a",
+        "m8a",
+        "na4",
+        "nb4",
+        "energy_ratio",
+        "sideband_level_factor",
+        "sideband_index",
+        "sideband_spacing_hz",
+    ];
+
+    pub fn figures(&self) -> [f64; 17] {
+        [
+            self.mean_stiffness_n_per_m,
+            self.max_dte_m,
+            self.max_velocity_m_s,
+            self.max_acceleration_m_s2,
+            self.rms,
+            self.crest_factor,
+            self.kurtosis,
+            self.fm0,
+            self.fm4,
+            self.m6a,
+            self.m8a,
+            self.na4,
+            self.nb4,
+            self.energy_ratio,
+            self.sideband_level_factor,
+            self.sideband_index,
+            self.sideband_spacing_hz,
+        ]
+    }
+}
+
+/// JSON has no NaN: `serde_json` writes it as `null`; read `null` back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Run one point: the faulty condition if the case has faults, else the healthy one.
+pub fn run_point(s: &Sweep, p: &Point) -> Row {
+    let case = match s.case(p) {
+        Ok(c) => c,
+        Err(e) => return Row::failed(p, e.to_string()),
+    };
+    let r = match crate::analysis::run(&case, None) {
+        Ok(r) => r,
+        Err(e) => return Row::failed(p, e.to_string()),
+    };
+    let c = r.faulty.as_ref().unwrap_or(&r.healthy);
+    let k = r
+        .stiffness
+        .faulty
+        .as_ref()
+        .unwrap_or(&r.stiffness.healthy)
+        .mean();
+    let i = &c.indicators;
+    Row {
+        index: p.index,
+        values: p.values.clone(),
+        error: String::new(),
+        mean_stiffness_n_per_m: k,
+        max_dte_m: c.peaks.max_dte_m,
+        max_velocity_m_s: c.peaks.max_velocity_m_s,
+        max_acceleration_m_s2: c.peaks.max_acceleration_m_s2,
+        rms: i.rms,
+        crest_factor: i.crest_factor,
+        kurtosis: i.kurtosis,
+        fm0: i.fm0,
+        fm4: i.fm4,
+        m6a: i.m6a,
+        m8a: i.m8a,
+        na4: i.na4,
+        nb4: i.nb4,
+        energy_ratio: i.energy_ratio,
+        sideband_level_factor: i.sideband_level_factor,
+        sideband_index: i.sideband_index,
+        sideband_spacing_hz: c.sidebands.measured_spacing_hz,
+    }
+}
+
+/// Write the table as CSV (axis columns named by their keys).
+pub fn write_csv(
+    w: &mut impl std::io::Write,
+    axes: &[String],
+    rows: &[Row],
+) -> std::io::Result<()> {
+    write!(w, "index")?;
+    for a in axes {
+        write!(w, ",{a}")?;
+    }
+    for f in Row::FIELDS {
+        write!(w, ",{f}")?;
+    }
+    writeln!(w, ",error")?;
+    for r in rows {
+        write!(w, "{}", r.index)?;
+        for v in &r.values {
+            write!(w, ",{v}")?;
+        }
+        for v in r.figures() {
+            write!(w, ",{v:e}")?;
+        }
+        writeln!(w, ",\"{}\"", r.error.replace('"', "'"))?;
+    }
+    Ok(())
+}
+
+/// Write the table as JSON Lines (first line: the axes).
+pub fn write_jsonl(
+    w: &mut impl std::io::Write,
+    axes: &[String],
+    rows: &[Row],
+) -> std::io::Result<()> {
+    writeln!(w, "{}", serde_json::json!({ "axes": axes }))?;
+    for r in rows {
+        writeln!(
+            w,
+            "{}",
+            serde_json::to_string(r).map_err(std::io::Error::other)?
+        )?;
+    }
+    Ok(())
+}
+
+/// Read a JSON Lines table written by [`write_jsonl`].
+pub fn read_jsonl(text: &str) -> Result<(Vec<String>, Vec<Row>), String> {
+    let mut lines = text.lines();
+    let head: serde_json::Value =
+        serde_json::from_str(lines.next().ok_or("empty file")?).map_err(|e| e.to_string())?;
+    let axes: Vec<String> =
+        serde_json::from_value(head["axes"].clone()).map_err(|e| format!("header: {e}"))?;
+    let rows = lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| serde_json::from_str::<Row>(l).map_err(|e| format!("line {}: {e}", i + 2)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((axes, rows))
+}
