@@ -189,6 +189,8 @@ pub struct Response {
     pub pinion_angle_rad: Vec<f64>,
     /// Friction power (≤ 0), W.
     pub friction_power_w: Vec<f64>,
+    /// Speed deviations of pinion and gear from the nominal speeds, rad/s.
+    pub speed_deviation_rad_s: [Vec<f64>; 2],
     /// Time spent settling before recording.
     pub settle_time_s: f64,
     /// Revolution-to-revolution change of the DTE when recording began.
@@ -407,6 +409,9 @@ pub fn simulate(
     ] {
         v.reserve(n);
     }
+    for v in r.speed_deviation_rad_s.iter_mut() {
+        v.reserve(n);
+    }
     let t_rec0 = t;
     for _ in 0..n {
         let ex = advance(&mut y, t, step);
@@ -442,6 +447,8 @@ pub fn simulate(
         r.stiffness_n_per_m.push(ex[0]);
         r.pinion_angle_rad.push(omega * t);
         r.friction_power_w.push(pf);
+        r.speed_deviation_rad_s[0].push(y[2]);
+        r.speed_deviation_rad_s[1].push(y[3]);
     }
     Ok(r)
 }

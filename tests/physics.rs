@@ -496,6 +496,55 @@ fn free_vibration_frequency_is_sqrt_k_over_me() {
     assert!((t.equivalent_mass_kg() - 0.188).abs() < 0.001);
 }
 
+#[test]
+fn energy_balance_input_work_equals_dissipated_plus_stored() {
+    // Constant stiffness, mesh damping and friction on. With the total speeds
+    // ω_i = Ω_i + v_i and T_p Ω_1 = T_g Ω_2, over the record:
+    // ∫(T_p v1 − T_g v2) dt = ∫ c δ̇² dt − ∫ P_friction dt + Δ(½ I_p ω1² + ½ I_g ω2² + ½ k δ²).
+    let k = 3e8;
+    let mut t = tors();
+    t.friction_coefficient = 0.05;
+    let ex = FnExcitation {
+        f: move |th: f64| [if th == 0.0 { 2.0 * k } else { k }, 0.5, 0.012, 0.5, 0.016],
+        mean: k,
+        max: k,
+    };
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 0,
+        steps_per_mesh: Some(512),
+    };
+    let r = dynamics::simulate(&t, &ex, &opts).unwrap();
+    assert_eq!(r.separated_samples, 0);
+    let c = r.mesh_damping_n_s_per_m;
+    let [v1, v2] = &r.speed_deviation_rad_s;
+    let n = r.dte_m.len();
+    let trap = |f: &dyn Fn(usize) -> f64| {
+        (1..n)
+            .map(|i| 0.5 * (f(i - 1) + f(i)) * r.dt_s)
+            .sum::<f64>()
+    };
+    let w_in = trap(&|i| t.pinion_torque_nm * v1[i] - t.gear_torque_nm * v2[i]);
+    let damped = trap(&|i| c * r.velocity_m_s[i].powi(2));
+    let friction = -trap(&|i| r.friction_power_w[i]);
+    let (o1, o2) = (
+        t.pinion_speed_rad_s,
+        t.pinion_speed_rad_s * t.base_radius_m[0] / t.base_radius_m[1],
+    );
+    let e = |i: usize| {
+        0.5 * t.pinion_inertia_kg_m2 * (o1 + v1[i]).powi(2)
+            + 0.5 * t.gear_inertia_kg_m2 * (o2 + v2[i]).powi(2)
+            + 0.5 * k * r.dte_m[i].powi(2)
+    };
+    let stored = e(n - 1) - e(0);
+    let scale = w_in.abs().max(damped).max(friction).max(stored.abs());
+    assert!(friction > 0.0);
+    assert!(
+        (w_in - damped - friction - stored).abs() < 1e-3 * scale,
+        "in {w_in}, damped {damped}, friction {friction}, stored {stored}"
+    );
+}
+
 fn final_dte(t: &Torsional, ex: &impl dynamics::MeshExcitation, steps: u32) -> f64 {
     let r = dynamics::simulate(
         t,
