@@ -278,12 +278,11 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
     s
 }
 
-/// Indicator table (healthy vs faulty) as markdown.
-pub fn indicator_table(r: &RunResult) -> String {
-    use std::fmt::Write;
-    let h = &r.healthy.indicators;
-    type Row = (&'static str, fn(&Indicators) -> f64);
-    let rows: Vec<Row> = vec![
+type IndicatorRow = (&'static str, fn(&Indicators) -> f64);
+
+/// The indicators in table order, with their display names.
+fn indicator_rows() -> Vec<IndicatorRow> {
+    vec![
         ("RMS (m/s²)", |i| i.rms),
         ("peak (m/s²)", |i| i.peak),
         ("crest factor", |i| i.crest_factor),
@@ -297,7 +296,24 @@ pub fn indicator_table(r: &RunResult) -> String {
         ("energy ratio", |i| i.energy_ratio),
         ("sideband level factor", |i| i.sideband_level_factor),
         ("sideband index (m/s²)", |i| i.sideband_index),
-    ];
+    ]
+}
+
+/// The indicators as CSV: `indicator,healthy,faulty`.
+pub fn indicator_csv(r: &RunResult) -> String {
+    let mut s = String::from("indicator,healthy,faulty\n");
+    for (name, f) in indicator_rows() {
+        let faulty = r.faulty.as_ref().map_or(f64::NAN, |c| f(&c.indicators));
+        s += &format!("\"{name}\",{:e},{:e}\n", f(&r.healthy.indicators), faulty);
+    }
+    s
+}
+
+/// Indicator table (healthy vs faulty) as markdown.
+pub fn indicator_table(r: &RunResult) -> String {
+    use std::fmt::Write;
+    let h = &r.healthy.indicators;
+    let rows = indicator_rows();
     let mut s = String::from(
         "| indicator (acceleration, TSA over pinion revolutions) | healthy | faulty | faulty/healthy |\n|---|---|---|---|\n",
     );

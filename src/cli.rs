@@ -677,6 +677,10 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 Ok(())
             })?;
         }
+        gearscope::io::write_string_atomic(
+            &d.join("indicators.csv"),
+            &gearscope::analysis::indicator_csv(&result),
+        )?;
     }
     Ok(())
 }
