@@ -85,7 +85,8 @@ pub struct Torsional {
     pub gear_inertia_kg_m2: f64,
     pub base_radius_m: [f64; 2],
     pub pinion_torque_nm: f64,
-    /// Load torque on the gear, `T_g = T_p r_b2 / r_b1` unless given.
+    /// Load torque on the gear without friction, `T_p r_b2 / r_b1`; the solver
+    /// uses the friction-balanced value it reports in [`Response::gear_torque_nm`].
     pub gear_torque_nm: f64,
     pub pinion_speed_rad_s: f64,
     pub teeth_pinion: u32,
@@ -189,6 +190,8 @@ pub struct Response {
     pub pinion_angle_rad: Vec<f64>,
     /// Friction power (≤ 0), W.
     pub friction_power_w: Vec<f64>,
+    /// Load torque used: balances T_p and the mean friction moments.
+    pub gear_torque_nm: f64,
     /// Speed deviations of pinion and gear from the nominal speeds, rad/s.
     pub speed_deviation_rad_s: [Vec<f64>; 2],
     /// Time spent settling before recording.
@@ -286,31 +289,6 @@ pub fn simulate(
         }
         (m1, m2, p)
     };
-    // State [x1, x2, v1, v2]; k and friction arms from the excitation at the stage time,
-    // clamped inside the step so a jump on a step boundary is taken from the step's own side.
-    let rhs = |t: f64, y: &[f64; 4], ex: &[f64; 5]| -> [f64; 4] {
-        let (e, de) = ste(t);
-        let d = rb1 * y[0] - rb2 * y[1] - e;
-        let dd = rb1 * y[2] - rb2 * y[3] - de;
-        let f = force(d, dd, ex[0]);
-        let (a1, a2, _) = friction(y, ex);
-        let m1 = mu * f.abs() * a1;
-        let m2 = mu * f.abs() * a2;
-        [
-            y[2],
-            y[3],
-            (model.pinion_torque_nm - rb1 * f - m1) / ip,
-            (rb2 * f - model.gear_torque_nm + m2) / ig,
-        ]
-    };
-    // Static start: δ0 = F0/k(0) carried by the pinion deviation.
-    let k0 = mesh.at(0.0)[0].max(k_mean * 1e-3);
-    let f0 = model.pinion_torque_nm / rb1;
-    let static_dte = f0 / k0;
-    let mut y = [static_dte / rb1 + ste(0.0).0 / rb1, 0.0, 0.0, 0.0];
-    let mut t = 0.0;
-    let mut step: u64 = 0;
-    let scale = static_dte.abs().max(1e-9);
     // The mesh excitation at the three stage times of every step of one
     // excitation period, tabulated once: the step is an integer fraction of the
     // mesh period, so step i and step i + period see the same mesh angles.
@@ -326,6 +304,46 @@ pub fn simulate(
             ]
         })
         .collect();
+    // Load torque that balances the input torque and the mean friction moments
+    // at the nominal speeds, so the rigid-body motion keeps its nominal speed
+    // (a speed-controlled drive): with Ā_i the mean signed friction arms per unit
+    // normal force, F̄ = T_p / (r_b1 + μ Ā1) and T_g = r_b2 F̄ + μ F̄ Ā2.
+    let (a1_mean, a2_mean) = {
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for row in &table {
+            let (a1, a2, _) = friction(&[0.0; 4], &row[1]);
+            s1 += a1;
+            s2 += a2;
+        }
+        (s1 / table.len() as f64, s2 / table.len() as f64)
+    };
+    let f_mean = model.pinion_torque_nm / (rb1 + mu * a1_mean);
+    let gear_torque = rb2 * f_mean + mu * f_mean * a2_mean;
+    // State [x1, x2, v1, v2]; k and friction arms from the excitation at the stage time,
+    // clamped inside the step so a jump on a step boundary is taken from the step's own side.
+    let rhs = |t: f64, y: &[f64; 4], ex: &[f64; 5]| -> [f64; 4] {
+        let (e, de) = ste(t);
+        let d = rb1 * y[0] - rb2 * y[1] - e;
+        let dd = rb1 * y[2] - rb2 * y[3] - de;
+        let f = force(d, dd, ex[0]);
+        let (a1, a2, _) = friction(y, ex);
+        let m1 = mu * f.abs() * a1;
+        let m2 = mu * f.abs() * a2;
+        [
+            y[2],
+            y[3],
+            (model.pinion_torque_nm - rb1 * f - m1) / ip,
+            (rb2 * f - gear_torque + m2) / ig,
+        ]
+    };
+    // Static start: δ0 = F̄/k(0) carried by the pinion deviation.
+    let k0 = mesh.at(0.0)[0].max(k_mean * 1e-3);
+    let f0 = f_mean;
+    let static_dte = f0 / k0;
+    let mut y = [static_dte / rb1 + ste(0.0).0 / rb1, 0.0, 0.0, 0.0];
+    let mut t = 0.0;
+    let mut step: u64 = 0;
+    let scale = static_dte.abs().max(1e-9);
     let advance = |y: &mut [f64; 4], t: f64, step: u64| -> [f64; 5] {
         let [ex0, exm, ex1] = table[(step % period_steps) as usize];
         let k1 = rhs(t, y, &ex0);
@@ -395,6 +413,7 @@ pub fn simulate(
         static_dte_m: static_dte,
         natural_frequency_hz: fnat,
         mesh_damping_n_s_per_m: cm,
+        gear_torque_nm: gear_torque,
         ..Default::default()
     };
     for v in [

@@ -499,8 +499,8 @@ fn free_vibration_frequency_is_sqrt_k_over_me() {
 #[test]
 fn energy_balance_input_work_equals_dissipated_plus_stored() {
     // Constant stiffness, mesh damping and friction on. With the total speeds
-    // ω_i = Ω_i + v_i and T_p Ω_1 = T_g Ω_2, over the record:
-    // ∫(T_p v1 − T_g v2) dt = ∫ c δ̇² dt − ∫ P_friction dt + Δ(½ I_p ω1² + ½ I_g ω2² + ½ k δ²).
+    // ω_i = Ω_i + v_i, over the record:
+    // ∫(T_p ω1 − T_g ω2) dt = ∫ c δ̇² dt − ∫ P_friction dt + Δ(½ I_p ω1² + ½ I_g ω2² + ½ k δ²).
     let k = 3e8;
     let mut t = tors();
     t.friction_coefficient = 0.05;
@@ -519,12 +519,16 @@ fn energy_balance_input_work_equals_dissipated_plus_stored() {
     let c = r.mesh_damping_n_s_per_m;
     let [v1, v2] = &r.speed_deviation_rad_s;
     let n = r.dte_m.len();
+    let (o1, o2) = (
+        t.pinion_speed_rad_s,
+        t.pinion_speed_rad_s * t.base_radius_m[0] / t.base_radius_m[1],
+    );
     let trap = |f: &dyn Fn(usize) -> f64| {
         (1..n)
             .map(|i| 0.5 * (f(i - 1) + f(i)) * r.dt_s)
             .sum::<f64>()
     };
-    let w_in = trap(&|i| t.pinion_torque_nm * v1[i] - t.gear_torque_nm * v2[i]);
+    let w_in = trap(&|i| t.pinion_torque_nm * (o1 + v1[i]) - r.gear_torque_nm * (o2 + v2[i]));
     let damped = trap(&|i| c * r.velocity_m_s[i].powi(2));
     let friction = -trap(&|i| r.friction_power_w[i]);
     let (o1, o2) = (
