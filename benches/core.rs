@@ -1,7 +1,7 @@
 //! Benchmarks of the hot paths (divan): `cargo bench --no-default-features --bench core`.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, SolverOptions, Torsional};
+use gearscope::dynamics::{self, SolverOptions, Drivetrain};
 use gearscope::gear::fault::FaultMap;
 use gearscope::signal::{self, Window};
 use gearscope::stiffness::MeshModel;
@@ -37,7 +37,7 @@ fn stiffness_revolution_healthy_and_faulty(bencher: divan::Bencher) {
 fn rk4_torsional_53504_steps(bencher: divan::Bencher) {
     let c = seed();
     let r = gearscope::stiffness::report(&c);
-    let t = Torsional::from_case(&c, [184e-6, 7500e-6]);
+    let t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
     let faulty = r.faulty.expect("seed has a fault");
     let opts = SolverOptions {
         steps_per_mesh: Some(128),

@@ -3,7 +3,7 @@
 //! the CLI consume it.
 
 use crate::config::Case;
-use crate::dynamics::{self, Peaks, Response, SolverOptions, Torsional};
+use crate::dynamics::{self, Peaks, Response, SolverOptions, Drivetrain};
 use crate::signal::{self, Indicators, Sidebands, Spectrum, Window};
 use crate::stiffness::{self, StiffnessReport};
 
@@ -26,7 +26,7 @@ pub struct Condition {
 #[derive(Debug, Clone)]
 pub struct RunResult {
     pub stiffness: StiffnessReport,
-    pub torsional: Torsional,
+    pub drivetrain: Drivetrain,
     pub inertia_source: &'static str,
     pub healthy: Condition,
     pub faulty: Option<Condition>,
@@ -159,40 +159,42 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
     }
 }
 
-/// Inertias: from the config, else from the solid bodies (mesh) — the caller passes them.
+/// Inertias and bearing masses: from the config, else from the solid bodies
+/// (the 3D meshes, which the caller passes), else a ring at the pitch radius.
 pub fn run(
     case: &Case,
-    mesh_inertia: Option<[f64; 2]>,
+    bodies: Option<[crate::gear::mass::BodyProps; 2]>,
 ) -> Result<RunResult, dynamics::DynamicsError> {
     let st = stiffness::report(case);
-    let (inertia, source) = match (
-        case.dynamics.pinion_inertia_kg_m2,
-        case.dynamics.gear_inertia_kg_m2,
-        mesh_inertia,
-    ) {
-        (Some(a), Some(b), _) => ([a, b], "config"),
-        (a, b, Some(m)) => ([a.unwrap_or(m[0]), b.unwrap_or(m[1])], "3D mesh"),
-        (a, b, None) => {
-            let p = &case.pair;
-            let rho = case.material.density_kg_m3;
-            let d = |i: usize| {
-                crate::gear::mass::disc_inertia_kg_m2(
-                    p.gears[i].pitch_radius_m,
-                    p.gears[i].bore_radius_m,
-                    p.face_width_m,
-                    rho,
-                )
-            };
-            (
-                [a.unwrap_or(d(0)), b.unwrap_or(d(1))],
-                "ring at the pitch radius",
-            )
-        }
+    let d = &case.dynamics;
+    let p = &case.pair;
+    let rho = case.material.density_kg_m3;
+    let ring = |i: usize| {
+        let (ro, ri) = (p.gears[i].pitch_radius_m, p.gears[i].bore_radius_m);
+        let m = rho * std::f64::consts::PI * (ro * ro - ri * ri) * p.face_width_m;
+        (
+            crate::gear::mass::disc_inertia_kg_m2(ro, ri, p.face_width_m, rho),
+            m,
+        )
     };
-    let tors = Torsional::from_case(case, inertia);
+    let body = |i: usize| match bodies {
+        Some(b) => (b[i].polar_inertia_kg_m2, b[i].mass_kg),
+        None => ring(i),
+    };
+    let given_inertia = [d.pinion_inertia_kg_m2, d.gear_inertia_kg_m2];
+    let given_mass = [d.pinion_mass_kg, d.gear_mass_kg];
+    let inertia = [0, 1].map(|i| given_inertia[i].unwrap_or(body(i).0));
+    let mass = [0, 1].map(|i| given_mass[i].unwrap_or(body(i).1));
+    let source = match (given_inertia, bodies) {
+        ([Some(_), Some(_)], _) => "config",
+        (_, Some(_)) => "3D mesh",
+        (_, None) => "ring at the pitch radius",
+    };
+    let tors = Drivetrain::from_case(case, inertia, mass);
     let opts = SolverOptions {
         steps_per_mesh: case.dynamics.steps_per_mesh_period,
         record_revolutions: case.dynamics.record_revolutions,
+        solver: case.dynamics.solver,
         ..Default::default()
     };
     let healthy = dynamics::simulate(&tors, &st.healthy, &opts)?;
@@ -232,7 +234,7 @@ pub fn run(
         healthy: analyse("healthy", healthy, case),
         faulty: faulty.map(|r| analyse("faulty", r, case)),
         stiffness: st,
-        torsional: tors,
+        drivetrain: tors,
         inertia_source: source,
         mesh_frequency_hz: fm,
         rotation_frequency_hz: fr,
@@ -405,7 +407,7 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     for w in st.warnings.iter().chain(&r.warnings) {
         let _ = writeln!(g, "> warning: {w}\n");
     }
-    let tr = &r.torsional;
+    let tr = &r.drivetrain;
     let _ = writeln!(
         g,
         "## Solver\n\nRK4, {} steps per mesh period (dt = {:.3e} s), natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, settled after {:.4} s.",

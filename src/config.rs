@@ -144,9 +144,46 @@ pub struct RawDynamics {
     /// Coulomb friction coefficient of the flanks (0 switches friction off).
     #[serde(default = "default_friction")]
     pub friction_coefficient: f64,
-    /// Amplitude of the first mesh harmonic of the static transmission error.
-    #[serde(default = "default_ste")]
-    pub ste_amplitude_um: f64,
+    /// Mean of the static transmission error (a constant offset of the deflection).
+    #[serde(default)]
+    pub ste_mean_um: f64,
+    /// Amplitudes of the mesh harmonics 1, 2, ... (at most 4) of the static
+    /// transmission error, `e(t) = e_0 + Σ e_h sin(2π h f_m t)`; default none.
+    #[serde(default)]
+    pub ste_harmonics_um: Vec<f64>,
+    /// `torsional` (the paper's two rotations), `lateral-torsional-axial` (plus
+    /// each gear's bearing motion along the line of action and axially), or
+    /// `single-dof` (the relative mesh coordinate only, friction-free).
+    #[serde(default = "default_model")]
+    pub model: String,
+    /// `rk4` (fixed step, the default) or `dormand-prince` (adaptive 5(4), a cross-check).
+    #[serde(default = "default_solver")]
+    pub solver: String,
+    /// Relative tolerance of the adaptive solver.
+    #[serde(default = "default_tolerance")]
+    pub solver_tolerance: f64,
+    /// `constant` (μ = friction_coefficient) or `benedict-kelley` (μ from load,
+    /// sliding and entraining speeds, oil viscosity and roughness).
+    #[serde(default = "default_friction_model")]
+    pub friction_model: String,
+    /// Dynamic viscosity of the oil at inlet temperature (Benedict–Kelley).
+    #[serde(default = "default_viscosity")]
+    pub oil_viscosity_cp: f64,
+    /// Average surface roughness S_avg of the flanks (Benedict–Kelley).
+    #[serde(default = "default_roughness")]
+    pub surface_roughness_um: f64,
+    /// Radial bearing stiffness along the line of action, each gear
+    /// (lateral-torsional-axial model); default 6.56e8 N/m after Chen & Shao (2011).
+    #[serde(default = "default_bearing_stiffness")]
+    pub bearing_stiffness_n_per_m: f64,
+    /// Axial bearing stiffness, each gear; default as the radial one.
+    #[serde(default = "default_bearing_stiffness")]
+    pub bearing_axial_stiffness_n_per_m: f64,
+    /// Masses carried by the bearings; default: from the 3D mesh and density.
+    #[serde(default)]
+    pub pinion_mass_kg: Option<f64>,
+    #[serde(default)]
+    pub gear_mass_kg: Option<f64>,
     /// RK4 steps per mesh period; 0 = choose from the highest natural frequency.
     #[serde(default)]
     pub steps_per_mesh_period: u32,
@@ -164,8 +201,26 @@ fn default_bearing_damping() -> f64 {
 fn default_friction() -> f64 {
     0.05
 }
-fn default_ste() -> f64 {
-    0.0
+fn default_model() -> String {
+    "torsional".into()
+}
+fn default_solver() -> String {
+    "rk4".into()
+}
+fn default_tolerance() -> f64 {
+    1e-9
+}
+fn default_friction_model() -> String {
+    "constant".into()
+}
+fn default_viscosity() -> f64 {
+    30.0
+}
+fn default_roughness() -> f64 {
+    0.5
+}
+fn default_bearing_stiffness() -> f64 {
+    6.56e8
 }
 
 impl Default for RawDynamics {
@@ -176,7 +231,18 @@ impl Default for RawDynamics {
             mesh_damping_ratio: default_mesh_damping(),
             bearing_damping_ratio: default_bearing_damping(),
             friction_coefficient: default_friction(),
-            ste_amplitude_um: default_ste(),
+            ste_mean_um: 0.0,
+            ste_harmonics_um: Vec::new(),
+            model: default_model(),
+            solver: default_solver(),
+            solver_tolerance: default_tolerance(),
+            friction_model: default_friction_model(),
+            oil_viscosity_cp: default_viscosity(),
+            surface_roughness_um: default_roughness(),
+            bearing_stiffness_n_per_m: default_bearing_stiffness(),
+            bearing_axial_stiffness_n_per_m: default_bearing_stiffness(),
+            pinion_mass_kg: None,
+            gear_mass_kg: None,
             steps_per_mesh_period: 0,
             record_revolutions: 0,
         }
@@ -334,6 +400,48 @@ pub struct ModelOptions {
     pub mesh_flank_points: usize,
 }
 
+/// Degrees of freedom of the dynamic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum DynamicModel {
+    /// The relative coordinate along the line of action only (no friction).
+    SingleDof,
+    /// Pinion and gear rotations (the seed paper's model).
+    Torsional,
+    /// Rotations plus each gear's bearing motion along the line of action and axially.
+    LateralTorsionalAxial,
+}
+
+impl DynamicModel {
+    pub fn name(self) -> &'static str {
+        match self {
+            DynamicModel::SingleDof => "single-dof",
+            DynamicModel::Torsional => "torsional",
+            DynamicModel::LateralTorsionalAxial => "lateral-torsional-axial",
+        }
+    }
+}
+
+/// Time integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum SolverKind {
+    /// Classical fixed-step Runge–Kutta 4.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with this relative tolerance.
+    DormandPrince { rtol: f64 },
+}
+
+/// Flank friction coefficient law.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum FrictionModel {
+    /// μ = `friction_coefficient` everywhere.
+    Constant,
+    /// Benedict & Kelley (1961), SI form (gear-physics.md §7).
+    BenedictKelley {
+        viscosity_cp: f64,
+        roughness_factor: f64,
+    },
+}
+
 /// Dynamic-model parameters, SI.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct DynamicsSpec {
@@ -342,7 +450,17 @@ pub struct DynamicsSpec {
     pub mesh_damping_ratio: f64,
     pub bearing_damping_ratio: f64,
     pub friction_coefficient: f64,
-    pub ste_amplitude_m: f64,
+    pub friction_model: FrictionModel,
+    /// Mean of the static transmission error, m.
+    pub ste_mean_m: f64,
+    /// Amplitudes of the first four mesh harmonics of the STE, m.
+    pub ste_harmonics_m: [f64; 4],
+    pub model: DynamicModel,
+    pub solver: SolverKind,
+    /// Radial (along the line of action) and axial bearing stiffness, N/m.
+    pub bearing_stiffness_n_per_m: [f64; 2],
+    pub pinion_mass_kg: Option<f64>,
+    pub gear_mass_kg: Option<f64>,
     pub steps_per_mesh_period: Option<u32>,
     pub record_revolutions: Option<u32>,
 }
@@ -610,13 +728,128 @@ impl Case {
                 0.3,
                 "",
             )?,
-            ste_amplitude_m: in_range(
-                "dynamics.ste_amplitude_um",
-                d.ste_amplitude_um,
-                0.0,
+            friction_model: match d.friction_model.as_str() {
+                "constant" => FrictionModel::Constant,
+                "benedict-kelley" => {
+                    let visc = in_range(
+                        "dynamics.oil_viscosity_cp",
+                        d.oil_viscosity_cp,
+                        0.1,
+                        10000.0,
+                        " cP",
+                    )?;
+                    // S_avg in µin; C_R = 50 / (50 − S_avg) needs S_avg < 50 µin = 1.27 µm.
+                    let s_uin = in_range(
+                        "dynamics.surface_roughness_um",
+                        d.surface_roughness_um,
+                        0.0,
+                        1.2,
+                        " µm",
+                    )? / 0.0254;
+                    FrictionModel::BenedictKelley {
+                        viscosity_cp: visc,
+                        roughness_factor: 50.0 / (50.0 - s_uin),
+                    }
+                }
+                other => {
+                    return Err(ConfigError::range(
+                        "dynamics.friction_model",
+                        format!("\"{other}\""),
+                        "allowed: \"constant\", \"benedict-kelley\"",
+                    ));
+                }
+            },
+            ste_mean_m: in_range(
+                "dynamics.ste_mean_um",
+                d.ste_mean_um,
+                -100.0,
                 100.0,
                 " µm",
             )? * 1e-6,
+            ste_harmonics_m: {
+                if d.ste_harmonics_um.len() > 4 {
+                    return Err(ConfigError::range(
+                        "dynamics.ste_harmonics_um",
+                        format!("{} values", d.ste_harmonics_um.len()),
+                        "at most 4 harmonics",
+                    ));
+                }
+                let mut h = [0.0; 4];
+                for (i, &a) in d.ste_harmonics_um.iter().enumerate() {
+                    h[i] = in_range(
+                        &format!("dynamics.ste_harmonics_um[{i}]"),
+                        a,
+                        -100.0,
+                        100.0,
+                        " µm",
+                    )? * 1e-6;
+                }
+                h
+            },
+            model: match d.model.as_str() {
+                "torsional" => DynamicModel::Torsional,
+                "lateral-torsional-axial" => DynamicModel::LateralTorsionalAxial,
+                "single-dof" => {
+                    if d.friction_coefficient != 0.0 {
+                        return Err(ConfigError::range(
+                            "dynamics.friction_coefficient",
+                            d.friction_coefficient,
+                            "must be 0 with dynamics.model = \"single-dof\" (it has no friction moments)",
+                        ));
+                    }
+                    DynamicModel::SingleDof
+                }
+                other => {
+                    return Err(ConfigError::range(
+                        "dynamics.model",
+                        format!("\"{other}\""),
+                        "allowed: \"torsional\", \"lateral-torsional-axial\", \"single-dof\"",
+                    ));
+                }
+            },
+            solver: match d.solver.as_str() {
+                "rk4" => SolverKind::Rk4,
+                "dormand-prince" => SolverKind::DormandPrince {
+                    rtol: in_range(
+                        "dynamics.solver_tolerance",
+                        d.solver_tolerance,
+                        1e-13,
+                        1e-3,
+                        "",
+                    )?,
+                },
+                other => {
+                    return Err(ConfigError::range(
+                        "dynamics.solver",
+                        format!("\"{other}\""),
+                        "allowed: \"rk4\", \"dormand-prince\"",
+                    ));
+                }
+            },
+            bearing_stiffness_n_per_m: [
+                in_range(
+                    "dynamics.bearing_stiffness_n_per_m",
+                    d.bearing_stiffness_n_per_m,
+                    1e5,
+                    1e13,
+                    " N/m",
+                )?,
+                in_range(
+                    "dynamics.bearing_axial_stiffness_n_per_m",
+                    d.bearing_axial_stiffness_n_per_m,
+                    1e5,
+                    1e13,
+                    " N/m",
+                )?,
+            ],
+            pinion_mass_kg: d
+                .pinion_mass_kg
+                .map(|v| positive("dynamics.pinion_mass_kg", v, " kg"))
+                .transpose()?,
+            gear_mass_kg: d
+                .gear_mass_kg
+                .map(|v| positive("dynamics.gear_mass_kg", v, " kg"))
+                .transpose()?,
             steps_per_mesh_period: match d.steps_per_mesh_period {
                 0 => None,
                 n if n < 8 => {

@@ -105,8 +105,8 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             "step too coarse",
             seed_with(|t| {
                 t.replace(
-                    "ste_amplitude_um = 0.0",
-                    "ste_amplitude_um = 0.0\nsteps_per_mesh_period = 4",
+                    "ste_harmonics_um = []   # STE amplitudes of mesh harmonics 1, 2, ... (µm)",
+                    "ste_harmonics_um = []   # STE amplitudes of mesh harmonics 1, 2, ... (µm)\nsteps_per_mesh_period = 4",
                 )
             }),
             "dynamics.steps_per_mesh_period",

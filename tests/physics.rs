@@ -2,7 +2,7 @@
 //! Runs without Rerun: `cargo test --no-default-features`.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, FnExcitation, SolverOptions, Torsional};
+use gearscope::dynamics::{self, FnExcitation, SolverOptions, Drivetrain};
 use gearscope::gear::fault::FaultMap;
 use gearscope::gear::{Member, mass, mesh};
 use gearscope::signal::{self, Window};
@@ -422,11 +422,11 @@ fn hertz_term_is_constant_yang_lin() {
 // ---------- dynamics ----------
 
 /// The seed pair's torsional model (paper inertias) without friction and STE.
-fn tors() -> Torsional {
+fn tors() -> Drivetrain {
     let c = preset("seed");
-    let mut t = Torsional::from_case(&c, [184e-6, 7500e-6]);
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
     t.friction_coefficient = 0.0;
-    t.ste_amplitude_m = 0.0;
+    t.ste_harmonics_m = [0.0; 4];
     t
 }
 
@@ -477,6 +477,7 @@ fn free_vibration_frequency_is_sqrt_k_over_me() {
             record_revolutions: Some(4),
             max_settle_revolutions: 2,
             steps_per_mesh: Some(256),
+            ..Default::default()
         },
     )
     .unwrap();
@@ -513,6 +514,7 @@ fn energy_balance_input_work_equals_dissipated_plus_stored() {
         record_revolutions: Some(1),
         max_settle_revolutions: 0,
         steps_per_mesh: Some(512),
+        ..Default::default()
     };
     let r = dynamics::simulate(&t, &ex, &opts).unwrap();
     assert_eq!(r.separated_samples, 0);
@@ -549,7 +551,7 @@ fn energy_balance_input_work_equals_dissipated_plus_stored() {
     );
 }
 
-fn final_dte(t: &Torsional, ex: &impl dynamics::MeshExcitation, steps: u32) -> f64 {
+fn final_dte(t: &Drivetrain, ex: &impl dynamics::MeshExcitation, steps: u32) -> f64 {
     let r = dynamics::simulate(
         t,
         ex,
@@ -557,6 +559,7 @@ fn final_dte(t: &Torsional, ex: &impl dynamics::MeshExcitation, steps: u32) -> f
             record_revolutions: Some(1),
             max_settle_revolutions: 2,
             steps_per_mesh: Some(steps),
+            ..Default::default()
         },
     )
     .unwrap();
@@ -589,7 +592,7 @@ fn rk4_converges_at_fourth_order_smooth_and_stepped() {
     }
 }
 
-fn order_of(t: &Torsional, ex: &impl dynamics::MeshExcitation) -> f64 {
+fn order_of(t: &Drivetrain, ex: &impl dynamics::MeshExcitation) -> f64 {
     let reference = final_dte(t, ex, 1024);
     let e1 = (final_dte(t, ex, 64) - reference).abs();
     let e2 = (final_dte(t, ex, 128) - reference).abs();

@@ -4,7 +4,7 @@
 //! never a panic.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, SolverOptions, Torsional};
+use gearscope::dynamics::{self, SolverOptions, Drivetrain};
 use gearscope::gear::fault::FaultMap;
 use gearscope::stiffness::MeshModel;
 use proptest::prelude::*;
@@ -104,8 +104,8 @@ proptest! {
             prop_assert!((a - b2).abs() <= 1e-9 * a, "{a} vs {b2}");
         }
         // A short dynamic run stays finite (or reports divergence as an error).
-        let t = Torsional::from_case(&case, [184e-6, 7500e-6]);
-        let opts = SolverOptions { record_revolutions: Some(1), max_settle_revolutions: 2, steps_per_mesh: None };
+        let t = Drivetrain::from_case(&case, [184e-6, 7500e-6], [0.38, 2.4]);
+        let opts = SolverOptions { record_revolutions: Some(1), max_settle_revolutions: 2, steps_per_mesh: None, ..Default::default() };
         if let Ok(r) = dynamics::simulate(&t, &faulty, &opts) {
             prop_assert!(r.dte_m.iter().chain(&r.acceleration_m_s2).all(|v| v.is_finite()));
         }

@@ -193,12 +193,12 @@ pub fn prepare(case: &Case, res: MeshResolution) -> Result<Prepared> {
     let pinion = mesh::build(&case.pair, Member::Pinion, &faults, res);
     let gear = mesh::build(&case.pair, Member::Gear, &faults, res);
     let rho = case.material.density_kg_m3;
-    let mesh_inertia = [
-        crate::gear::mass::body_props(&pinion, rho).polar_inertia_kg_m2,
-        crate::gear::mass::body_props(&gear, rho).polar_inertia_kg_m2,
+    let bodies = [
+        crate::gear::mass::body_props(&pinion, rho),
+        crate::gear::mass::body_props(&gear, rho),
     ];
     Ok(Prepared {
-        result: analysis::run(case, Some(mesh_inertia))?,
+        result: analysis::run(case, Some(bodies))?,
         pinion,
         gear,
         report: crate::report::consistency(case),
