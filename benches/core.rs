@@ -1,7 +1,7 @@
 //! Benchmarks of the hot paths (divan): `cargo bench --no-default-features --bench core`.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, SolverOptions, Drivetrain};
+use gearscope::dynamics::{self, Drivetrain, SolverOptions};
 use gearscope::gear::fault::FaultMap;
 use gearscope::signal::{self, Window};
 use gearscope::stiffness::MeshModel;

@@ -3,7 +3,7 @@
 //! the CLI consume it.
 
 use crate::config::Case;
-use crate::dynamics::{self, Peaks, Response, SolverOptions, Drivetrain};
+use crate::dynamics::{self, Drivetrain, Peaks, Response, SolverOptions};
 use crate::signal::{self, Indicators, Sidebands, Spectrum, Window};
 use crate::stiffness::{self, StiffnessReport};
 

@@ -759,13 +759,8 @@ impl Case {
                     ));
                 }
             },
-            ste_mean_m: in_range(
-                "dynamics.ste_mean_um",
-                d.ste_mean_um,
-                -100.0,
-                100.0,
-                " µm",
-            )? * 1e-6,
+            ste_mean_m: in_range("dynamics.ste_mean_um", d.ste_mean_um, -100.0, 100.0, " µm")?
+                * 1e-6,
             ste_harmonics_m: {
                 if d.ste_harmonics_um.len() > 4 {
                     return Err(ConfigError::range(

@@ -2,7 +2,9 @@
 //! Runs without Rerun: `cargo test --no-default-features`.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, FnExcitation, SolverOptions, Drivetrain};
+use gearscope::dynamics::{
+    self, Drivetrain, DynamicModel, FnExcitation, SolverKind, SolverOptions,
+};
 use gearscope::gear::fault::FaultMap;
 use gearscope::gear::{Member, mass, mesh};
 use gearscope::signal::{self, Window};
@@ -750,4 +752,186 @@ fn sidebands_of_an_am_mesh_tone() {
     let amp = |j: i32| sb.lines.iter().find(|l| l.order == j).unwrap().amplitude;
     assert!((amp(0) - 1.0).abs() < 0.01);
     assert!((amp(1) - 0.2).abs() < 0.01 && (amp(-1) - 0.2).abs() < 0.01);
+}
+
+/// A square-wave stiffness of mean `k` (±20 %), jumps at mesh half-periods.
+fn square_mesh(k: f64) -> FnExcitation<impl Fn(f64) -> [f64; 5]> {
+    FnExcitation {
+        f: move |th: f64| {
+            let ph = (19.0 * th / std::f64::consts::TAU).rem_euclid(1.0);
+            [if ph < 0.5 { 1.2 * k } else { 0.8 * k }, 0.0, 0.0, 0.0, 0.0]
+        },
+        mean: k,
+        max: 1.2 * k,
+    }
+}
+
+fn short() -> SolverOptions {
+    SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 3,
+        steps_per_mesh: Some(128),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn single_dof_equals_torsional_without_friction() {
+    // Without friction the rigid-body mode decouples: m_e δ̈ + c δ̇ + k δ = F̄ exactly.
+    let mut t = tors();
+    let ex = square_mesh(2.5e8);
+    let two = dynamics::simulate(&t, &ex, &short()).unwrap();
+    t.model = DynamicModel::SingleDof;
+    let one = dynamics::simulate(&t, &ex, &short()).unwrap();
+    let scale = two.peaks().max_dte_m;
+    let worst = two
+        .dte_m
+        .iter()
+        .zip(&one.dte_m)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-7 * scale, "{worst:e} of {scale:e}");
+    assert!(
+        one.acceleration_m_s2
+            .iter()
+            .zip(&two.acceleration_m_s2)
+            .all(|(a, b)| (a - b).abs() <= 1e-5 * b.abs().max(1.0))
+    );
+}
+
+fn lta() -> Drivetrain {
+    let mut t = tors();
+    t.model = DynamicModel::LateralTorsionalAxial;
+    t
+}
+
+#[test]
+fn lta_settles_to_the_series_compliance_of_mesh_and_bearings() {
+    // Start off equilibrium (k(0) = 2k halves the initial mesh deflection), let
+    // the damped motion die out, then: δ = F/k, pinion bearing y1 = −F/k_y and
+    // the rotational TE r_b1 x1 − r_b2 x2 = F (1/k + 2/k_y + 2 tan²β_b / k_z).
+    let k = 3e8;
+    let mut t = lta();
+    t.bearings.radial_n_per_m = 4e8;
+    t.bearings.axial_n_per_m = 2e8;
+    let ex = FnExcitation {
+        f: move |th: f64| [if th == 0.0 { 2.0 * k } else { k }, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    };
+    let r = dynamics::simulate(
+        &t,
+        &ex,
+        &SolverOptions {
+            record_revolutions: Some(1),
+            steps_per_mesh: Some(128),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let f = t.pinion_torque_nm / t.base_radius_m[0];
+    let d = *r.dte_m.last().unwrap();
+    assert!((d / (f / k) - 1.0).abs() < 1e-6, "δ {d} vs {}", f / k);
+    let b = r.bearing.as_ref().unwrap();
+    let y1 = *b.displacement_m.last().unwrap();
+    assert!((y1 / (-f / 4e8) - 1.0).abs() < 1e-6, "y1 {y1}");
+    assert!(r.settle_change < dynamics::SETTLE_TOLERANCE);
+    assert!(r.settle_time_s > 0.0);
+}
+
+#[test]
+fn lta_natural_frequencies_reach_their_limits() {
+    let t0 = tors();
+    let k = 3e8;
+    let torsional = (k / t0.equivalent_mass_kg()).sqrt() / std::f64::consts::TAU;
+    // Rigid bearings: the torsional mode is one of the modes.
+    let mut t = lta();
+    t.bearings.radial_n_per_m = 1e16;
+    t.bearings.axial_n_per_m = 1e16;
+    let f = t.natural_frequencies_hz(k);
+    assert_eq!(f.len(), 5);
+    assert!(
+        (f[0] / torsional - 1.0).abs() < 1e-3,
+        "{f:?} vs {torsional}"
+    );
+    // A vanishing mesh: each gear on its own bearings, √(k_b/m)/2π, above the
+    // soft mesh mode.
+    let t = lta();
+    let f = &t.natural_frequencies_hz(1e-3)[1..];
+    let [m1, m2] = t.bearings.masses_kg;
+    let kb = t.bearings.radial_n_per_m;
+    let mut expect = [m2, m2, m1, m1].map(|m| (kb / m).sqrt() / std::f64::consts::TAU);
+    expect.sort_by(f64::total_cmp);
+    for (a, b) in f.iter().zip(&expect) {
+        assert!((a / b - 1.0).abs() < 1e-6, "{f:?} vs {expect:?}");
+    }
+}
+
+#[test]
+fn lta_rk4_converges_at_fourth_order() {
+    let k = 2.5e8;
+    let t = lta();
+    let smooth = FnExcitation {
+        f: move |th: f64| [k * (1.0 + 0.2 * (19.0 * th).sin()), 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: 1.2 * k,
+    };
+    let order = order_of(&t, &smooth);
+    assert!((3.6..4.6).contains(&order), "order {order}");
+}
+
+#[test]
+fn dormand_prince_agrees_with_rk4_on_the_seed_fault() {
+    // The adaptive solver takes the stiffness at the exact stage times; RK4 on
+    // the 128-step grid takes it per step. Both sampled on the 128-step grid;
+    // RK4 refined 8× must come closer to the adaptive solution.
+    let c = preset("seed");
+    let st = gearscope::stiffness::report(&c);
+    let faulty = st.faulty.as_ref().unwrap();
+    for model in [DynamicModel::Torsional, DynamicModel::LateralTorsionalAxial] {
+        let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+        t.model = model;
+        let mut opts = short();
+        opts.solver = SolverKind::DormandPrince { rtol: 1e-9 };
+        let dp = dynamics::simulate(&t, faulty, &opts).unwrap();
+        assert!(dp.rhs_evaluations > 0 && dp.solver == "dormand-prince");
+        let scale = dp.peaks().max_dte_m;
+        let gap = |n: u32| {
+            let mut o = short();
+            o.steps_per_mesh = Some(n);
+            let rk = dynamics::simulate(&t, faulty, &o).unwrap();
+            let every = (n / 128) as usize;
+            dp.dte_m
+                .iter()
+                .enumerate()
+                .map(|(i, d)| (d - rk.dte_m[(i + 1) * every - 1]).abs())
+                .fold(0.0, f64::max)
+                / scale
+        };
+        let (coarse, fine) = (gap(128), gap(1024));
+        eprintln!("{model:?}: RK4-128 {coarse:.2e}, RK4-1024 {fine:.2e} of max DTE");
+        assert!(coarse < 1e-2, "{model:?}: {coarse:e}");
+        assert!(fine < 1e-3 && fine < coarse / 4.0, "{model:?}: {fine:e} vs {coarse:e}");
+    }
+}
+
+#[test]
+fn benedict_kelley_gives_the_reference_value_and_friction_stays_dissipative() {
+    // gear-physics.md §7: W' = 1e5 N/m, 30 cP, V_s = 1 m/s, V_e = 10 m/s -> μ ≈ 0.038.
+    let mu = dynamics::benedict_kelley(1e5, 1.0, 10.0, 30.0, 1.0);
+    assert!((mu - 0.038).abs() < 0.001, "{mu}");
+    // Larger load -> larger μ (log), and it never goes negative.
+    assert!(dynamics::benedict_kelley(1e6, 1.0, 10.0, 30.0, 1.0) > mu);
+    assert_eq!(dynamics::benedict_kelley(1.0, 10.0, 100.0, 30.0, 1.0), 0.0);
+    let c = with("seed", |s| {
+        *s = s.replace(
+            "friction_coefficient = 0.05",
+            "friction_coefficient = 0.05\nfriction_model = \"benedict-kelley\"",
+        )
+    });
+    let r = gearscope::analysis::run(&c, None).unwrap();
+    for cond in [&r.healthy, r.faulty.as_ref().unwrap()] {
+        assert!(cond.response.friction_power_w.iter().all(|p| *p <= 1e-9));
+        assert!(cond.response.friction_power_w.iter().any(|p| *p < 0.0));
+    }
 }

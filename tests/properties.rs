@@ -4,7 +4,7 @@
 //! never a panic.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, SolverOptions, Drivetrain};
+use gearscope::dynamics::{self, Drivetrain, SolverOptions};
 use gearscope::gear::fault::FaultMap;
 use gearscope::stiffness::MeshModel;
 use proptest::prelude::*;

@@ -236,15 +236,24 @@ impl Drivetrain {
             m1,
             m2,
         ];
-        let ground = [0.0, 0.0, b.radial_n_per_m, b.radial_n_per_m, b.axial_n_per_m, b.axial_n_per_m];
+        let ground = [
+            0.0,
+            0.0,
+            b.radial_n_per_m,
+            b.radial_n_per_m,
+            b.axial_n_per_m,
+            b.axial_n_per_m,
+        ];
         let a = nalgebra::DMatrix::from_fn(6, 6, |i, j| {
             let kij = k * g[i] * g[j] + if i == j { ground[i] } else { 0.0 };
             kij / (mass[i] * mass[j]).sqrt()
         });
-        let mut f: Vec<f64> = nalgebra::SymmetricEigen::new(a)
-            .eigenvalues
+        let eig = nalgebra::SymmetricEigen::new(a).eigenvalues;
+        let top = eig.iter().copied().fold(0.0, f64::max);
+        // The rigid-body rotation is a zero eigenvalue up to rounding.
+        let mut f: Vec<f64> = eig
             .iter()
-            .filter(|&&l| l > 1e-9 * k / self.equivalent_mass_kg())
+            .filter(|&&l| l > 1e-12 * top)
             .map(|&l| l.sqrt() / (2.0 * PI))
             .collect();
         f.sort_by(f64::total_cmp);
@@ -426,13 +435,8 @@ impl MeshLaw {
         }
     }
 
-    /// Friction coefficient of a contact group.
-    ///
-    /// Benedict & Kelley (1961), SI form of gear-physics.md §7:
-    /// `μ = 0.0127 C_R log10(29.66 W' / (η0 V_s V_e²))`, W' the normal load per
-    /// unit length (N/m), η0 in cP, V_s the sliding and V_e the entraining speed
-    /// (m/s). It diverges at the pitch point (V_s → 0): V_s is held at ≥ 0.05 m/s
-    /// and μ clipped to [0, 0.15].
+    /// Friction coefficient of a contact group (normal load per length from
+    /// the transverse force and the mean contact length).
     #[inline(always)]
     fn mu(&self, f_abs: f64, vs: f64, ve: f64) -> f64 {
         match self.friction {
@@ -440,15 +444,13 @@ impl MeshLaw {
             FrictionModel::BenedictKelley {
                 viscosity_cp,
                 roughness_factor,
-            } => {
-                let w = f_abs * self.per_length;
-                let arg = 29.66 * w / (viscosity_cp * vs.abs().max(0.05) * (ve * ve).max(1e-6));
-                if arg <= 1.0 {
-                    0.0
-                } else {
-                    (0.0127 * roughness_factor * arg.log10()).min(0.15)
-                }
-            }
+            } => benedict_kelley(
+                f_abs * self.per_length,
+                vs,
+                ve,
+                viscosity_cp,
+                roughness_factor,
+            ),
         }
     }
 
@@ -475,6 +477,30 @@ impl MeshLaw {
             }
         }
         (m1, m2, p)
+    }
+}
+
+/// Benedict & Kelley (1961), ASLE Trans. 4: 59–70, in the SI form of
+/// gear-physics.md §7: `μ = 0.0127 C_R log10(29.66 W' / (η0 V_s V_e²))`, with
+/// W' the normal load per unit contact length (N/m), η0 the oil viscosity (cP),
+/// V_s the sliding and V_e the entraining (sum) speed (m/s), C_R the roughness
+/// factor. It diverges at the pitch point (V_s → 0): V_s is held at
+/// ≥ 0.05 m/s and μ clipped to [0, 0.15].
+pub fn benedict_kelley(
+    load_per_length_n_per_m: f64,
+    sliding_m_s: f64,
+    entraining_m_s: f64,
+    viscosity_cp: f64,
+    roughness_factor: f64,
+) -> f64 {
+    let arg = 29.66 * load_per_length_n_per_m
+        / (viscosity_cp
+            * sliding_m_s.abs().max(0.05)
+            * (entraining_m_s * entraining_m_s).max(1e-6));
+    if arg <= 1.0 {
+        0.0
+    } else {
+        (0.0127 * roughness_factor * arg.log10()).min(0.15)
     }
 }
 
@@ -534,7 +560,11 @@ impl Dofs<4> for TorsionalDofs {
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &[f64; 5]) -> [f64; 4] {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
-        let f = law.force(rb1 * y[0] - rb2 * y[1] - e, rb1 * y[2] - rb2 * y[3] - de, ex[0]);
+        let f = law.force(
+            rb1 * y[0] - rb2 * y[1] - e,
+            rb1 * y[2] - rb2 * y[3] - de,
+            ex[0],
+        );
         let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), ex);
         [
             y[2],
@@ -960,10 +990,7 @@ impl Response {
             max_force_n: mx(&self.force_n),
             dte_pp_m: hi - lo,
             max_bearing_velocity_m_s: self.bearing.as_ref().map(|b| mx(&b.velocity_m_s)),
-            max_bearing_acceleration_m_s2: self
-                .bearing
-                .as_ref()
-                .map(|b| mx(&b.acceleration_m_s2)),
+            max_bearing_acceleration_m_s2: self.bearing.as_ref().map(|b| mx(&b.acceleration_m_s2)),
         }
     }
 

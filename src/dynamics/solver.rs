@@ -287,7 +287,9 @@ mod tests {
         for i in 1..=2000 {
             let t = i as f64 * 0.01;
             let y = dp.state_at(t, &f).unwrap();
-            worst = worst.max((y[0] - t.cos()).abs()).max((y[1] + t.sin()).abs());
+            worst = worst
+                .max((y[0] - t.cos()).abs())
+                .max((y[1] + t.sin()).abs());
         }
         assert!(worst < 1e-8, "dense output error {worst:e}");
         // Far fewer steps than output points: the output really is interpolated.
