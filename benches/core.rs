@@ -1,7 +1,7 @@
 //! Benchmarks of the hot paths (divan): `cargo bench --no-default-features --bench core`.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, Drivetrain, SolverOptions};
+use gearscope::dynamics::{self, Drivetrain, DynamicModel, SolverKind, SolverOptions};
 use gearscope::gear::fault::FaultMap;
 use gearscope::signal::{self, Window};
 use gearscope::stiffness::MeshModel;
@@ -43,6 +43,61 @@ fn rk4_torsional_53504_steps(bencher: divan::Bencher) {
         steps_per_mesh: Some(128),
         record_revolutions: Some(20),
         max_settle_revolutions: 2,
+        ..Default::default()
+    };
+    bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
+}
+
+/// The single-dof model (the relative coordinate, friction-free), same grid
+/// and output as above: the solver's speed without the two-rotation bookkeeping.
+#[divan::bench]
+fn rk4_single_dof_53504_steps(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.model = DynamicModel::SingleDof;
+    t.friction_coefficient = 0.0;
+    let faulty = r.faulty.expect("seed has a fault");
+    let opts = SolverOptions {
+        steps_per_mesh: Some(128),
+        record_revolutions: Some(20),
+        max_settle_revolutions: 2,
+        ..Default::default()
+    };
+    bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
+}
+
+/// Lateral–torsional–axial model at its automatic step (256 per mesh period
+/// for `seed`): 2 settling revolutions plus 63 recorded = 1.03 s of simulated
+/// time, 65 × 19 × 256 = 316 160 steps of a 12-component state.
+#[divan::bench]
+fn rk4_lta_one_second(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.model = DynamicModel::LateralTorsionalAxial;
+    let faulty = r.faulty.expect("seed has a fault");
+    let opts = SolverOptions {
+        steps_per_mesh: None,
+        record_revolutions: Some(63),
+        max_settle_revolutions: 2,
+        ..Default::default()
+    };
+    bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
+}
+
+/// Dormand–Prince 5(4) cross-check, torsional, rtol 1e-9: 2 + 1 revolutions.
+#[divan::bench]
+fn dormand_prince_torsional_3_revolutions(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    let faulty = r.faulty.expect("seed has a fault");
+    let opts = SolverOptions {
+        steps_per_mesh: Some(128),
+        record_revolutions: Some(1),
+        max_settle_revolutions: 2,
+        solver: SolverKind::DormandPrince { rtol: 1e-9 },
     };
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }

@@ -15,6 +15,8 @@ pub struct Condition {
     pub peaks: Peaks,
     pub spectrum_dte: Spectrum,
     pub spectrum_acc: Spectrum,
+    /// Pinion-bearing acceleration spectrum (lateral–torsional–axial model).
+    pub spectrum_bearing: Option<Spectrum>,
     pub envelope_spectrum: Spectrum,
     pub cepstrum: (Vec<f64>, Vec<f64>),
     pub sidebands: Sidebands,
@@ -144,6 +146,10 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
         Window::Hann,
     );
     let spectrum_dte = signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann);
+    let spectrum_bearing = r
+        .bearing
+        .as_ref()
+        .map(|b| signal::amplitude_spectrum(&b.acceleration_m_s2, fs, Window::Hann));
     let impulse_spacing_s = r.impulse_spacing(case.operating.pinion_speed_rad_s);
     Condition {
         label,
@@ -151,6 +157,7 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
         response: r,
         spectrum_dte,
         spectrum_acc: d.spectrum,
+        spectrum_bearing,
         envelope_spectrum: d.envelope_spectrum,
         cepstrum: d.cepstrum,
         sidebands: d.sidebands,
@@ -247,15 +254,20 @@ pub struct Markdown {
     pub indicators: String,
 }
 
-/// The headline table (healthy, faulty, paper) as markdown rows.
+/// The headline table (healthy, faulty, paper) as markdown rows; with the
+/// pinion-bearing columns when the model has bearings.
 pub fn headline_table(case: &Case, r: &RunResult) -> String {
     use std::fmt::Write;
-    let mut s = String::from(
-        "| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |\n|---|---|---|---|\n",
-    );
+    let bearing = r.healthy.peaks.max_bearing_velocity_m_s.is_some();
+    let mut s = String::from("| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |");
+    if bearing {
+        s += " bearing velocity (mm/s) | bearing acceleration (mm/s²) |\n|---|---|---|---|---|---|\n";
+    } else {
+        s += "\n|---|---|---|---|\n";
+    }
     for c in std::iter::once(&r.healthy).chain(r.faulty.iter()) {
         let p = c.peaks;
-        let _ = writeln!(
+        let _ = write!(
             s,
             "| {} (model) | {:.4} | {:.1} | {:.4e} |",
             c.label,
@@ -263,14 +275,19 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
             p.max_velocity_m_s * 1e3,
             p.max_acceleration_m_s2 * 1e3
         );
+        if let (Some(v), Some(a)) = (p.max_bearing_velocity_m_s, p.max_bearing_acceleration_m_s2) {
+            let _ = write!(s, " {:.2} | {:.4e} |", v * 1e3, a * 1e3);
+        }
+        s.push('\n');
     }
+    let pad = if bearing { " | |" } else { "" };
     if let Some((d, v, a)) = paper_row(case) {
-        let _ = writeln!(s, "| faulty (paper) | {d} | {v} | {a} |");
+        let _ = writeln!(s, "| faulty (paper) | {d} | {v} | {a} |{pad}");
         if let Some(f) = &r.faulty {
             let p = f.peaks;
             let _ = writeln!(
                 s,
-                "| model / paper | {:.2} | {:.3e} | {:.3e} |",
+                "| model / paper | {:.2} | {:.3e} | {:.3e} |{pad}",
                 p.max_dte_m * 1e3 / d,
                 p.max_velocity_m_s * 1e3 / v,
                 p.max_acceleration_m_s2 * 1e3 / a
@@ -410,14 +427,18 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let tr = &r.drivetrain;
     let _ = writeln!(
         g,
-        "## Solver\n\nRK4, {} steps per mesh period (dt = {:.3e} s), natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, settled after {:.4} s.",
+        "## Solver\n\n{} model, {} solver, {} steps per mesh period (dt = {:.3e} s), highest natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, settled after {:.4} s (revolution-to-revolution DTE change {:.1e} < {:.0e}).",
+        r.healthy.response.model,
+        r.healthy.response.solver,
         r.healthy.response.steps_per_mesh,
         r.healthy.response.dt_s,
         r.healthy.response.natural_frequency_hz,
         tr.equivalent_mass_kg(),
         r.inertia_source,
         r.healthy.response.mesh_damping_n_s_per_m,
-        r.healthy.response.settle_time_s
+        r.healthy.response.settle_time_s,
+        r.healthy.response.settle_change,
+        dynamics::SETTLE_TOLERANCE
     );
     let mut ind = String::from("# Condition indicators\n\n");
     ind += &indicator_table(r);

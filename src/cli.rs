@@ -86,6 +86,10 @@ pub struct RunArgs {
     /// Write the headline figures as JSON.
     #[arg(long)]
     pub summary: Option<PathBuf>,
+    /// Compute and print (and write --csv/--summary) without a recording;
+    /// works in a build without the `viz` feature.
+    #[arg(long, conflicts_with_all = ["spawn", "connect"])]
+    pub no_recording: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
@@ -572,7 +576,7 @@ fn write_stiffness_csv(path: &Path, r: &gearscope::stiffness::StiffnessReport) -
 fn cmd_run(a: RunArgs) -> Result<()> {
     let case = load(&a.source)?;
     let streaming = a.spawn || a.connect.is_some();
-    if !streaming {
+    if !streaming && !a.no_recording {
         gearscope::io::check_writable_target(&a.out)?;
     }
     if let Some(p) = &a.summary {
@@ -587,7 +591,11 @@ fn cmd_run(a: RunArgs) -> Result<()> {
         )));
     }
     let t0 = std::time::Instant::now();
-    let result = run_recording(&case, &a)?;
+    let result = if a.no_recording {
+        run_headless(&case)?
+    } else {
+        run_recording(&case, &a)?
+    };
     if !a.quiet {
         println!("{}", gearscope::analysis::headline_table(&case, &result));
         println!("{}", gearscope::analysis::indicator_table(&result));
@@ -603,7 +611,12 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 result.rotation_frequency_hz
             );
         }
-        if streaming {
+        if a.no_recording {
+            eprintln!(
+                "computed in {:.2} s (no recording)",
+                t0.elapsed().as_secs_f64()
+            );
+        } else if streaming {
             eprintln!("streamed in {:.2} s", t0.elapsed().as_secs_f64());
         } else {
             let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
@@ -632,8 +645,13 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 "sideband_spacing_hz": c.sidebands.measured_spacing_hz,
                 "sideband_ratio": c.sidebands.sideband_ratio,
                 "impulse_spacing_s": c.impulse_spacing_s,
+                "model": c.response.model,
+                "solver": c.response.solver,
                 "steps_per_mesh": c.response.steps_per_mesh,
+                "natural_frequencies_hz": c.response.natural_frequencies_hz,
+                "rhs_evaluations": c.response.rhs_evaluations,
                 "settle_time_s": c.response.settle_time_s,
+                "settle_change": c.response.settle_change,
                 "separated_samples": c.response.separated_samples,
             })).collect::<Vec<_>>(),
         });
@@ -644,12 +662,19 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             let r = &c.response;
             gearscope::io::write_atomic(&d.join(format!("response_{}.csv", c.label)), |w| {
                 use std::io::Write;
-                writeln!(
+                write!(
                     w,
                     "time_s,dte_m,velocity_m_s,acceleration_m_s2,force_n,stiffness_n_per_m"
                 )?;
+                if r.bearing.is_some() {
+                    write!(
+                        w,
+                        ",bearing_displacement_m,bearing_velocity_m_s,bearing_acceleration_m_s2,bearing_axial_acceleration_m_s2"
+                    )?;
+                }
+                writeln!(w)?;
                 for i in 0..r.time_s.len() {
-                    writeln!(
+                    write!(
                         w,
                         "{:.9},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
                         r.time_s[i],
@@ -659,20 +684,39 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                         r.force_n[i],
                         r.stiffness_n_per_m[i]
                     )?;
+                    if let Some(b) = &r.bearing {
+                        write!(
+                            w,
+                            ",{:.6e},{:.6e},{:.6e},{:.6e}",
+                            b.displacement_m[i],
+                            b.velocity_m_s[i],
+                            b.acceleration_m_s2[i],
+                            b.axial_acceleration_m_s2[i]
+                        )?;
+                    }
+                    writeln!(w)?;
                 }
                 Ok(())
             })?;
             gearscope::io::write_atomic(&d.join(format!("spectrum_{}.csv", c.label)), |w| {
                 use std::io::Write;
-                writeln!(w, "freq_hz,dte_amplitude_m,acceleration_amplitude_m_s2")?;
+                write!(w, "freq_hz,dte_amplitude_m,acceleration_amplitude_m_s2")?;
+                if c.spectrum_bearing.is_some() {
+                    write!(w, ",bearing_acceleration_amplitude_m_s2")?;
+                }
+                writeln!(w)?;
                 for i in 0..c.spectrum_acc.freq_hz.len() {
-                    writeln!(
+                    write!(
                         w,
                         "{:.4},{:.6e},{:.6e}",
                         c.spectrum_acc.freq_hz[i],
                         c.spectrum_dte.amplitude[i],
                         c.spectrum_acc.amplitude[i]
                     )?;
+                    if let Some(b) = &c.spectrum_bearing {
+                        write!(w, ",{:.6e}", b.amplitude[i])?;
+                    }
+                    writeln!(w)?;
                 }
                 Ok(())
             })?;
@@ -699,6 +743,16 @@ fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunRes
         (None, false) => Sink::File(a.out.clone()),
     };
     gearscope::viz::record(case, res, &sink, layout)
+}
+
+/// The analysis with the inertias and masses of the 3D meshes, as a recording run uses.
+fn run_headless(case: &Case) -> Result<gearscope::analysis::RunResult> {
+    let res = resolution(case);
+    let faults = FaultMap::new(&case.faults);
+    let rho = case.material.density_kg_m3;
+    let bodies = [Member::Pinion, Member::Gear]
+        .map(|m| mass::body_props(&mesh::build(&case.pair, m, &faults, res), rho));
+    Ok(gearscope::analysis::run(case, Some(bodies))?)
 }
 
 #[cfg(not(feature = "viz"))]

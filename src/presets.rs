@@ -28,6 +28,11 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
         include_str!("../assets/presets/seed-overlap1.toml"),
     ),
     (
+        "seed-bearings",
+        "the seed case with both gears on compliant bearings (lateral-torsional-axial model)",
+        include_str!("../assets/presets/seed-bearings.toml"),
+    ),
+    (
         "seed-crack",
         "the seed pair with a 1.5 mm root crack (parabolic front) instead of a break",
         include_str!("../assets/presets/seed-crack.toml"),

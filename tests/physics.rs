@@ -911,7 +911,10 @@ fn dormand_prince_agrees_with_rk4_on_the_seed_fault() {
         let (coarse, fine) = (gap(128), gap(1024));
         eprintln!("{model:?}: RK4-128 {coarse:.2e}, RK4-1024 {fine:.2e} of max DTE");
         assert!(coarse < 1e-2, "{model:?}: {coarse:e}");
-        assert!(fine < 1e-3 && fine < coarse / 4.0, "{model:?}: {fine:e} vs {coarse:e}");
+        assert!(
+            fine < 1e-3 && fine < coarse / 4.0,
+            "{model:?}: {fine:e} vs {coarse:e}"
+        );
     }
 }
 
