@@ -10,7 +10,8 @@
 //!   `gears/mesh_force`: `Arrows3D` along the line of action.
 //! * `plane_of_action/*`: the same contact lines on the plane of action (mm), the active zone,
 //!   the broken tooth's lines in red.
-//! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`.
+//! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`
+//!   (plus `response/bearing_{velocity,acceleration}/*` and `spectrum/bearing/*` with bearings).
 //! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor.
 //! * `notes/*`: `TextDocument` markdown.
 
@@ -83,8 +84,25 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
     let stiff = TimeSeriesView::new("Mesh stiffness [N/m]").with_origin("/stiffness");
     let dte = TimeSeriesView::new("Dynamic transmission error [µm]").with_origin("/response/dte");
     let vel = TimeSeriesView::new("Vibration velocity [mm/s]").with_origin("/response/velocity");
-    let acc =
+    let acc_view =
         TimeSeriesView::new("Vibration acceleration [m/s²]").with_origin("/response/acceleration");
+    let bearing = traces.iter().any(|t| t.cond.response.bearing.is_some());
+    // With bearings, the relative acceleration shares a tab group with the
+    // pinion-bearing acceleration an accelerometer would see.
+    let acc: rerun::blueprint::ContainerLike = if bearing {
+        Tabs::new([
+            acc_view.into(),
+            TimeSeriesView::new("Pinion-bearing acceleration [m/s²]")
+                .with_origin("/response/bearing_acceleration")
+                .into(),
+            TimeSeriesView::new("Pinion-bearing velocity [mm/s]")
+                .with_origin("/response/bearing_velocity")
+                .into(),
+        ])
+        .into()
+    } else {
+        acc_view.into()
+    };
     // Acceleration spectra, the last trace (the faulty one) first; then its
     // order, envelope, short-time and DTE spectra.
     let mut tabs: Vec<rerun::blueprint::ContainerLike> = traces
@@ -97,6 +115,16 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
         })
         .collect();
     if let Some(t) = traces.last() {
+        if bearing {
+            tabs.push(
+                BarChartView::new(format!(
+                    "Pinion-bearing acceleration spectrum, {} [dB re 1 µm/s²]",
+                    t.name
+                ))
+                .with_origin(format!("/spectrum/bearing/{}", t.key))
+                .into(),
+            );
+        }
         tabs.push(
             BarChartView::new(format!("Order spectrum, {} [dB re 1 µm/s²]", t.name))
                 .with_origin(format!("/spectrum/order/{}", t.key))
@@ -146,7 +174,7 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
             Horizontal::new([gears.into(), plane.into(), notes.into()])
                 .with_column_shares([0.45, 0.3, 0.25])
                 .into(),
-            Horizontal::new([stiff.into(), dte.into(), acc.into()]).into(),
+            Horizontal::new([stiff.into(), dte.into(), acc]).into(),
             Horizontal::new([spectra.into(), vel.into()])
                 .with_column_shares([0.6, 0.4])
                 .into(),
@@ -154,7 +182,7 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
         .with_row_shares([0.45, 0.3, 0.25])
         .into(),
         Layout::Diagnose => Vertical::new([
-            Horizontal::new([dte.into(), acc.into(), vel.into()]).into(),
+            Horizontal::new([dte.into(), acc, vel.into()]).into(),
             Horizontal::new([spectra.into(), notes.into()])
                 .with_column_shares([0.65, 0.35])
                 .into(),
@@ -584,6 +612,16 @@ fn log_series(
             series_style(rec, &path, &tr.name, tr.color)?;
             send_series(rec, &path, t, values[..n].iter().map(|v| v * scale))?;
         }
+        if let Some(b) = &r.bearing {
+            for (group, scale, values) in [
+                ("response/bearing_velocity", 1e3, &b.velocity_m_s),
+                ("response/bearing_acceleration", 1.0, &b.acceleration_m_s2),
+            ] {
+                let path = format!("{group}/{}", tr.key);
+                series_style(rec, &path, &tr.name, tr.color)?;
+                send_series(rec, &path, t, values[..n].iter().map(|v| v * scale))?;
+            }
+        }
     }
     // Single- and double-contact levels of the spur pair, as two flat lines.
     let t_end = result.healthy.response.time_s.get(
@@ -675,6 +713,11 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
             &a_acc,
             color,
         )?;
+        if let Some(sb) = &c.spectrum_bearing {
+            let (x, y) = crop(sb, 3.5 * fm, 1.0);
+            let y: Vec<f64> = y.iter().map(|a| acceleration_db(*a)).collect();
+            bar(rec, &format!("spectrum/bearing/{key}"), &x, &y, color)?;
+        }
         let orders: Vec<f64> = f_acc.iter().map(|f| f / fr).collect();
         bar(
             rec,
