@@ -135,6 +135,11 @@ pub struct StiffnessArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+    /// Write the contact lines over one revolution (faulty when there is a
+    /// fault) as CSV: their end points on the plane of action, on both flanks
+    /// and in the transverse plane, in mm.
+    #[arg(long, value_name = "PATH")]
+    pub contact_lines: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -379,7 +384,7 @@ fn cmd_geometry(a: GeometryArgs) -> Result<()> {
 
 fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
     let case = load(&a.source)?;
-    if let Some(p) = &a.csv {
+    for p in a.csv.iter().chain(&a.contact_lines) {
         gearscope::io::check_writable_target(p)?;
     }
     let r = gearscope::stiffness::report(&case);
@@ -414,6 +419,57 @@ fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
             println!("wrote {} and {}", p.display(), terms.display());
         }
     }
+    if let Some(p) = &a.contact_lines {
+        write_contact_lines_csv(p, &case, &r)?;
+        if !a.json {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn write_contact_lines_csv(
+    path: &Path,
+    case: &Case,
+    r: &gearscope::stiffness::StiffnessReport,
+) -> Result<()> {
+    let faulty = r.faulty.is_some();
+    let step = case.model.angle_step_rad;
+    let n = (std::f64::consts::TAU / step).round() as usize;
+    gearscope::io::write_atomic(path, |w| {
+        use std::io::Write;
+        writeln!(
+            w,
+            "pinion_angle_deg,pair,loaded,z_start_mm,z_end_mm,roll_start_mm,roll_end_mm,pinion_radius_start_mm,pinion_radius_end_mm,gear_radius_start_mm,gear_radius_end_mm,x_start_mm,y_start_mm,x_end_mm,y_end_mm,length_mm"
+        )?;
+        for i in 0..n {
+            let th = i as f64 * std::f64::consts::TAU / n as f64;
+            for l in r.model.contact_lines(th, faulty) {
+                let mm = |v: f64| v * 1e3;
+                writeln!(
+                    w,
+                    "{:.4},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
+                    th.to_degrees(),
+                    l.pair,
+                    u8::from(l.loaded),
+                    mm(l.z_m[0]),
+                    mm(l.z_m[1]),
+                    mm(l.roll_m[0]),
+                    mm(l.roll_m[1]),
+                    mm(l.pinion_radius_m[0]),
+                    mm(l.pinion_radius_m[1]),
+                    mm(l.gear_radius_m[0]),
+                    mm(l.gear_radius_m[1]),
+                    mm(l.transverse_m[0][0]),
+                    mm(l.transverse_m[0][1]),
+                    mm(l.transverse_m[1][0]),
+                    mm(l.transverse_m[1][1]),
+                    mm(l.length_m)
+                )?;
+            }
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 

@@ -410,6 +410,138 @@ fn pe_mean_is_near_iso_6336() {
     }
 }
 
+/// The spur pair of Chen & Shao, "Analytical mesh stiffness calculation and
+/// dynamic simulation of spur gear pair with tooth root crack propagating along
+/// tooth width and crack depth", Eng. Fail. Anal. 18 (2011) 2149–2164, Table 3:
+/// m = 2 mm, z = 30/25, W = 20 mm, E = 200 GPa, ν = 0.3, bores 7.6/6.5 mm,
+/// potential energy with the Sainsot foundation; the healthy single-pair
+/// stiffness over its whole path of contact has its minimum at 1.52e8 N/m
+/// (gear-physics.md §4.2).
+fn chen_shao_pair(edit: &str) -> Case {
+    with("seed-spur", |s| {
+        let mut out = String::new();
+        for line in s.lines() {
+            let key = line.split('=').next().unwrap_or("").trim();
+            let v = match key {
+                // Their 30-tooth "pinion" drives; ours must be the smaller gear.
+                "pinion_teeth" => Some("25"),
+                "gear_teeth" => Some("30"),
+                "normal_module_mm" => Some("2.0"),
+                "face_width_mm" => Some("20.0"),
+                "pinion_bore_radius_mm" => Some("6.5"),
+                "gear_bore_radius_mm" => Some("7.6"),
+                "youngs_modulus_gpa" => Some("200.0"),
+                "poisson_ratio" => Some("0.3"),
+                _ => None,
+            };
+            match v {
+                Some(v) => out += &format!("{key} = {v}\n"),
+                None if line.starts_with("[[fault]]") || line.starts_with("[stated]") => break,
+                None => out += &format!("{line}\n"),
+            }
+        }
+        *s = out.replace("tooth_beam = \"real_profile\"", edit);
+    })
+}
+
+#[test]
+fn chen_shao_2011_single_pair_minimum() {
+    // Their beam is the involute clamped at the base circle with the straight
+    // segment down to the root (Tian's form, our `involute_from_base_circle`);
+    // our default is the generated profile. Both within 10 % of the published value.
+    for beam in ["involute_from_base_circle", "real_profile"] {
+        let c = chen_shao_pair(&format!("tooth_beam = \"{beam}\""));
+        let m = MeshModel::new(&c.pair, &c.material, &c.model, &FaultMap::default(), 1);
+        let path = c.pair.path_of_contact_m();
+        let b = c.pair.face_width_m;
+        let kmin = (0..=400)
+            .map(|i| m.pair_stiffness_per_width(path * i as f64 / 400.0) * b)
+            .fold(f64::INFINITY, f64::min);
+        eprintln!("{beam}: single-pair minimum {kmin:.4e} N/m (Chen & Shao 1.52e8)");
+        assert!((kmin / 1.52e8 - 1.0).abs() < 0.10, "{beam}: {kmin:e}");
+    }
+}
+
+#[test]
+fn contact_lines_have_the_base_helix_slope_and_the_curve_length() {
+    let c = preset("seed");
+    let f = FaultMap::new(&c.faults);
+    let m = MeshModel::new(&c.pair, &c.material, &c.model, &f, 64);
+    let curve = m.curve(false, 1);
+    let tb = c.pair.base_helix_angle_rad.tan();
+    let db_line = c.pair.face_width_m / 64.0 / c.pair.base_helix_angle_rad.cos();
+    let (lo, hi) = (c.pair.roll_start_m, c.pair.roll_end_m);
+    for i in (0..curve.angle_rad.len()).step_by(37) {
+        let th = curve.angle_rad[i];
+        let lines = m.contact_lines(th, false);
+        let mut total = 0.0;
+        for l in &lines {
+            assert!(l.loaded);
+            let dz = l.z_m[1] - l.z_m[0];
+            assert!(dz > 0.0 && l.z_m[0] >= -1e-12 && l.z_m[1] <= c.pair.face_width_m + 1e-12);
+            // Interior lines run at the base helix angle on the plane of action.
+            let dr = l.roll_m[1] - l.roll_m[0];
+            if dr.abs() > 1e-9 {
+                assert!(
+                    (dr.abs() / dz - tb).abs() < 1e-9,
+                    "slope {} vs {tb}",
+                    dr.abs() / dz
+                );
+            }
+            for r in l.roll_m {
+                assert!(r >= lo - 1e-12 && r <= hi + 1e-12);
+            }
+            // Flank radii follow from the roll distance.
+            let rb1 = c.pair.gears[0].base_radius_m;
+            assert!((l.pinion_radius_m[0].powi(2) - rb1 * rb1 - l.roll_m[0].powi(2)).abs() < 1e-12);
+            total += l.length_m;
+        }
+        // The slice sum counts whole slices: at most one slice per line end apart.
+        let slack = 2.0 * db_line * lines.len() as f64;
+        assert!(
+            (total - curve.contact_length_m[i]).abs() <= slack,
+            "θ {th}: {total} vs {}",
+            curve.contact_length_m[i]
+        );
+    }
+    // The broken tooth: its lines are reported, not loaded.
+    let broken = (0..360)
+        .map(|d| m.contact_lines((d as f64).to_radians(), true))
+        .flatten()
+        .filter(|l| !l.loaded)
+        .count();
+    assert!(broken > 0);
+}
+
+#[test]
+fn gear_tooth_fault_repeats_over_the_hunting_period() {
+    // A broken gear tooth meets the pinion once per gear revolution: the
+    // faulty curve spans z2/gcd(z1, z2) = 48 pinion revolutions for 19/48 and
+    // its dips come every 48/19 pinion revolutions, 19 of them.
+    let c = with("seed", |s| {
+        *s = s.replace("on = \"pinion\"", "on = \"gear\"")
+    });
+    let r = gearscope::stiffness::report(&c);
+    let f = r.faulty.as_ref().unwrap();
+    assert_eq!(f.revolutions, 48);
+    let n = f.total_n_per_m.len();
+    let h = &r.healthy;
+    let per_rev = h.total_n_per_m.len();
+    let low: Vec<bool> = (0..n)
+        .map(|i| f.total_n_per_m[i] < h.total_n_per_m[i % per_rev] - 1.0)
+        .collect();
+    let starts: Vec<usize> = (0..n)
+        .filter(|&i| low[i] && !low[(i + n - 1) % n])
+        .collect();
+    assert_eq!(starts.len(), 19, "{} dips", starts.len());
+    let spacing = 2.0 * std::f64::consts::PI * 48.0 / 19.0;
+    let dth = 2.0 * std::f64::consts::PI * 48.0 / n as f64;
+    for w in starts.windows(2) {
+        let d = (w[1] - w[0]) as f64 * dth;
+        assert!((d - spacing).abs() < 2.0 * dth, "{d} vs {spacing}");
+    }
+}
+
 #[test]
 fn hertz_term_is_constant_yang_lin() {
     let c = preset("seed");

@@ -81,6 +81,30 @@ pub struct SliceContact {
     pub stiffness_n_per_m: f64,
 }
 
+/// One contact line on the plane of action: a straight segment across the
+/// face width (the helical contact line of the base plane), split where a
+/// break removes the material under it. Roll distances are from T1 along the
+/// transverse line of action; the pinion flank point of roll ξ lies at radius
+/// `√(r_b1² + ξ²)`, the gear's at `√(r_b2² + (T1T2 − ξ)²)`.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct ContactLine {
+    /// Pair number J (pinion tooth J mod z1, gear tooth J mod z2).
+    pub pair: i64,
+    /// Whether this part carries load (false: contact in missing material).
+    pub loaded: bool,
+    /// Axial positions of the two ends.
+    pub z_m: [f64; 2],
+    /// Roll distances of the two ends.
+    pub roll_m: [f64; 2],
+    /// Radii of the two ends on the pinion flank and on the gear flank.
+    pub pinion_radius_m: [f64; 2],
+    pub gear_radius_m: [f64; 2],
+    /// The two ends in the transverse plane, fixed frame (pinion centre at the origin).
+    pub transverse_m: [[f64; 2]; 2],
+    /// Length on the base plane, `Δz / cos β_b`.
+    pub length_m: f64,
+}
+
 fn roll_grid(path: f64) -> Vec<f64> {
     (0..TABLE_POINTS)
         .map(|i| path * i as f64 / (TABLE_POINTS - 1) as f64)
@@ -314,6 +338,57 @@ impl MeshModel {
             });
         });
         out
+    }
+
+    /// The contact lines at `theta`: runs of adjacent slices of the same pair
+    /// with the same loaded state, their ends placed exactly on the line
+    /// `ξ(z) = r_b1 θ − lead(z) tan β_b − J p_bt` and clipped to the active zone.
+    pub fn contact_lines(&self, theta: f64, faulty: bool) -> Vec<ContactLine> {
+        let p = &self.pair;
+        let db = p.face_width_m / self.slices as f64;
+        let tb = p.base_helix_angle_rad.tan();
+        let rb1 = p.gears[0].base_radius_m;
+        // (pair, loaded, first slice, last slice)
+        let mut runs: Vec<(i64, bool, usize, usize)> = Vec::new();
+        self.for_each_slice(theta, |pair, j, _z, s| {
+            let loaded = self.slice_stiffness(pair, j, s, faulty) > 0.0;
+            match runs
+                .iter_mut()
+                .find(|r| r.0 == pair && r.1 == loaded && r.3 + 1 == j)
+            {
+                Some(r) => r.3 = j,
+                None => runs.push((pair, loaded, j, j)),
+            }
+        });
+        let roll =
+            |pair: i64, z: f64| rb1 * theta - lead_axial(p, z) * tb - pair as f64 * p.base_pitch_m;
+        runs.into_iter()
+            .map(|(pair, loaded, j0, j1)| {
+                let (mut za, mut zb) = (j0 as f64 * db, (j1 + 1) as f64 * db);
+                let (sa, sb) = (roll(pair, za), roll(pair, zb));
+                // Clip the straight segment to 0 ≤ ξ − ξ_SAP ≤ path.
+                if (sb - sa).abs() > 0.0 {
+                    let z_at = |sv: f64| za + (zb - za) * (sv - sa) / (sb - sa);
+                    let (lo, hi) = (z_at(0.0), z_at(self.path));
+                    let (lo, hi) = (lo.min(hi), lo.max(hi));
+                    za = za.max(lo);
+                    zb = zb.min(hi);
+                }
+                let rolls = [roll(pair, za), roll(pair, zb)]
+                    .map(|s| p.roll_start_m + s.clamp(0.0, self.path));
+                let radii = rolls.map(|x| p.contact_radii(x));
+                ContactLine {
+                    pair,
+                    loaded,
+                    z_m: [za, zb],
+                    roll_m: rolls,
+                    pinion_radius_m: radii.map(|r| r[0]),
+                    gear_radius_m: radii.map(|r| r[1]),
+                    transverse_m: rolls.map(|x| p.line_of_action_point(x)),
+                    length_m: (zb - za) / p.base_helix_angle_rad.cos(),
+                }
+            })
+            .collect()
     }
 
     /// The stiffness curve over `revolutions` pinion revolutions at step `dtheta`.
