@@ -22,6 +22,13 @@ pub struct Condition {
     pub sidebands: Sidebands,
     pub indicators: Indicators,
     pub impulse_spacing_s: Option<f64>,
+    /// Residual moments of each recorded revolution (the NA4 records).
+    pub residual_moments: Vec<signal::ResidualMoments>,
+    /// NA4 of each revolution with the running baseline carried across the
+    /// runs in order (healthy first, then faulty), as in a run to failure.
+    pub na4_trend: Vec<f64>,
+    /// NA4* of the last revolution against the healthy run's variance.
+    pub na4_star: f64,
 }
 
 /// Result of a run.
@@ -78,6 +85,8 @@ pub struct Diagnosis {
     pub rahmonics: Vec<(f64, f64)>,
     pub sidebands: Sidebands,
     pub indicators: Indicators,
+    /// Residual moments per revolution (the NA4 records).
+    pub residual_moments: Vec<signal::ResidualMoments>,
 }
 
 /// Resample `x` (rate `fs`) to a whole number of samples per revolution of a
@@ -128,6 +137,7 @@ pub fn diagnose(x: &[f64], fs: f64, fr: f64, teeth: usize, window: Window) -> Di
         rotation_frequency_hz: fr,
         sidebands: signal::sidebands(&spectrum, fm, fr, 3, 3),
         indicators: signal::indicators(&y, spr, teeth, 3),
+        residual_moments: signal::residual_moments(&y, spr, teeth, 3),
         spectrum,
         envelope_spectrum,
         cepstrum,
@@ -163,6 +173,33 @@ fn analyse(label: &'static str, r: Response, case: &Case) -> Condition {
         sidebands: d.sidebands,
         indicators: d.indicators,
         impulse_spacing_s,
+        residual_moments: d.residual_moments,
+        na4_trend: Vec::new(),
+        na4_star: f64::NAN,
+    }
+}
+
+/// Fill the running-baseline NA4 trend and NA4* of conditions in run order:
+/// the baseline accumulates over every revolution of every condition so far;
+/// NA4* is against the first condition (the healthy run).
+pub fn na4_across_runs(conds: &mut [&mut Condition]) {
+    let mut running = signal::Na4Baseline::default();
+    let mut healthy = signal::Na4Baseline::default();
+    if let Some(first) = conds.first() {
+        for m in &first.residual_moments {
+            healthy.push(*m);
+        }
+    }
+    for c in conds.iter_mut() {
+        c.na4_trend = c
+            .residual_moments
+            .iter()
+            .map(|m| running.push(*m))
+            .collect();
+        c.na4_star = c
+            .residual_moments
+            .last()
+            .map_or(f64::NAN, |m| healthy.na4_star(*m));
     }
 }
 
@@ -235,11 +272,17 @@ pub fn run(
             ));
         }
     }
+    let mut healthy = analyse("healthy", healthy, case);
+    let mut faulty = faulty.map(|r| analyse("faulty", r, case));
+    match faulty.as_mut() {
+        Some(f) => na4_across_runs(&mut [&mut healthy, f]),
+        None => na4_across_runs(&mut [&mut healthy]),
+    }
     Ok(RunResult {
         contact_stress_pa,
         warnings,
-        healthy: analyse("healthy", healthy, case),
-        faulty: faulty.map(|r| analyse("faulty", r, case)),
+        healthy,
+        faulty,
         stiffness: st,
         drivetrain: tors,
         inertia_source: source,
@@ -325,6 +368,9 @@ pub fn indicator_csv(r: &RunResult) -> String {
         let faulty = r.faulty.as_ref().map_or(f64::NAN, |c| f(&c.indicators));
         s += &format!("\"{name}\",{:e},{:e}\n", f(&r.healthy.indicators), faulty);
     }
+    for (name, a, b) in na4_rows(r) {
+        s += &format!("\"{name}\",{a:e},{b:e}\n");
+    }
     s
 }
 
@@ -347,7 +393,27 @@ pub fn indicator_table(r: &RunResult) -> String {
             }
         }
     }
+    for (name, a, b) in na4_rows(r) {
+        let _ = writeln!(s, "| {name} | {a:.4} | {b:.4} | {:.2} |", b / a);
+    }
     s
+}
+
+/// NA4 with the running baseline carried from the healthy run into the
+/// faulty one, and NA4* against the healthy baseline: (name, healthy, faulty).
+fn na4_rows(r: &RunResult) -> Vec<(&'static str, f64, f64)> {
+    let Some(f) = &r.faulty else {
+        return Vec::new();
+    };
+    let last = |c: &Condition| c.na4_trend.last().copied().unwrap_or(f64::NAN);
+    vec![
+        (
+            "NA4, running baseline healthy → faulty",
+            last(&r.healthy),
+            last(f),
+        ),
+        ("NA4* (healthy baseline)", r.healthy.na4_star, f.na4_star),
+    ]
 }
 
 pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {

@@ -80,7 +80,7 @@ pub struct RunArgs {
     /// Dashboard layout stored in the recording.
     #[arg(long, value_enum, default_value = "teach")]
     pub layout: LayoutArg,
-    /// Also write CSV files (responses and spectra) into this folder.
+    /// Also write CSV files (responses, spectra, Welch PSDs, indicators) into this folder.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Write the headline figures as JSON.
@@ -204,6 +204,16 @@ pub struct AnalyzeArgs {
     /// Spectral window.
     #[arg(long, value_enum, default_value = "hann")]
     pub window: WindowArg,
+    /// A healthy (baseline) recording of the same gear, same format: NA4 then
+    /// runs with the baseline carried from it, and NA4* is reported.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// Also compute the Welch PSD (Hann, 50 % overlap) with this many samples per segment.
+    #[arg(long, value_name = "SAMPLES")]
+    pub welch: Option<usize>,
+    /// Write the amplitude spectrum (and the Welch PSD with --welch) as CSV.
+    #[arg(long, value_name = "PATH")]
+    pub spectrum_csv: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -777,6 +787,20 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 Ok(())
             })?;
         }
+        for c in std::iter::once(&result.healthy).chain(result.faulty.iter()) {
+            // Welch PSD of the acceleration, one pinion revolution per segment.
+            let r = &c.response;
+            let spr = (r.steps_per_mesh * case.pair.gears[0].teeth) as usize;
+            let psd = gearscope::signal::welch_psd(&r.acceleration_m_s2, r.sample_rate_hz(), spr);
+            gearscope::io::write_atomic(&d.join(format!("psd_{}.csv", c.label)), |w| {
+                use std::io::Write;
+                writeln!(w, "freq_hz,acceleration_psd_m2_s4_per_hz")?;
+                for (f, v) in psd.freq_hz.iter().zip(&psd.amplitude) {
+                    writeln!(w, "{f:.4},{v:.6e}")?;
+                }
+                Ok(())
+            })?;
+        }
         gearscope::io::write_string_atomic(
             &d.join("indicators.csv"),
             &gearscope::analysis::indicator_csv(&result),
@@ -902,9 +926,67 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         WindowArg::Hann => gearscope::signal::Window::Hann,
         WindowArg::FlatTop => gearscope::signal::Window::FlatTop,
     };
+    if let Some(n) = a.welch
+        && !(16..=x.len()).contains(&n)
+    {
+        bail!(UsageError(format!(
+            "--welch = {n}: allowed range is [16, {}] samples (the signal length)",
+            x.len()
+        )));
+    }
+    if let Some(p) = &a.spectrum_csv {
+        gearscope::io::check_writable_target(p)?;
+    }
     let d = gearscope::analysis::diagnose(&x, fs, fr, a.teeth as usize, window);
+    let psd = a.welch.map(|n| gearscope::signal::welch_psd(&x, fs, n));
+    // NA4 with the running baseline from a healthy recording, then this one.
+    let na4 = match &a.baseline {
+        Some(b) => {
+            let (xb, fsb) = read_signal(b, a.sample_rate)?;
+            let base = gearscope::analysis::diagnose(&xb, fsb, fr, a.teeth as usize, window);
+            let mut running = gearscope::signal::Na4Baseline::default();
+            let mut healthy = gearscope::signal::Na4Baseline::default();
+            for m in &base.residual_moments {
+                running.push(*m);
+                healthy.push(*m);
+            }
+            let trend: Vec<f64> = d
+                .residual_moments
+                .iter()
+                .map(|m| running.push(*m))
+                .collect();
+            let star = d
+                .residual_moments
+                .last()
+                .map_or(f64::NAN, |m| healthy.na4_star(*m));
+            Some((trend, star, base.revolutions))
+        }
+        None => None,
+    };
+    if let Some(p) = &a.spectrum_csv {
+        gearscope::io::write_atomic(p, |w| {
+            use std::io::Write;
+            writeln!(w, "freq_hz,amplitude")?;
+            for (f, v) in d.spectrum.freq_hz.iter().zip(&d.spectrum.amplitude) {
+                writeln!(w, "{f:.6},{v:.6e}")?;
+            }
+            if let Some(psd) = &psd {
+                writeln!(w, "\nfreq_hz,welch_psd_per_hz")?;
+                for (f, v) in psd.freq_hz.iter().zip(&psd.amplitude) {
+                    writeln!(w, "{f:.6},{v:.6e}")?;
+                }
+            }
+            Ok(())
+        })?;
+    }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&d)?);
+        let v = serde_json::json!({
+            "diagnosis": d,
+            "welch_psd": psd.as_ref().map(|p| serde_json::json!({"resolution_hz": p.resolution_hz, "freq_hz": p.freq_hz, "psd_per_hz": p.amplitude})),
+            "na4_running_baseline": na4.as_ref().map(|n| n.0.clone()),
+            "na4_star": na4.as_ref().map(|n| n.1),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     println!(
@@ -952,6 +1034,22 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         .map(|(q, v)| format!("{:.4} s: {v:.4}", q))
         .collect();
     println!("cepstrum at the rahmonics k/f_r: {}", r.join(", "));
+    if let Some((trend, star, revs)) = &na4 {
+        println!(
+            "NA4 with the running baseline ({revs} baseline revolutions, then these): last {:.3}, max {:.3}; NA4* (baseline only) {star:.3}",
+            trend.last().copied().unwrap_or(f64::NAN),
+            trend.iter().copied().fold(f64::NAN, f64::max)
+        );
+    }
+    if let Some(p) = &psd {
+        let var: f64 = p.amplitude.iter().sum::<f64>() * p.resolution_hz;
+        println!(
+            "Welch PSD: {} bins at {:.3} Hz; integral {:.4e} (the signal variance, Parseval)",
+            p.amplitude.len(),
+            p.resolution_hz,
+            var
+        );
+    }
     Ok(())
 }
 

@@ -250,7 +250,7 @@ pub struct Indicators {
     /// `N³ Σ d⁸ / (Σ d²)⁴` (Martin 1989).
     pub m8a: f64,
     /// Kurtosis of the residual over the squared run-ensemble variance (Zakrajsek 1993),
-    /// here with the revolutions of this record as the ensemble.
+    /// with the revolutions of this record as the ensemble ([`Na4Baseline`]).
     pub na4: f64,
     /// NA4 of the envelope of the band around the mesh frequency (Zakrajsek 1994).
     pub nb4: f64,
@@ -281,27 +281,20 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
         }
     };
     let regular = mask_bins(&y, |k| !(is_mesh(k) || is_shaft(k)));
-    let residual = mask_bins(&y, |k| is_mesh(k) || is_shaft(k));
     let difference = mask_bins(&y, |k| {
         is_mesh(k) || is_shaft(k) || (k > 0 && (is_mesh(k + 1) || (k >= 1 && is_mesh(k - 1))))
     });
     let pp = y.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
         - y.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let mesh_sum: f64 = (1..=h_max).map(|h| amp(h * teeth)).sum();
-    // NA4: residual of each revolution, normalised by the mean variance of all.
-    let revs = x.len() / samples_per_rev;
-    let mut var_sum = 0.0;
-    let mut last_res = residual.clone();
-    for r in 0..revs {
-        let seg = &x[r * samples_per_rev..(r + 1) * samples_per_rev];
-        let res = mask_bins(seg, |k| is_mesh(k) || is_shaft(k));
-        var_sum += rms(&res).powi(2);
-        last_res = res;
-    }
-    let mean_var = var_sum / revs.max(1) as f64;
-    let m = last_res.iter().sum::<f64>() / n as f64;
-    let m4 = last_res.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n as f64;
-    let na4 = m4 / mean_var.powi(2).max(1e-300);
+    // NA4: residual of each revolution against the running mean variance of
+    // the revolutions so far; the value is that of the last revolution.
+    let mut baseline = Na4Baseline::default();
+    let na4 = residual_moments(x, samples_per_rev, teeth, harmonics)
+        .into_iter()
+        .map(|m| baseline.push(m))
+        .last()
+        .unwrap_or(f64::NAN);
     // NB4: envelope of the band mesh ± 1 shaft orders... use the band (z−3 .. z+3) orders.
     let band = mask_bins(&y, |k| k + 3 < teeth || k > teeth + 3);
     let env = envelope(&band);
@@ -325,6 +318,75 @@ pub fn indicators(x: &[f64], samples_per_rev: usize, teeth: usize, harmonics: us
         energy_ratio: rms(&difference) / rms(&regular).max(1e-300),
         sideband_level_factor: (sl + su) / r.max(1e-300),
         sideband_index: 0.5 * (sl + su),
+    }
+}
+
+/// Residual signal of one revolution: the TSA-like record with the shaft
+/// orders 0–2 and the mesh harmonics up to `harmonics` removed.
+fn residual_of(seg: &[f64], teeth: usize, harmonics: usize) -> Vec<f64> {
+    let n = seg.len();
+    let h_max = harmonics.min(n / 2 / teeth.max(1));
+    mask_bins(seg, |k| {
+        k <= 2 || (k > 0 && k.is_multiple_of(teeth) && k / teeth <= h_max)
+    })
+}
+
+/// Fourth central moment and variance of the residual of each revolution
+/// (`samples_per_rev` samples each) — the records of NA4.
+pub fn residual_moments(
+    x: &[f64],
+    samples_per_rev: usize,
+    teeth: usize,
+    harmonics: usize,
+) -> Vec<ResidualMoments> {
+    x.chunks_exact(samples_per_rev.max(1))
+        .map(|seg| {
+            let r = residual_of(seg, teeth, harmonics);
+            let n = r.len() as f64;
+            let m = r.iter().sum::<f64>() / n;
+            ResidualMoments {
+                m4: r.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n,
+                variance: r.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n,
+            }
+        })
+        .collect()
+}
+
+/// Moments of one residual record.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct ResidualMoments {
+    pub m4: f64,
+    pub variance: f64,
+}
+
+/// The running baseline of NA4 (Zakrajsek, Townsend & Decker, NASA TM-105950,
+/// 1993): `NA4_M = m4_M / [(1/M) Σ_{j=1..M} var_j]²`, the fourth moment of the
+/// current residual record over the squared mean variance of all records so
+/// far, so that a fault developing over the records keeps raising it instead
+/// of normalising itself away. Records can come from one run (revolutions) or
+/// from successive runs (a healthy run, then a faulty one).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct Na4Baseline {
+    pub records: usize,
+    pub variance_sum: f64,
+}
+
+impl Na4Baseline {
+    /// Add a record; its NA4 against the updated baseline.
+    pub fn push(&mut self, m: ResidualMoments) -> f64 {
+        self.records += 1;
+        self.variance_sum += m.variance;
+        m.m4 / self.mean_variance().powi(2).max(1e-300)
+    }
+
+    pub fn mean_variance(&self) -> f64 {
+        self.variance_sum / self.records.max(1) as f64
+    }
+
+    /// NA4* (Decker, Handschuh & Zakrajsek 1994): a record against a fixed
+    /// (healthy) baseline, without adding it.
+    pub fn na4_star(&self, m: ResidualMoments) -> f64 {
+        m.m4 / self.mean_variance().powi(2).max(1e-300)
     }
 }
 

@@ -326,9 +326,11 @@ fn analyze_finds_the_sideband_spacing_of_a_measured_signal() {
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let spacing = v["sidebands"]["measured_spacing_hz"].as_f64().unwrap();
+        let spacing = v["diagnosis"]["sidebands"]["measured_spacing_hz"]
+            .as_f64()
+            .unwrap();
         assert!((spacing - 3785.0 / 60.0).abs() < 0.5, "{spacing}");
-        let lines = v["sidebands"]["lines"].as_array().unwrap();
+        let lines = v["diagnosis"]["sidebands"]["lines"].as_array().unwrap();
         let amp = |j: i64| {
             lines
                 .iter()
@@ -345,6 +347,47 @@ fn analyze_finds_the_sideband_spacing_of_a_measured_signal() {
             amp(1)
         );
     }
+}
+
+#[test]
+fn analyze_with_a_baseline_and_welch() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = am_signal_csv(dir.path(), 20000.0, true);
+    let csv = dir.path().join("spectrum.csv");
+    let o = gearscope()
+        .arg("analyze")
+        .arg(&file)
+        .args([
+            "--rpm", "3785", "--teeth", "19", "--json", "--welch", "2048",
+        ])
+        .arg("--baseline")
+        .arg(&file)
+        .arg("--spectrum-csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The same signal as its own baseline: NA4* equals the record's own NA4
+    // against that ensemble, and the running trend stays near it.
+    let star = v["na4_star"].as_f64().unwrap();
+    let na4 = v["diagnosis"]["indicators"]["na4"].as_f64().unwrap();
+    assert!((star / na4 - 1.0).abs() < 1e-6, "{star} vs {na4}");
+    let trend = v["na4_running_baseline"].as_array().unwrap();
+    assert!(!trend.is_empty());
+    // Welch PSD integrates to the variance of the signal (carrier 1, sidebands 0.2: 0.5 + 2·0.02).
+    let psd = &v["welch_psd"];
+    let df = psd["resolution_hz"].as_f64().unwrap();
+    let var: f64 = psd["psd_per_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_f64().unwrap())
+        .sum::<f64>()
+        * df;
+    assert!((var / 0.54 - 1.0).abs() < 0.05, "{var}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("freq_hz,amplitude") && text.contains("welch_psd_per_hz"));
 }
 
 #[test]

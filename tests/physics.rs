@@ -1070,3 +1070,31 @@ fn benedict_kelley_gives_the_reference_value_and_friction_stays_dissipative() {
         assert!(cond.response.friction_power_w.iter().any(|p| *p < 0.0));
     }
 }
+
+#[test]
+fn na4_running_baseline_keeps_a_growing_fault_visible() {
+    // Nine records of unit white noise, then one with twice the amplitude: with
+    // the running baseline NA4 = 3·16 / ((9 + 4)/10)² ≈ 28.4, while a record
+    // normalised by its own variance would read 3.
+    let mut base = signal::Na4Baseline::default();
+    let mut last = 0.0;
+    for r in 0..10u64 {
+        let scale = if r == 9 { 2.0 } else { 1.0 };
+        let x: Vec<f64> = gaussian(1 << 14, r + 1).iter().map(|v| v * scale).collect();
+        let m = signal::residual_moments(&x, 1 << 14, 19, 3)[0];
+        last = base.push(m);
+        if r < 9 {
+            assert!((last - 3.0).abs() < 0.3, "record {r}: {last}");
+        }
+    }
+    let expect = 3.0 * 16.0 / (13.0f64 / 10.0).powi(2);
+    assert!((last / expect - 1.0).abs() < 0.1, "{last} vs {expect}");
+    // NA4* against the healthy records only does not absorb the new record.
+    let mut healthy = signal::Na4Baseline::default();
+    for r in 0..9u64 {
+        healthy.push(signal::residual_moments(&gaussian(1 << 14, r + 1), 1 << 14, 19, 3)[0]);
+    }
+    let big: Vec<f64> = gaussian(1 << 14, 10).iter().map(|v| v * 2.0).collect();
+    let star = healthy.na4_star(signal::residual_moments(&big, 1 << 14, 19, 3)[0]);
+    assert!((star / 48.0 - 1.0).abs() < 0.1, "{star}");
+}
