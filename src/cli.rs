@@ -240,8 +240,13 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         if let Some(o) = cause.downcast_ref::<OutputError>() {
             return match o {
                 OutputError::NoFolder { .. } => 2,
+                // The user's output location: missing, not writable, full.
                 OutputError::Io { source, .. } => match source.kind() {
-                    std::io::ErrorKind::PermissionDenied | std::io::ErrorKind::NotFound => 2,
+                    std::io::ErrorKind::PermissionDenied
+                    | std::io::ErrorKind::NotFound
+                    | std::io::ErrorKind::ReadOnlyFilesystem
+                    | std::io::ErrorKind::StorageFull
+                    | std::io::ErrorKind::QuotaExceeded => 2,
                     _ => 1,
                 },
             };

@@ -1,5 +1,6 @@
 //! gearscope command-line program: parses arguments, calls the library, prints.
-//! Exit codes: 0 success, 2 bad input (config, arguments, output path), 1 other failures.
+//! Exit codes: 0 success, 2 bad input (config, arguments, output path, full
+//! disk), 130 interrupted (Ctrl-C; temporary outputs removed), 1 other failures.
 
 mod cli;
 
@@ -13,6 +14,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Ctrl-C: remove the temporary files being written, so an interrupted
+    // run leaves no half file (the targets are only ever replaced by rename).
+    let _ = ctrlc::set_handler(|| {
+        gearscope::io::remove_pending();
+        eprintln!("interrupted: no output written");
+        std::process::exit(130);
+    });
     let args = <cli::Cli as clap::Parser>::parse();
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,

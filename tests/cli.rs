@@ -527,3 +527,103 @@ fn sweep_shards_merge_to_the_full_table_and_bad_points_do_not_crash() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// Files in `dir` (names), sorted.
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn full_disk_is_one_line_exit_code_2_and_keeps_the_old_file() {
+    // The io layer's testing hook fails every output after 1000 bytes with
+    // "No space left on device", as a full disk does.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stiffness.csv");
+    std::fs::write(&out, "good\n").unwrap();
+    let mut cases = vec![vec![
+        "stiffness".to_string(),
+        "--csv".into(),
+        out.display().to_string(),
+    ]];
+    if cfg!(feature = "viz") {
+        let rrd = dir.path().join("gearscope.rrd");
+        std::fs::write(&rrd, "good\n").unwrap();
+        cases.push(vec![
+            "run".into(),
+            "--quiet".into(),
+            "--out".into(),
+            rrd.display().to_string(),
+        ]);
+    }
+    let before = listing(dir.path());
+    for args in cases {
+        let o = gearscope()
+            .args(&args)
+            .env("GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES", "1000")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains("No space left on device"), "{err}");
+        assert_eq!(listing(dir.path()), before, "{args:?}");
+        for f in &before {
+            assert_eq!(
+                std::fs::read_to_string(dir.path().join(f)).unwrap(),
+                "good\n"
+            );
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_leaves_no_half_file() {
+    // Interrupt a sweep (several seconds of work that ends in table writes) at
+    // several moments: exit code 130 and no temporary file, and the old
+    // tables untouched, or (if it finished first) the complete new ones.
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("s.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"seed\"\n[[axis]]\nkey = \"operating.speed_rpm\"\nrange = { start = 2000.0, stop = 6000.0, count = 24 }\n",
+    )
+    .unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("gearscope");
+    for delay_ms in [50u64, 300, 1000] {
+        let out = dir.path().join(format!("out{delay_ms}"));
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("sweep.csv"), "old\n").unwrap();
+        let mut child = std::process::Command::new(&bin)
+            .arg("sweep")
+            .arg(&sweep)
+            .args(["--quiet", "--no-recording", "--out-dir"])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        // SAFETY: sending a signal to our own child process.
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGINT);
+        }
+        let status = child.wait().unwrap();
+        let files = listing(&out);
+        assert!(
+            files.iter().all(|f| !f.ends_with(".part")),
+            "{delay_ms} ms: {files:?}"
+        );
+        let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        if status.code() == Some(130) {
+            assert_eq!(csv, "old\n", "{delay_ms} ms");
+        } else {
+            assert!(status.success(), "{delay_ms} ms: {status:?}");
+            assert_eq!(csv.lines().count(), 25, "{delay_ms} ms");
+        }
+    }
+}

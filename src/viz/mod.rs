@@ -254,15 +254,13 @@ fn send(
     };
     match sink {
         Sink::File(out) => {
-            let tmp = crate::io::temp_path(out);
-            let write = || -> Result<()> {
-                fill(builder.save(&tmp).context("opening the recording")?)?;
-                std::fs::rename(&tmp, out).with_context(|| format!("renaming to {}", out.display()))
-            };
-            if let Err(e) = write() {
-                let _ = std::fs::remove_file(&tmp);
-                return Err(e);
-            }
+            // Encode in memory, then write through the atomic writer, so a
+            // write error (full disk) is seen and reported, and an interrupt
+            // or failure never leaves a half file.
+            let (rec, storage) = builder.memory().context("opening the recording")?;
+            fill(rec)?;
+            let bytes = storage.drain_as_bytes().context("encoding the recording")?;
+            crate::io::write_bytes_atomic(out, &bytes)?;
         }
         Sink::Spawn => {
             if !viewer_on_path() {
