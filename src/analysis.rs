@@ -209,6 +209,16 @@ pub fn run(
     case: &Case,
     bodies: Option<[crate::gear::mass::BodyProps; 2]>,
 ) -> Result<RunResult, dynamics::DynamicsError> {
+    run_with_progress(case, bodies, &|_| {})
+}
+
+/// As [`run`], telling `progress` the name of each stage as it starts.
+pub fn run_with_progress(
+    case: &Case,
+    bodies: Option<[crate::gear::mass::BodyProps; 2]>,
+    progress: &dyn Fn(&str),
+) -> Result<RunResult, dynamics::DynamicsError> {
+    progress("mesh stiffness (slice model)");
     let st = stiffness::report(case);
     let d = &case.dynamics;
     let p = &case.pair;
@@ -241,11 +251,16 @@ pub fn run(
         solver: case.dynamics.solver,
         ..Default::default()
     };
+    progress("dynamics, healthy");
     let healthy = dynamics::simulate(&tors, &st.healthy, &opts)?;
     let faulty = match &st.faulty {
-        Some(c) => Some(dynamics::simulate(&tors, c, &opts)?),
+        Some(c) => {
+            progress("dynamics, faulty");
+            Some(dynamics::simulate(&tors, c, &opts)?)
+        }
         None => None,
     };
+    progress("spectra and indicators");
     let fm = case
         .pair
         .mesh_frequency_hz(case.operating.pinion_speed_rad_s);

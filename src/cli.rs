@@ -663,7 +663,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     }
     let t0 = std::time::Instant::now();
     let result = if a.no_recording {
-        run_headless(&case)?
+        run_headless(&case, a.quiet)?
     } else {
         run_recording(&case, &a)?
     };
@@ -827,17 +827,43 @@ fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunRes
         (None, true) => Sink::Spawn,
         (None, false) => Sink::File(a.out.clone()),
     };
-    gearscope::viz::record(case, res, &sink, layout)
+    let bar = spinner(a.quiet);
+    let r = gearscope::viz::record(case, res, &sink, layout, &|stage| {
+        bar.set_message(stage.to_string())
+    });
+    bar.finish_and_clear();
+    r
+}
+
+/// A spinner on stderr naming the current stage (hidden with `--quiet` or
+/// when stderr is not a terminal).
+fn spinner(quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    b.enable_steady_tick(std::time::Duration::from_millis(120));
+    b
 }
 
 /// The analysis with the inertias and masses of the 3D meshes, as a recording run uses.
-fn run_headless(case: &Case) -> Result<gearscope::analysis::RunResult> {
+fn run_headless(case: &Case, quiet: bool) -> Result<gearscope::analysis::RunResult> {
+    let bar = spinner(quiet);
+    bar.set_message("3D meshes");
     let res = resolution(case);
     let faults = FaultMap::new(&case.faults);
     let rho = case.material.density_kg_m3;
     let bodies = [Member::Pinion, Member::Gear]
         .map(|m| mass::body_props(&mesh::build(&case.pair, m, &faults, res), rho));
-    Ok(gearscope::analysis::run(case, Some(bodies))?)
+    let r = gearscope::analysis::run_with_progress(case, Some(bodies), &|stage| {
+        bar.set_message(stage.to_string())
+    });
+    bar.finish_and_clear();
+    Ok(r?)
 }
 
 #[cfg(not(feature = "viz"))]
@@ -1090,7 +1116,12 @@ fn cmd_compare(a: CompareArgs) -> Result<()> {
         LayoutArg::Teach => gearscope::viz::Layout::Teach,
         LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
     };
-    let (ra, rb) = gearscope::viz::record_compare(&ca, &cb, resolution(&ca), &sink, layout)?;
+    let bar = spinner(a.quiet);
+    let (ra, rb) =
+        gearscope::viz::record_compare(&ca, &cb, resolution(&ca), &sink, layout, &|s| {
+            bar.set_message(s.to_string())
+        })?;
+    bar.finish_and_clear();
     if !a.quiet {
         for (name, c, r) in [("A", &ca, &ra), ("B", &cb, &rb)] {
             println!(

@@ -18,7 +18,7 @@ struct Entity {
 fn recording_holds_the_dashboard() {
     let case = Case::from_preset("seed").unwrap();
     let res = MeshResolution::auto(&case.pair, 8);
-    let p = gearscope::viz::prepare(&case, res).unwrap();
+    let p = gearscope::viz::prepare(&case, res, &|_| {}).unwrap();
     let (rec, storage) = rerun::RecordingStreamBuilder::new("gearscope-test")
         .memory()
         .unwrap();

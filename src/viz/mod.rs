@@ -216,7 +216,8 @@ pub struct Prepared {
 }
 
 /// Build the meshes (whose inertias stand in for missing config inertias) and run the analysis.
-pub fn prepare(case: &Case, res: MeshResolution) -> Result<Prepared> {
+pub fn prepare(case: &Case, res: MeshResolution, progress: &dyn Fn(&str)) -> Result<Prepared> {
+    progress("3D meshes");
     let faults = FaultMap::new(&case.faults);
     let pinion = mesh::build(&case.pair, Member::Pinion, &faults, res);
     let gear = mesh::build(&case.pair, Member::Gear, &faults, res);
@@ -226,7 +227,7 @@ pub fn prepare(case: &Case, res: MeshResolution) -> Result<Prepared> {
         crate::gear::mass::body_props(&gear, rho),
     ];
     Ok(Prepared {
-        result: analysis::run(case, Some(bodies))?,
+        result: analysis::run_with_progress(case, Some(bodies), progress)?,
         pinion,
         gear,
         report: crate::report::consistency(case),
@@ -283,8 +284,15 @@ fn send(
 }
 
 /// Compute everything and send the recording to `sink`.
-pub fn record(case: &Case, res: MeshResolution, sink: &Sink, layout: Layout) -> Result<RunResult> {
-    let p = prepare(case, res)?;
+pub fn record(
+    case: &Case,
+    res: MeshResolution,
+    sink: &Sink,
+    layout: Layout,
+    progress: &dyn Fn(&str),
+) -> Result<RunResult> {
+    let p = prepare(case, res, progress)?;
+    progress("recording");
     send(blueprint(layout, &traces(&p.result, None)), sink, |rec| {
         log_all(rec, case, &p.result, &p.pinion, &p.gear, &p.report)
     })?;
@@ -301,9 +309,11 @@ pub fn record_compare(
     res: MeshResolution,
     sink: &Sink,
     layout: Layout,
+    progress: &dyn Fn(&str),
 ) -> Result<(RunResult, RunResult)> {
-    let pa = prepare(a, res)?;
-    let pb = prepare(b, res)?;
+    let pa = prepare(a, res, &|s| progress(&format!("A: {s}")))?;
+    let pb = prepare(b, res, &|s| progress(&format!("B: {s}")))?;
+    progress("recording");
     let ta = traces(&pa.result, Some(("a", "A", [HEALTHY, FAULTY])));
     let tb = traces(&pb.result, Some(("b", "B", B_COLORS)));
     let all: Vec<Trace> = ta.into_iter().chain(tb).collect();
