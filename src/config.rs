@@ -30,11 +30,33 @@ pub enum ConfigError {
     UnknownPreset(String, String),
 }
 
+/// `s` with its control characters (newlines among them) escaped, so that an
+/// error message quoting the user's file stays one line.
+pub(crate) fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// toml's message for `e` (which spans several lines), on one line.
+pub(crate) fn toml_message(e: &toml::de::Error) -> String {
+    one_line(&e.message().replace('\n', " "))
+}
+
 impl ConfigError {
     pub(crate) fn range(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
+        // A value from the file may hold control characters: escape them so
+        // the message stays one line.
+        let value = one_line(&value.to_string());
         ConfigError::Range {
             key: key.to_string(),
-            value: value.to_string(),
+            value,
             allowed: allowed.to_string(),
         }
     }
@@ -515,11 +537,12 @@ impl Case {
     pub fn from_toml(text: &str) -> Result<Case, ConfigError> {
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
             // toml's message spans several lines; keep one.
-            let msg = e.message().replace('\n', " ");
+            let msg = toml_message(&e);
             let at = e
                 .span()
                 .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    let before = &text.as_bytes()[..s.start.min(text.len())];
+                    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
                     format!(" (line {line})")
                 })
                 .unwrap_or_default();

@@ -82,8 +82,8 @@ fn bad(key: &str, v: impl std::fmt::Display, allowed: &str) -> ConfigError {
 impl Sweep {
     /// Parse a sweep file; `dir` resolves a relative base path.
     pub fn from_toml(text: &str, dir: &Path) -> Result<Sweep, ConfigError> {
-        let f: SweepFile =
-            toml::from_str(text).map_err(|e| ConfigError::Parse(e.message().replace('\n', " ")))?;
+        let f: SweepFile = toml::from_str(text)
+            .map_err(|e| ConfigError::Parse(crate::config::toml_message(&e)))?;
         let base_text = match crate::presets::get(&f.base) {
             Some(t) => t.to_string(),
             None => std::fs::read_to_string(dir.join(&f.base)).map_err(|e| {
@@ -95,7 +95,7 @@ impl Sweep {
             })?,
         };
         let base: toml::Value = toml::from_str(&base_text)
-            .map_err(|e| ConfigError::Parse(e.message().replace('\n', " ")))?;
+            .map_err(|e| ConfigError::Parse(crate::config::toml_message(&e)))?;
         if f.axes.is_empty() {
             return Err(bad("axis", "none", "give at least one [[axis]]"));
         }
@@ -200,7 +200,7 @@ impl Sweep {
         }
         let raw: RawConfig = v
             .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::Parse(e.message().replace('\n', " ")))?;
+            .map_err(|e: toml::de::Error| ConfigError::Parse(crate::config::toml_message(&e)))?;
         Case::from_raw(raw)
     }
 }

@@ -126,6 +126,51 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             seed_with(|t| t.replace("pinion_hand = \"right\"", "pinion_hand = \"up\"")),
             "pair.pinion_hand",
         ),
+        (
+            "control character in a value",
+            seed_with(|t| t.replace("pinion_hand = \"right\"", "pinion_hand = \"ri\\nght\"")),
+            "pair.pinion_hand",
+        ),
+        (
+            "unknown dynamic model",
+            seed_with(|t| t.replace("[dynamics]", "[dynamics]\nmodel = \"quantum\"")),
+            "dynamics.model",
+        ),
+        (
+            "solver tolerance out of range",
+            seed_with(|t| {
+                t.replace(
+                    "[dynamics]",
+                    "[dynamics]\nsolver = \"dormand-prince\"\nsolver_tolerance = 0.5",
+                )
+            }),
+            "dynamics.solver_tolerance",
+        ),
+        (
+            "friction in the single-dof model",
+            seed_with(|t| t.replace("[dynamics]", "[dynamics]\nmodel = \"single-dof\"")),
+            "dynamics.friction_coefficient",
+        ),
+        (
+            "zero bearing stiffness",
+            seed_with(|t| {
+                t.replace(
+                    "[dynamics]",
+                    "[dynamics]\nmodel = \"lateral-torsional-axial\"\nbearing_stiffness_n_per_m = 0.0",
+                )
+            }),
+            "dynamics.bearing_stiffness_n_per_m",
+        ),
+        (
+            "negative oil viscosity",
+            seed_with(|t| {
+                t.replace(
+                    "[dynamics]",
+                    "[dynamics]\nfriction_model = \"benedict-kelley\"\noil_viscosity_cp = -1.0",
+                )
+            }),
+            "dynamics.oil_viscosity_cp",
+        ),
     ]
 }
 
