@@ -506,8 +506,7 @@ fn contact_lines_have_the_base_helix_slope_and_the_curve_length() {
     }
     // The broken tooth: its lines are reported, not loaded.
     let broken = (0..360)
-        .map(|d| m.contact_lines((d as f64).to_radians(), true))
-        .flatten()
+        .flat_map(|d| m.contact_lines((d as f64).to_radians(), true))
         .filter(|l| !l.loaded)
         .count();
     assert!(broken > 0);
@@ -1097,4 +1096,31 @@ fn na4_running_baseline_keeps_a_growing_fault_visible() {
     let big: Vec<f64> = gaussian(1 << 14, 10).iter().map(|v| v * 2.0).collect();
     let star = healthy.na4_star(signal::residual_moments(&big, 1 << 14, 19, 3)[0]);
     assert!((star / 48.0 - 1.0).abs() < 0.1, "{star}");
+}
+
+// ---------- shipped sweep files ----------
+
+#[test]
+fn shipped_sweep_files_expand_to_valid_cases() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/sweeps");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("assets/sweeps") {
+        let path = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&path).expect("readable");
+        let s = gearscope::sweep::Sweep::from_toml(&text, &dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // The product of the axis lengths, and every corner of the grid validates.
+        let n: usize = s.axes.iter().map(|a| a.values.len()).product();
+        assert_eq!(s.len(), n);
+        for index in [0, n / 2, n - 1] {
+            let p = s.point(index);
+            s.case(&p)
+                .unwrap_or_else(|e| panic!("{} point {index}: {e}", path.display()));
+        }
+        // Shards partition the points.
+        let total: usize = (1..=7).map(|i| s.shard(i, 7).len()).sum();
+        assert_eq!(total, n);
+        seen += 1;
+    }
+    assert!(seen >= 2, "expected the shipped sweeps, found {seen}");
 }
