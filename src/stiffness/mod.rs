@@ -31,6 +31,7 @@ use crate::gear::fault::FaultMap;
 use crate::gear::mesh::lead_axial;
 use crate::gear::{GearPair, Member};
 use pe::{ToothModel, ToothTerms, hertz_compliance};
+use rayon::prelude::*;
 
 /// Points of the roll-position table of the spur compliance.
 const TABLE_POINTS: usize = 401;
@@ -190,8 +191,9 @@ impl MeshModel {
             self.opts.fillet_foundation,
         )
         .with_panels(self.quad_panels);
+        // Each roll position is independent: tabulate them in parallel.
         let terms = roll_grid(self.path)
-            .iter()
+            .par_iter()
             .map(|&s| {
                 let rc = self.pair.contact_radii(self.pair.roll_start_m + s)[i];
                 m.terms(rc, crack)
@@ -393,6 +395,9 @@ impl MeshModel {
 
     /// The stiffness curve over `revolutions` pinion revolutions at step `dtheta`.
     pub fn curve(&self, faulty: bool, revolutions: u32) -> StiffnessCurve {
+        /// One angle: total stiffness, stiffness per pair slot, contact length,
+        /// and per gear flank side the summed stiffness and stiffness × arm.
+        type AngleRow = (f64, Vec<f64>, f64, [[f64; 2]; 2]);
         let dtheta = self.opts.angle_step_rad;
         let n = ((2.0 * std::f64::consts::PI * revolutions as f64) / dtheta).round() as usize;
         let dtheta = 2.0 * std::f64::consts::PI * revolutions as f64 / n as f64;
@@ -407,22 +412,29 @@ impl MeshModel {
             slices: self.slices,
             revolutions,
         };
-        let mut pairs = Vec::new();
         let pitch = self.pair.roll_pitch_m;
-        for i in 0..n {
-            let th = i as f64 * dtheta;
-            let mut friction = [[0.0; 2]; 2];
-            let k = self.state(th, faulty, &mut pairs, &mut friction);
-            c.angle_rad.push(th);
+        // Every angle is independent: evaluate them in parallel (one scratch
+        // list of pairs per worker), then lay the columns out in order.
+        let rows: Vec<AngleRow> = (0..n)
+            .into_par_iter()
+            .map_init(Vec::new, |pairs, i| {
+                let th = i as f64 * dtheta;
+                let mut friction = [[0.0; 2]; 2];
+                let k = self.state(th, faulty, pairs, &mut friction);
+                let mut per_slot = vec![0.0; slots];
+                let mut len = 0.0;
+                for p in pairs.iter() {
+                    per_slot[p.pair.rem_euclid(slots as i64) as usize] += p.stiffness_n_per_m;
+                    len += p.contact_length_m;
+                }
+                (k, per_slot, len, friction)
+            })
+            .collect();
+        for (i, (k, per_slot, len, friction)) in rows.into_iter().enumerate() {
+            c.angle_rad.push(i as f64 * dtheta);
             c.total_n_per_m.push(k);
-            for col in c.pair_n_per_m.iter_mut() {
-                col.push(0.0);
-            }
-            let mut len = 0.0;
-            for p in &pairs {
-                let slot = p.pair.rem_euclid(slots as i64) as usize;
-                c.pair_n_per_m[slot][i] += p.stiffness_n_per_m;
-                len += p.contact_length_m;
+            for (col, v) in c.pair_n_per_m.iter_mut().zip(per_slot) {
+                col.push(v);
             }
             c.contact_length_m.push(len);
             for (g, [kg, kx]) in friction.into_iter().enumerate() {
