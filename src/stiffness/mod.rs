@@ -396,7 +396,7 @@ impl MeshModel {
     /// The stiffness curve over `revolutions` pinion revolutions at step `dtheta`.
     pub fn curve(&self, faulty: bool, revolutions: u32) -> StiffnessCurve {
         /// One angle: total stiffness, stiffness per pair slot, contact length,
-        /// and per gear flank side the summed stiffness and stiffness × arm.
+        /// and on each side of the pitch point the summed stiffness and stiffness × roll.
         type AngleRow = (f64, Vec<f64>, f64, [[f64; 2]; 2]);
         let dtheta = self.opts.angle_step_rad;
         let n = ((2.0 * std::f64::consts::PI * revolutions as f64) / dtheta).round() as usize;
