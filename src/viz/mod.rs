@@ -16,9 +16,10 @@
 //! * `notes/*`: `TextDocument` markdown.
 
 use anyhow::{Context, Result};
+use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    BarChartView, Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView,
-    TimePanel, TimeSeriesView, Vertical,
+    BarChartView, Blueprint, BlueprintPanel, Horizontal, SelectionPanel, Spatial2DView,
+    Spatial3DView, Tabs, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
 };
 
 use crate::analysis::{self, Condition, RunResult};
@@ -191,8 +192,16 @@ fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
         .with_row_shares([0.35, 0.4, 0.25])
         .into(),
     };
+    // The side panels start collapsed so the dashboard has the window; the
+    // time panel keeps its scrubber on `time`.
     Blueprint::new(root)
-        .with_time_panel(TimePanel::new().with_timeline("time"))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(
+            TimePanel::new()
+                .with_timeline("time")
+                .with_state(PanelState::Collapsed),
+        )
         .with_auto_views(false)
 }
 
