@@ -64,15 +64,38 @@ fn config(
         .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5")
 }
 
+/// Cases per property: 48, or `PROPTEST_CASES` for a longer hunt.
+fn cases() -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(48)
+}
+
+/// The run file with one of the three dynamic models (the single-dof one has no friction).
+fn with_model(text: String, model: usize) -> String {
+    match model {
+        1 => text.replace(
+            "[dynamics]",
+            "[dynamics]\nmodel = \"lateral-torsional-axial\"",
+        ),
+        2 => text
+            .replace("[dynamics]", "[dynamics]\nmodel = \"single-dof\"")
+            .replace("friction_coefficient = 0.05", "friction_coefficient = 0.0"),
+        _ => text,
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), .. ProptestConfig::default() })]
 
     #[test]
     fn any_pair_is_either_rejected_or_gives_positive_periodic_finite_stiffness(
         z1 in 12u32..40, dz in 0u32..60, m in 1.0f64..8.0, alpha in 15.0f64..25.0,
         beta in 0.0f64..30.0, b in 5.0f64..60.0, x1 in -0.3f64..0.6, x2 in -0.3f64..0.6, h in 0.0f64..1.0,
+        model in 0usize..3,
     ) {
-        let text = config(z1, z1 + dz, m, alpha, beta, b, x1, x2, h);
+        let text = with_model(config(z1, z1 + dz, m, alpha, beta, b, x1, x2, h), model);
         let case = match Case::from_toml(&text) {
             Ok(c) => c,
             Err(e) => {
@@ -106,8 +129,12 @@ proptest! {
         // A short dynamic run stays finite (or reports divergence as an error).
         let t = Drivetrain::from_case(&case, [184e-6, 7500e-6], [0.38, 2.4]);
         let opts = SolverOptions { record_revolutions: Some(1), max_settle_revolutions: 2, steps_per_mesh: None, ..Default::default() };
+        prop_assert_eq!(t.model, case.dynamics.model);
         if let Ok(r) = dynamics::simulate(&t, &faulty, &opts) {
             prop_assert!(r.dte_m.iter().chain(&r.acceleration_m_s2).all(|v| v.is_finite()));
+            if let Some(bearing) = &r.bearing {
+                prop_assert!(bearing.acceleration_m_s2.iter().all(|v| v.is_finite()));
+            }
         }
     }
 
