@@ -31,20 +31,35 @@ fn stiffness_revolution_healthy_and_faulty(bencher: divan::Bencher) {
     bencher.bench(|| (m.curve(false, 1), m.curve(true, 1)));
 }
 
+/// The seed drivetrain with `model` (the mesh inertias of the paper's table)
+/// and its faulty stiffness curve.
+fn seed_faulty(model: DynamicModel) -> (Drivetrain, gearscope::stiffness::StiffnessCurve) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.model = model;
+    if model == DynamicModel::SingleDof {
+        t.friction_coefficient = 0.0;
+    }
+    (t, r.faulty.expect("seed has a fault"))
+}
+
+/// 2 settling revolutions, then `record` revolutions.
+fn grid(steps_per_mesh: Option<u32>, record: u32, solver: SolverKind) -> SolverOptions {
+    SolverOptions {
+        steps_per_mesh,
+        record_revolutions: Some(record),
+        max_settle_revolutions: 2,
+        solver,
+    }
+}
+
 /// RK4 on the seed case (faulty, friction on): 20 pinion revolutions recorded after
 /// 2 settling revolutions, 22 × 19 × 128 = 53 504 steps, output stored.
 #[divan::bench]
 fn rk4_torsional_53504_steps(bencher: divan::Bencher) {
-    let c = seed();
-    let r = gearscope::stiffness::report(&c);
-    let t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    let faulty = r.faulty.expect("seed has a fault");
-    let opts = SolverOptions {
-        steps_per_mesh: Some(128),
-        record_revolutions: Some(20),
-        max_settle_revolutions: 2,
-        ..Default::default()
-    };
+    let (t, faulty) = seed_faulty(DynamicModel::Torsional);
+    let opts = grid(Some(128), 20, SolverKind::Rk4);
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }
 
@@ -52,18 +67,8 @@ fn rk4_torsional_53504_steps(bencher: divan::Bencher) {
 /// and output as above: the solver's speed without the two-rotation bookkeeping.
 #[divan::bench]
 fn rk4_single_dof_53504_steps(bencher: divan::Bencher) {
-    let c = seed();
-    let r = gearscope::stiffness::report(&c);
-    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    t.model = DynamicModel::SingleDof;
-    t.friction_coefficient = 0.0;
-    let faulty = r.faulty.expect("seed has a fault");
-    let opts = SolverOptions {
-        steps_per_mesh: Some(128),
-        record_revolutions: Some(20),
-        max_settle_revolutions: 2,
-        ..Default::default()
-    };
+    let (t, faulty) = seed_faulty(DynamicModel::SingleDof);
+    let opts = grid(Some(128), 20, SolverKind::Rk4);
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }
 
@@ -72,33 +77,16 @@ fn rk4_single_dof_53504_steps(bencher: divan::Bencher) {
 /// time, 65 × 19 × 256 = 316 160 steps of a 12-component state.
 #[divan::bench]
 fn rk4_lta_one_second(bencher: divan::Bencher) {
-    let c = seed();
-    let r = gearscope::stiffness::report(&c);
-    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    t.model = DynamicModel::LateralTorsionalAxial;
-    let faulty = r.faulty.expect("seed has a fault");
-    let opts = SolverOptions {
-        steps_per_mesh: None,
-        record_revolutions: Some(63),
-        max_settle_revolutions: 2,
-        ..Default::default()
-    };
+    let (t, faulty) = seed_faulty(DynamicModel::LateralTorsionalAxial);
+    let opts = grid(None, 63, SolverKind::Rk4);
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }
 
 /// Dormand–Prince 5(4) cross-check, torsional, rtol 1e-9: 2 + 1 revolutions.
 #[divan::bench]
 fn dormand_prince_torsional_3_revolutions(bencher: divan::Bencher) {
-    let c = seed();
-    let r = gearscope::stiffness::report(&c);
-    let t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    let faulty = r.faulty.expect("seed has a fault");
-    let opts = SolverOptions {
-        steps_per_mesh: Some(128),
-        record_revolutions: Some(1),
-        max_settle_revolutions: 2,
-        solver: SolverKind::DormandPrince { rtol: 1e-9 },
-    };
+    let (t, faulty) = seed_faulty(DynamicModel::Torsional);
+    let opts = grid(Some(128), 1, SolverKind::DormandPrince { rtol: 1e-9 });
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }
 
