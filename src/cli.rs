@@ -74,7 +74,7 @@ pub struct RunArgs {
     /// Stream to a running viewer instead of writing a file (default: rerun+http://127.0.0.1:9876/proxy).
     #[arg(long, num_args = 0..=1, value_name = "URL")]
     pub connect: Option<Option<String>>,
-    /// No progress output.
+    /// Print nothing but errors: no progress, tables or warnings (for scripts).
     #[arg(long)]
     pub quiet: bool,
     /// Dashboard layout stored in the recording.
@@ -179,11 +179,13 @@ pub struct CompareArgs {
     /// Output recording.
     #[arg(long, default_value = "compare.rrd")]
     pub out: PathBuf,
+    /// Dashboard layout stored in the recording.
     #[arg(long, value_enum, default_value = "diagnose")]
     pub layout: LayoutArg,
     /// Start a viewer and stream to it instead of writing a file.
     #[arg(long)]
     pub spawn: bool,
+    /// Print nothing but errors: no progress or tables (for scripts).
     #[arg(long)]
     pub quiet: bool,
 }
