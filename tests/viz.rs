@@ -91,6 +91,14 @@ fn recording_holds_the_dashboard() {
             has(&format!("/spectrum/{s}/{label}"), "BarChart");
         }
     }
+    // Mesh harmonics and sidebands marked over the frequency and order spectra.
+    for s in ["acceleration", "order"] {
+        for label in ["healthy", "faulty"] {
+            for mark in ["mesh_harmonics", "sidebands"] {
+                has(&format!("/spectrum/{s}/{label}/{mark}"), "BarChart");
+            }
+        }
+    }
     assert!(has("/spectrum/short_time", "BarChart").temporal_rows >= 6);
     for n in ["guide", "indicators", "consistency"] {
         has(&format!("/notes/{n}"), "TextDocument");

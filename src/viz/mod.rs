@@ -12,7 +12,8 @@
 //!   the broken tooth's lines in red.
 //! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`
 //!   (plus `response/bearing_{velocity,acceleration}/*` and `spectrum/bearing/*` with bearings).
-//! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor.
+//! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor;
+//!   `spectrum/{acceleration,order}/{run}/{mesh_harmonics,sidebands}` mark the lines found.
 //! * `notes/*`: `TextDocument` markdown.
 
 use anyhow::{Context, Result};
@@ -35,6 +36,9 @@ const FRAMES_PER_MESH: u32 = 16;
 
 const HEALTHY: [u8; 3] = [46, 139, 87];
 const FAULTY: [u8; 3] = [214, 39, 40];
+/// Markers drawn over the spectra: mesh harmonics and their sidebands.
+const MESH_MARK: [u8; 3] = [235, 235, 235];
+const SIDEBAND_MARK: [u8; 3] = [250, 215, 40];
 
 /// Named layouts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -678,10 +682,29 @@ fn bar(
     y: &[f64],
     color: [u8; 3],
 ) -> Result<()> {
+    // Each bar as wide as the mean spacing, so that a line one bar wide is
+    // drawn at its full height rather than as a hairline.
+    let width = match (x.first(), x.last()) {
+        (Some(a), Some(b)) if x.len() > 1 => (b - a) / (x.len() - 1) as f64,
+        _ => 1.0,
+    };
+    marks(rec, path, x, y, color, width)
+}
+
+/// Marker bars of one `width` (abscissa units) at `x`, heights `y`.
+fn marks(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    x: &[f64],
+    y: &[f64],
+    color: [u8; 3],
+    width: f64,
+) -> Result<()> {
     rec.log_static(
         path,
         &rerun::BarChart::new(y)
             .with_abscissa(x)
+            .with_widths(vec![width as f32; x.len()])
             .with_color(rerun::Color::from_rgb(color[0], color[1], color[2])),
     )?;
     Ok(())
@@ -694,7 +717,7 @@ fn acceleration_db(a: f64) -> f64 {
 
 /// Bars a spectrum view shows at most; finer spectra are max-pooled so that
 /// every line stays visible as a bar (at the frequency of its largest bin).
-const MAX_BARS: usize = 700;
+const MAX_BARS: usize = 300;
 
 /// The part of a spectrum up to `fmax`, amplitudes times `scale`, max-pooled
 /// to at most [`MAX_BARS`] bars: (frequencies, amplitudes).
@@ -730,6 +753,36 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
             &a_acc,
             color,
         )?;
+        // The mesh harmonics k·f_m and their sidebands k·f_m ± j·f_r where the
+        // sideband analysis found them, as children of the spectrum entity so
+        // that its view draws them over the spectrum in their own colours
+        // (absent sidebands stay low: that is the healthy signature).
+        let (mesh, side): (Vec<&crate::signal::Line>, Vec<_>) =
+            c.sidebands.lines.iter().partition(|l| l.order == 0);
+        for (name, lines, colour) in [
+            ("mesh_harmonics", &mesh, MESH_MARK),
+            ("sidebands", &side, SIDEBAND_MARK),
+        ] {
+            let x: Vec<f64> = lines.iter().map(|l| l.found_hz).collect();
+            let y: Vec<f64> = lines.iter().map(|l| acceleration_db(l.amplitude)).collect();
+            marks(
+                rec,
+                &format!("spectrum/acceleration/{key}/{name}"),
+                &x,
+                &y,
+                colour,
+                0.3 * fr,
+            )?;
+            let orders: Vec<f64> = x.iter().map(|f| f / fr).collect();
+            marks(
+                rec,
+                &format!("spectrum/order/{key}/{name}"),
+                &orders,
+                &y,
+                colour,
+                0.3,
+            )?;
+        }
         if let Some(sb) = &c.spectrum_bearing {
             let (x, y) = crop(sb, 3.5 * fm, 1.0);
             let y: Vec<f64> = y.iter().map(|a| acceleration_db(*a)).collect();
