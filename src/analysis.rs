@@ -278,6 +278,16 @@ pub fn run_with_progress(
     }
     for (label, r) in [("healthy", Some(&healthy)), ("faulty", faulty.as_ref())] {
         if let Some(r) = r
+            && !r.settled
+        {
+            warnings.push(format!(
+                "{label}: the response did not settle in {:.0} revolutions (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}): it is not periodic at this load (contact loss, sliding reversal); recorded from there on",
+                r.settle_time_s * fr,
+                r.settle_change,
+                dynamics::SETTLE_TOLERANCE
+            ));
+        }
+        if let Some(r) = r
             && r.separated_samples + r.back_contact_samples > 0
         {
             warnings.push(format!(
@@ -508,7 +518,7 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let tr = &r.drivetrain;
     let _ = writeln!(
         g,
-        "## Solver\n\n{} model, {} solver, {} steps per mesh period (dt = {:.3e} s), highest natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, settled after {:.4} s (revolution-to-revolution DTE change {:.1e} < {:.0e}).",
+        "## Solver\n\n{} model, {} solver, {} steps per mesh period (dt = {:.3e} s), highest natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, {} after {:.4} s (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}).",
         r.healthy.response.model,
         r.healthy.response.solver,
         r.healthy.response.steps_per_mesh,
@@ -517,6 +527,11 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         tr.equivalent_mass_kg(),
         r.inertia_source,
         r.healthy.response.mesh_damping_n_s_per_m,
+        if r.healthy.response.settled {
+            "settled"
+        } else {
+            "not settled"
+        },
         r.healthy.response.settle_time_s,
         r.healthy.response.settle_change,
         dynamics::SETTLE_TOLERANCE

@@ -725,6 +725,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 "rhs_evaluations": c.response.rhs_evaluations,
                 "settle_time_s": c.response.settle_time_s,
                 "settle_change": c.response.settle_change,
+                "settled": c.response.settled,
                 "separated_samples": c.response.separated_samples,
             })).collect::<Vec<_>>(),
         });

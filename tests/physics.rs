@@ -593,6 +593,29 @@ fn static_deflection_equals_load_over_stiffness() {
 }
 
 #[test]
+fn settling_is_reported_honestly() {
+    // The seed case with its damping settles to a periodic response in a few
+    // revolutions; with almost no damping and a two-revolution cap it cannot,
+    // and the response must say so rather than claim a steady state.
+    let c = preset("seed");
+    let st = gearscope::stiffness::report(&c);
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        ..Default::default()
+    };
+    let r = dynamics::simulate(&t, &st.healthy, &opts).unwrap();
+    assert!(r.settled && r.settle_change < dynamics::SETTLE_TOLERANCE);
+    t.mesh_damping_ratio = 1e-4;
+    let capped = SolverOptions {
+        max_settle_revolutions: 2,
+        ..opts
+    };
+    let r = dynamics::simulate(&t, &st.healthy, &capped).unwrap();
+    assert!(!r.settled && r.settle_change >= dynamics::SETTLE_TOLERANCE);
+}
+
+#[test]
 fn free_vibration_frequency_is_sqrt_k_over_me() {
     let k = 3e8;
     let mut t = tors();

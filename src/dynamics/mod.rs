@@ -350,6 +350,10 @@ pub struct Response {
     pub settle_time_s: f64,
     /// Revolution-to-revolution change of the DTE when recording began.
     pub settle_change: f64,
+    /// Whether that change fell below [`SETTLE_TOLERANCE`] before the
+    /// revolution cap: false means the response is not periodic (or decays
+    /// too slowly) and was recorded from the cap on.
+    pub settled: bool,
     /// Recorded samples with δ < 0 (tooth separation).
     pub separated_samples: usize,
     /// Recorded samples in back-flank contact.
@@ -889,6 +893,7 @@ fn drive<const N: usize, S: Dofs<N>>(
         steps_per_mesh: steps,
         settle_time_s: settle_time,
         settle_change,
+        settled: settle_change < SETTLE_TOLERANCE,
         static_dte_m: static_dte,
         natural_frequency_hz: fnat,
         natural_frequencies_hz: freqs,
