@@ -313,6 +313,14 @@ pub struct Row {
     pub sideband_index: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub sideband_spacing_hz: f64,
+    /// Revolution-to-revolution DTE change when recording began (below
+    /// [`crate::dynamics::SETTLE_TOLERANCE`]: a periodic response). NaN in
+    /// tables written before the column existed.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub settle_change: f64,
+    /// Fraction of the recorded samples with the teeth apart (contact loss).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub separated_fraction: f64,
 }
 
 impl Row {
@@ -339,11 +347,13 @@ impl Row {
             sideband_level_factor: n,
             sideband_index: n,
             sideband_spacing_hz: n,
+            settle_change: n,
+            separated_fraction: n,
         }
     }
 
     /// Column names after the axis columns.
-    pub const FIELDS: [&'static str; 17] = [
+    pub const FIELDS: [&'static str; 19] = [
         "mean_stiffness_n_per_m",
         "max_dte_m",
         "max_velocity_m_s",
@@ -361,9 +371,11 @@ impl Row {
         "sideband_level_factor",
         "sideband_index",
         "sideband_spacing_hz",
+        "settle_change",
+        "separated_fraction",
     ];
 
-    pub fn figures(&self) -> [f64; 17] {
+    pub fn figures(&self) -> [f64; 19] {
         [
             self.mean_stiffness_n_per_m,
             self.max_dte_m,
@@ -382,8 +394,14 @@ impl Row {
             self.sideband_level_factor,
             self.sideband_index,
             self.sideband_spacing_hz,
+            self.settle_change,
+            self.separated_fraction,
         ]
     }
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 /// JSON has no NaN: `serde_json` writes it as `null`; read `null` back as NaN.
@@ -430,6 +448,9 @@ pub fn run_point(s: &Sweep, p: &Point) -> Row {
         sideband_level_factor: i.sideband_level_factor,
         sideband_index: i.sideband_index,
         sideband_spacing_hz: c.sidebands.measured_spacing_hz,
+        settle_change: c.response.settle_change,
+        separated_fraction: (c.response.separated_samples + c.response.back_contact_samples) as f64
+            / c.response.time_s.len().max(1) as f64,
     }
 }
 
@@ -490,4 +511,41 @@ pub fn read_jsonl(text: &str) -> Result<(Vec<String>, Vec<Row>), String> {
         .map(|(i, l)| serde_json::from_str::<Row>(l).map_err(|e| format!("line {}: {e}", i + 2)))
         .collect::<Result<Vec<_>, _>>()?;
     Ok((axes, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_written_before_the_settling_columns_still_merge() {
+        let mut row = Row::failed(
+            &Point {
+                index: 3,
+                values: vec![0.5],
+            },
+            String::new(),
+        );
+        row.settle_change = 1e-9;
+        let mut buf = Vec::new();
+        write_jsonl(&mut buf, &["axis".to_string()], &[row]).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let (_, now) = read_jsonl(&text).unwrap();
+        assert_eq!(now[0].settle_change, 1e-9);
+        // The same table without the two new columns, as an older shard has it.
+        let old: String = text
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                if let Some(o) = v.as_object_mut() {
+                    o.remove("settle_change");
+                    o.remove("separated_fraction");
+                }
+                format!("{v}\n")
+            })
+            .collect();
+        let (_, rows) = read_jsonl(&old).unwrap();
+        assert_eq!(rows[0].index, 3);
+        assert!(rows[0].settle_change.is_nan() && rows[0].separated_fraction.is_nan());
+    }
 }
