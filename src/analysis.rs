@@ -276,10 +276,9 @@ pub fn run_with_progress(
             crate::stiffness::iso::CONTACT_STRESS_LIMIT_PA / 1e6
         ));
     }
-    for (label, r) in [("healthy", Some(&healthy)), ("faulty", faulty.as_ref())] {
-        if let Some(r) = r
-            && !r.settled
-        {
+    let runs = std::iter::once(("healthy", &healthy)).chain(faulty.as_ref().map(|r| ("faulty", r)));
+    for (label, r) in runs {
+        if !r.settled {
             warnings.push(format!(
                 "{label}: the response did not settle in {:.0} revolutions (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}): it is not periodic at this load (contact loss, sliding reversal); recorded from there on",
                 r.settle_time_s * fr,
@@ -287,12 +286,10 @@ pub fn run_with_progress(
                 dynamics::SETTLE_TOLERANCE
             ));
         }
-        if let Some(r) = r
-            && r.separated_samples + r.back_contact_samples > 0
-        {
+        if r.separated_samples + r.back_contact_samples > 0 {
             warnings.push(format!(
                 "{label}: the teeth separate in {:.2} % of the recorded samples ({} in back-flank contact)",
-                100.0 * (r.separated_samples + r.back_contact_samples) as f64 / r.time_s.len() as f64,
+                100.0 * r.separated_fraction(),
                 r.back_contact_samples
             ));
         }

@@ -449,8 +449,7 @@ pub fn run_point(s: &Sweep, p: &Point) -> Row {
         sideband_index: i.sideband_index,
         sideband_spacing_hz: c.sidebands.measured_spacing_hz,
         settle_change: c.response.settle_change,
-        separated_fraction: (c.response.separated_samples + c.response.back_contact_samples) as f64
-            / c.response.time_s.len().max(1) as f64,
+        separated_fraction: c.response.separated_fraction(),
     }
 }
 

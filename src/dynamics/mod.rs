@@ -999,6 +999,13 @@ impl Response {
         }
     }
 
+    /// Fraction of the recorded samples with the teeth apart (separated or in
+    /// back-flank contact).
+    pub fn separated_fraction(&self) -> f64 {
+        (self.separated_samples + self.back_contact_samples) as f64
+            / self.time_s.len().max(1) as f64
+    }
+
     pub fn sample_rate_hz(&self) -> f64 {
         1.0 / self.dt_s
     }

@@ -675,6 +675,7 @@ fn log_series(
     Ok(())
 }
 
+/// A static bar chart at `path` whose bars are as wide as their mean spacing.
 fn bar(
     rec: &rerun::RecordingStream,
     path: &str,
@@ -682,17 +683,11 @@ fn bar(
     y: &[f64],
     color: [u8; 3],
 ) -> Result<()> {
-    // Each bar as wide as the mean spacing, so that a line one bar wide is
-    // drawn at its full height rather than as a hairline.
-    let width = match (x.first(), x.last()) {
-        (Some(a), Some(b)) if x.len() > 1 => (b - a) / (x.len() - 1) as f64,
-        _ => 1.0,
-    };
-    marks(rec, path, x, y, color, width)
+    bars(rec, path, x, y, color, mean_spacing(x))
 }
 
-/// Marker bars of one `width` (abscissa units) at `x`, heights `y`.
-fn marks(
+/// A static bar chart at `path` whose bars are `width` (abscissa units) wide.
+fn bars(
     rec: &rerun::RecordingStream,
     path: &str,
     x: &[f64],
@@ -702,12 +697,25 @@ fn marks(
 ) -> Result<()> {
     rec.log_static(
         path,
-        &rerun::BarChart::new(y)
-            .with_abscissa(x)
-            .with_widths(vec![width as f32; x.len()])
-            .with_color(rerun::Color::from_rgb(color[0], color[1], color[2])),
+        &bar_chart(x, y, width).with_color(rerun::Color::from_rgb(color[0], color[1], color[2])),
     )?;
     Ok(())
+}
+
+/// Bars of heights `y` at `x`, each `width` wide.
+fn bar_chart(x: &[f64], y: &[f64], width: f64) -> rerun::BarChart {
+    rerun::BarChart::new(y)
+        .with_abscissa(x)
+        .with_widths(vec![width as f32; x.len()])
+}
+
+/// Mean spacing of `x` (1 for fewer than two values): bars this wide touch,
+/// so a line one bar wide is drawn at its full height, not as a hairline.
+fn mean_spacing(x: &[f64]) -> f64 {
+    match (x.first(), x.last()) {
+        (Some(a), Some(b)) if x.len() > 1 => (b - a) / (x.len() - 1) as f64,
+        _ => 1.0,
+    }
 }
 
 /// Acceleration level `20 log10(a / 1 µm/s²)` (ISO 1683 reference), floored at 0 dB.
@@ -765,7 +773,7 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
         ] {
             let x: Vec<f64> = lines.iter().map(|l| l.found_hz).collect();
             let y: Vec<f64> = lines.iter().map(|l| acceleration_db(l.amplitude)).collect();
-            marks(
+            bars(
                 rec,
                 &format!("spectrum/acceleration/{key}/{name}"),
                 &x,
@@ -774,7 +782,7 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
                 0.3 * fr,
             )?;
             let orders: Vec<f64> = x.iter().map(|f| f / fr).collect();
-            marks(
+            bars(
                 rec,
                 &format!("spectrum/order/{key}/{name}"),
                 &orders,
@@ -838,10 +846,7 @@ fn log_spectra(rec: &rerun::RecordingStream, traces: &[Trace]) -> Result<()> {
         let (x, y) = crop(&s, 3.5 * fm, 1.0);
         let y: Vec<f64> = y.iter().map(|a| acceleration_db(*a)).collect();
         rec.set_duration_secs("time", r.time_s[start + win - 1]);
-        rec.log(
-            "spectrum/short_time",
-            &rerun::BarChart::new(y.as_slice()).with_abscissa(x.as_slice()),
-        )?;
+        rec.log("spectrum/short_time", &bar_chart(&x, &y, mean_spacing(&x)))?;
         start += spr / 2;
     }
     rec.reset_time();
