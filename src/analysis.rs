@@ -251,12 +251,36 @@ pub fn run_with_progress(
         solver: case.dynamics.solver,
         ..Default::default()
     };
+    let gaps = (case.model.contact == crate::config::ContactLaw::Loaded).then(|| {
+        progress("gaps and loaded contact");
+        gap_tables(case, &st)
+    });
     progress("dynamics, healthy");
-    let healthy = dynamics::simulate(&tors, &st.healthy, &opts)?;
+    let healthy = match &gaps {
+        Some((h, _)) => dynamics::simulate(
+            &tors,
+            &dynamics::LoadedMesh {
+                nominal: &st.healthy,
+                gaps: h,
+            },
+            &opts,
+        )?,
+        None => dynamics::simulate(&tors, &st.healthy, &opts)?,
+    };
     let faulty = match &st.faulty {
         Some(c) => {
             progress("dynamics, faulty");
-            Some(dynamics::simulate(&tors, c, &opts)?)
+            Some(match gaps.as_ref().and_then(|g| g.1.as_ref()) {
+                Some(f) => dynamics::simulate(
+                    &tors,
+                    &dynamics::LoadedMesh {
+                        nominal: c,
+                        gaps: f,
+                    },
+                    &opts,
+                )?,
+                None => dynamics::simulate(&tors, c, &opts)?,
+            })
         }
         None => None,
     };
@@ -311,6 +335,33 @@ pub fn run_with_progress(
         mesh_frequency_hz: fm,
         rotation_frequency_hz: fr,
     })
+}
+
+/// The gap model of a case: gaps up to `model.gap_reach_factor` times the
+/// mean static deflection `F̄ / k̄` at the configured torque.
+pub fn gap_model<'a>(case: &Case, st: &'a StiffnessReport) -> stiffness::loaded::GapModel<'a> {
+    let f = case.operating.pinion_torque_nm.abs() / case.pair.gears[0].base_radius_m;
+    let limit = case.model.gap_reach_factor * f / st.healthy.mean();
+    stiffness::loaded::GapModel::new(&st.model, case.modifications.clone(), limit)
+}
+
+/// Gap tables of the loaded mesh law, healthy (over one revolution) and
+/// faulty (over the fault's repeat period), at the stiffness curve's angle step.
+pub fn gap_tables(
+    case: &Case,
+    st: &StiffnessReport,
+) -> (
+    stiffness::loaded::GapTable,
+    Option<stiffness::loaded::GapTable>,
+) {
+    let gm = gap_model(case, st);
+    let dtheta = case.model.angle_step_rad;
+    let healthy = stiffness::loaded::GapTable::build(&gm, false, st.healthy.revolutions, dtheta);
+    let faulty = st
+        .faulty
+        .as_ref()
+        .map(|c| stiffness::loaded::GapTable::build(&gm, true, c.revolutions, dtheta));
+    (healthy, faulty)
 }
 
 /// Markdown texts for the recording and the terminal.

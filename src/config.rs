@@ -79,6 +79,12 @@ pub struct RawConfig {
     /// Faults, each a `[[fault]]` table.
     #[serde(default, rename = "fault")]
     pub faults: Vec<RawFault>,
+    /// Tip relief and lead crowning (they add to the no-load gaps).
+    #[serde(default)]
+    pub modifications: RawModifications,
+    /// Tooth position errors (they add to the no-load gaps).
+    #[serde(default)]
+    pub errors: RawErrors,
     /// Values a source document states. They are compared with the derived
     /// geometry by `gearscope check` and never used in the computation.
     #[serde(default)]
@@ -206,6 +212,11 @@ pub struct RawDynamics {
     pub pinion_mass_kg: Option<f64>,
     #[serde(default)]
     pub gear_mass_kg: Option<f64>,
+    /// Backlash along the transverse line of action; default: the AGMA
+    /// minimum normal backlash `(2/3)(0.06 + 0.0005 a + 0.03 m_n)` mm over
+    /// cos β_b, plus what the centre distance gives.
+    #[serde(default)]
+    pub backlash_um: Option<f64>,
     /// RK4 steps per mesh period; 0 = choose from the highest natural frequency.
     #[serde(default)]
     pub steps_per_mesh_period: u32,
@@ -265,6 +276,7 @@ impl Default for RawDynamics {
             bearing_axial_stiffness_n_per_m: default_bearing_stiffness(),
             pinion_mass_kg: None,
             gear_mass_kg: None,
+            backlash_um: None,
             steps_per_mesh_period: 0,
             record_revolutions: 0,
         }
@@ -294,6 +306,53 @@ pub struct RawModel {
     /// Points per flank of the 3D mesh.
     #[serde(default = "default_flank_points")]
     pub mesh_flank_points: u32,
+    /// Mesh law: "loaded" (contact outside the path through the no-load gaps,
+    /// at the actual pinion angle; gear-physics.md §9) or "nominal-path" (the
+    /// earlier `k(Ω t) δ`, slices loaded only on the nominal path).
+    #[serde(default = "default_contact")]
+    pub contact: String,
+    /// Gaps beyond this many times the mean static deflection are left out
+    /// of the loaded law's table (they cannot close).
+    #[serde(default = "default_gap_reach")]
+    pub gap_reach_factor: f64,
+}
+fn default_contact() -> String {
+    "loaded".into()
+}
+fn default_gap_reach() -> f64 {
+    10.0
+}
+
+/// `[modifications]`: tip relief and lead crowning, µm and mm.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModifications {
+    #[serde(default)]
+    pub pinion_tip_relief_um: f64,
+    /// Roll length along the transverse line of action from the pinion's tip end of the path.
+    #[serde(default)]
+    pub pinion_tip_relief_length_mm: f64,
+    #[serde(default)]
+    pub gear_tip_relief_um: f64,
+    #[serde(default)]
+    pub gear_tip_relief_length_mm: f64,
+    /// "linear" or "parabolic".
+    #[serde(default)]
+    pub tip_relief_shape: Option<String>,
+    /// Lead crowning: the gap added at each face, `C_β (2z/b − 1)²`.
+    #[serde(default)]
+    pub lead_crowning_um: f64,
+}
+
+/// `[errors]`: position error of each tooth along the line of action
+/// (index = tooth number; > 0 the tooth lags and the gap opens), µm.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawErrors {
+    #[serde(default)]
+    pub pinion_pitch_errors_um: Vec<f64>,
+    #[serde(default)]
+    pub gear_pitch_errors_um: Vec<f64>,
 }
 fn yes() -> bool {
     true
@@ -317,6 +376,8 @@ impl Default for RawModel {
             angle_step_deg: default_angle_step(),
             mesh_axial_layers: 0,
             mesh_flank_points: default_flank_points(),
+            contact: default_contact(),
+            gap_reach_factor: default_gap_reach(),
         }
     }
 }
@@ -420,6 +481,27 @@ pub struct ModelOptions {
     pub angle_step_rad: f64,
     pub mesh_axial_layers: Option<usize>,
     pub mesh_flank_points: usize,
+    pub contact: ContactLaw,
+    pub gap_reach_factor: f64,
+}
+
+/// Mesh law of the dynamic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ContactLaw {
+    /// Slices touch outside the path through their no-load gaps; the mesh is
+    /// evaluated at the actual pinion angle (gear-physics.md §9).
+    Loaded,
+    /// `F = (k(Ω t) δ + c_m δ̇)⁺`: slices carry load only on the nominal path.
+    NominalPath,
+}
+
+impl ContactLaw {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactLaw::Loaded => "loaded",
+            ContactLaw::NominalPath => "nominal-path",
+        }
+    }
 }
 
 /// Degrees of freedom of the dynamic model.
@@ -485,6 +567,8 @@ pub struct DynamicsSpec {
     pub gear_mass_kg: Option<f64>,
     pub steps_per_mesh_period: Option<u32>,
     pub record_revolutions: Option<u32>,
+    /// Backlash along the transverse line of action, m.
+    pub backlash_m: f64,
 }
 
 /// A validated run description in SI units.
@@ -497,6 +581,8 @@ pub struct Case {
     pub dynamics: DynamicsSpec,
     pub model: ModelOptions,
     pub faults: Vec<FaultSpec>,
+    /// Tip relief, crowning and tooth position errors (they add to the gaps).
+    pub modifications: crate::stiffness::loaded::Modifications,
     pub stated: RawStated,
     /// Warnings found while validating (undercut, thin tip, backlash, ...).
     pub warnings: Vec<String>,
@@ -883,6 +969,10 @@ impl Case {
                 0 => None,
                 n => Some(n),
             },
+            backlash_m: match d.backlash_um {
+                None => default_backlash_m(&pair),
+                Some(b) => in_range("dynamics.backlash_um", b, 0.0, 2000.0, " µm")? * 1e-6,
+            },
         };
 
         let md = &raw.model;
@@ -940,7 +1030,26 @@ impl Case {
                 }
                 n as usize
             },
+            contact: match md.contact.as_str() {
+                "loaded" => ContactLaw::Loaded,
+                "nominal-path" => ContactLaw::NominalPath,
+                other => {
+                    return Err(ConfigError::range(
+                        "model.contact",
+                        format!("\"{other}\""),
+                        "must be \"loaded\" or \"nominal-path\"",
+                    ));
+                }
+            },
+            gap_reach_factor: in_range(
+                "model.gap_reach_factor",
+                md.gap_reach_factor,
+                2.0,
+                100.0,
+                "",
+            )?,
         };
+        let modifications = validate_modifications(&raw, &pair)?;
 
         let mut faults = Vec::new();
         for (i, f) in raw.faults.iter().enumerate() {
@@ -958,6 +1067,7 @@ impl Case {
             dynamics,
             model,
             faults,
+            modifications,
             stated: raw.stated.clone(),
             warnings,
             raw,
@@ -970,6 +1080,110 @@ impl Case {
         c.faults.clear();
         c
     }
+}
+
+/// AGMA minimum normal backlash `j_bn,min = (2/3)(0.06 + 0.0005 a + 0.03 m_n)`
+/// (mm, a and m_n in mm; ANSI/AGMA 2002-B88 and Shigley's *Mechanical
+/// Engineering Design*, backlash recommendations), over cos β_b to the
+/// transverse line of action, plus the backlash the centre distance gives.
+pub fn default_backlash_m(pair: &GearPair) -> f64 {
+    let a_mm = pair.centre_distance_m * 1e3;
+    let mn_mm = pair.normal_module_m * 1e3;
+    let jbn = 2.0 / 3.0 * (0.06 + 0.0005 * a_mm + 0.03 * mn_mm) * 1e-3;
+    jbn / pair.base_helix_angle_rad.cos() + pair.backlash_base_m
+}
+
+fn validate_modifications(
+    raw: &RawConfig,
+    pair: &GearPair,
+) -> Result<crate::stiffness::loaded::Modifications, ConfigError> {
+    use crate::stiffness::loaded::{Modifications, ReliefShape, TipRelief};
+    let m = &raw.modifications;
+    let path_mm = pair.path_of_contact_m() * 1e3;
+    let relief = |who: &str, amount: f64, length: f64| -> Result<Option<TipRelief>, ConfigError> {
+        let amount = in_range(
+            &format!("modifications.{who}_tip_relief_um"),
+            amount,
+            0.0,
+            200.0,
+            " µm",
+        )?;
+        let length = in_range(
+            &format!("modifications.{who}_tip_relief_length_mm"),
+            length,
+            0.0,
+            path_mm,
+            " mm (at most the path of contact)",
+        )?;
+        if amount > 0.0 && length == 0.0 {
+            return Err(ConfigError::range(
+                &format!("modifications.{who}_tip_relief_length_mm"),
+                length,
+                "must be > 0 mm when the tip relief amount is set",
+            ));
+        }
+        Ok((amount > 0.0).then_some(TipRelief {
+            amount_m: amount * 1e-6,
+            length_m: length * 1e-3,
+        }))
+    };
+    let shape = match m.tip_relief_shape.as_deref() {
+        None | Some("linear") => ReliefShape::Linear,
+        Some("parabolic") => ReliefShape::Parabolic,
+        Some(other) => {
+            return Err(ConfigError::range(
+                "modifications.tip_relief_shape",
+                format!("\"{other}\""),
+                "must be \"linear\" or \"parabolic\"",
+            ));
+        }
+    };
+    let errors = |who: &str, v: &[f64], z: u32| -> Result<Vec<f64>, ConfigError> {
+        let key = format!("errors.{who}_pitch_errors_um");
+        if v.len() > z as usize {
+            return Err(ConfigError::range(
+                &key,
+                format!("{} values", v.len()),
+                &format!("at most one per tooth ({z})"),
+            ));
+        }
+        v.iter()
+            .enumerate()
+            .map(|(i, &e)| {
+                in_range(&format!("{key}[{i}]"), e, -100.0, 100.0, " µm").map(|e| e * 1e-6)
+            })
+            .collect()
+    };
+    Ok(Modifications {
+        tip_relief: [
+            relief(
+                "pinion",
+                m.pinion_tip_relief_um,
+                m.pinion_tip_relief_length_mm,
+            )?,
+            relief("gear", m.gear_tip_relief_um, m.gear_tip_relief_length_mm)?,
+        ],
+        relief_shape: shape,
+        lead_crowning_m: in_range(
+            "modifications.lead_crowning_um",
+            m.lead_crowning_um,
+            0.0,
+            100.0,
+            " µm",
+        )? * 1e-6,
+        pitch_errors_m: [
+            errors(
+                "pinion",
+                &raw.errors.pinion_pitch_errors_um,
+                pair.gears[0].teeth,
+            )?,
+            errors(
+                "gear",
+                &raw.errors.gear_pitch_errors_um,
+                pair.gears[1].teeth,
+            )?,
+        ],
+    })
 }
 
 fn tooth_rim_thin(pair: &GearPair) -> bool {

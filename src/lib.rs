@@ -18,6 +18,7 @@
 
 pub mod analysis;
 pub mod config;
+pub mod contact;
 pub mod dynamics;
 pub mod gear;
 pub mod io;

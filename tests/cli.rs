@@ -171,7 +171,96 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             }),
             "dynamics.oil_viscosity_cp",
         ),
+        (
+            "unknown contact law",
+            seed_with(|t| t.replace("[model]", "[model]\ncontact = \"sticky\"")),
+            "model.contact",
+        ),
+        (
+            "negative tip relief",
+            seed_with(|t| {
+                format!(
+                    "{t}\n[modifications]\npinion_tip_relief_um = -5.0\npinion_tip_relief_length_mm = 2.0\n"
+                )
+            }),
+            "modifications.pinion_tip_relief_um",
+        ),
+        (
+            "tip relief longer than the path",
+            seed_with(|t| {
+                format!(
+                    "{t}\n[modifications]\ngear_tip_relief_um = 10.0\ngear_tip_relief_length_mm = 40.0\n"
+                )
+            }),
+            "modifications.gear_tip_relief_length_mm",
+        ),
+        (
+            "tip relief without a length",
+            seed_with(|t| format!("{t}\n[modifications]\ngear_tip_relief_um = 10.0\n")),
+            "modifications.gear_tip_relief_length_mm",
+        ),
+        (
+            "unknown relief shape",
+            seed_with(|t| format!("{t}\n[modifications]\ntip_relief_shape = \"wavy\"\n")),
+            "modifications.tip_relief_shape",
+        ),
+        (
+            "more pitch errors than teeth",
+            seed_with(|t| {
+                format!(
+                    "{t}\n[errors]\npinion_pitch_errors_um = {:?}\n",
+                    vec![1.0; 20]
+                )
+            }),
+            "errors.pinion_pitch_errors_um",
+        ),
+        (
+            "pitch error out of range",
+            seed_with(|t| format!("{t}\n[errors]\ngear_pitch_errors_um = [0.0, 500.0]\n")),
+            "errors.gear_pitch_errors_um[1]",
+        ),
+        (
+            "negative backlash",
+            seed_with(|t| t.replace("[dynamics]", "[dynamics]\nbacklash_um = -1.0")),
+            "dynamics.backlash_um",
+        ),
     ]
+}
+
+#[test]
+fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
+    let o = gearscope()
+        .args([
+            "contact",
+            "--preset",
+            "seed",
+            "--torque-nm",
+            "125,500",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let loads = v["loads"].as_array().unwrap();
+    assert_eq!(loads.len(), 2);
+    let lte = |i: usize, c: &str| loads[i][c]["max_lte_m"].as_f64().unwrap();
+    // Heavier load, larger LTE; the broken tooth deflects more than the healthy mesh.
+    assert!(lte(1, "healthy") > lte(0, "healthy"));
+    assert!(lte(1, "faulty") > 1.5 * lte(1, "healthy"));
+    let o = gearscope()
+        .args(["contact", "--preset", "seed", "--torque-nm", "-3"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1);
+    assert!(err.contains("--torque-nm"), "{err}");
 }
 
 #[test]

@@ -765,7 +765,16 @@ fn seed_fault_gives_impulses_once_per_revolution_and_dissipative_friction() {
         assert!((s / rev - 1.0).abs() < 1e-3, "{name}: {s} vs {rev}");
         assert!(f.response.friction_power_w.iter().all(|p| *p <= 1e-9));
         assert!((f.sidebands.measured_spacing_hz / r.rotation_frequency_hz - 1.0).abs() < 0.01);
-        assert!(f.indicators.fm4 > 2.0 * r.healthy.indicators.fm4);
+        // At 500 N·m the missing tooth dominates the difference signal; at the
+        // formal 50 kN·m of seed-fast the healthy mesh is already far into
+        // extended contact and the ratio is smaller (1.9), but still > 1.
+        let ratio = if name == "seed" { 4.0 } else { 1.5 };
+        assert!(
+            f.indicators.fm4 > ratio * r.healthy.indicators.fm4,
+            "{name}: FM4 {} vs {}",
+            f.indicators.fm4,
+            r.healthy.indicators.fm4
+        );
     }
 }
 
@@ -1041,7 +1050,13 @@ fn dormand_prince_agrees_with_rk4_on_the_seed_fault() {
     // RK4 refined 8× must come closer to the adaptive solution.
     let c = preset("seed");
     let st = gearscope::stiffness::report(&c);
-    let faulty = st.faulty.as_ref().unwrap();
+    // The loaded mesh law (the default): gaps at the actual pinion angle.
+    let (_, gaps) = gearscope::analysis::gap_tables(&c, &st);
+    let gaps = gaps.unwrap();
+    let faulty = &dynamics::LoadedMesh {
+        nominal: st.faulty.as_ref().unwrap(),
+        gaps: &gaps,
+    };
     for model in [DynamicModel::Torsional, DynamicModel::LateralTorsionalAxial] {
         let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
         t.model = model;

@@ -65,6 +65,7 @@ pub mod solver;
 use std::f64::consts::PI;
 
 pub use crate::config::{DynamicModel, FrictionModel, SolverKind};
+use crate::stiffness::loaded::GapTable;
 
 /// What the mesh provides at a pinion angle:
 /// `[k (N/m), w_a, X1_a (m), w_r, X1_r (m)]`: the stiffness, then the load
@@ -78,6 +79,38 @@ pub trait MeshExcitation {
     /// Period of the excitation in pinion angle: a whole number of revolutions.
     fn period_rad(&self) -> f64 {
         2.0 * PI
+    }
+    /// The loaded mesh law's gap table, if the mesh has one: the force is then
+    /// the sum over the slices in contact at the actual pinion angle
+    /// (gear-physics.md §9.4) instead of `k(Ω t) δ`.
+    fn gaps(&self) -> Option<&GapTable> {
+        None
+    }
+}
+
+/// The loaded mesh (gear-physics.md §9.4): the nominal stiffness curve (for
+/// the damping coefficient and the step choice) and the gap table the force
+/// comes from.
+pub struct LoadedMesh<'a> {
+    pub nominal: &'a crate::stiffness::StiffnessCurve,
+    pub gaps: &'a GapTable,
+}
+
+impl MeshExcitation for LoadedMesh<'_> {
+    fn at(&self, theta: f64) -> [f64; 5] {
+        self.nominal.at(theta)
+    }
+    fn mean_stiffness(&self) -> f64 {
+        self.nominal.mean()
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.nominal.max()
+    }
+    fn period_rad(&self) -> f64 {
+        self.gaps.period_rad
+    }
+    fn gaps(&self) -> Option<&GapTable> {
+        Some(self.gaps)
     }
 }
 
@@ -192,9 +225,7 @@ impl Drivetrain {
                 / p.base_helix_angle_rad.cos(),
             ste_mean_m: d.ste_mean_m,
             ste_harmonics_m: d.ste_harmonics_m,
-            // Zero-backlash design: take a nominal 0.1 m_n so that back-flank
-            // contact is possible but only after a real separation.
-            backlash_m: p.backlash_base_m.max(0.1 * p.normal_module_m),
+            backlash_m: d.backlash_m,
             line_of_action_m: p.line_of_action_m,
             bearings: Bearings {
                 masses_kg: mass,
@@ -336,7 +367,7 @@ pub struct Response {
     pub force_n: Vec<f64>,
     /// Stiffness used in each step, N/m.
     pub stiffness_n_per_m: Vec<f64>,
-    /// Pinion angle (nominal) at each sample, rad.
+    /// Pinion angle at each sample (actual: nominal plus the deviation), rad.
     pub pinion_angle_rad: Vec<f64>,
     /// Friction power (≤ 0), W.
     pub friction_power_w: Vec<f64>,
@@ -365,6 +396,11 @@ pub struct Response {
     /// All undamped natural frequencies at the largest mesh stiffness.
     pub natural_frequencies_hz: Vec<f64>,
     pub mesh_damping_n_s_per_m: f64,
+    /// Recorded samples whose deflection exceeded the gap table's limit
+    /// (loaded law: slices beyond it were left out, the force is too low there).
+    pub beyond_gap_table_samples: usize,
+    /// Mesh law: "loaded" (gaps, actual angle) or "nominal-path".
+    pub contact: &'static str,
     /// Right-hand-side evaluations and rejected steps of the solver.
     pub rhs_evaluations: u64,
     pub rejected_steps: u64,
@@ -387,7 +423,7 @@ fn highest(model: &Drivetrain, k: f64) -> f64 {
 }
 
 /// The mesh law every model shares: STE, contact force with backlash, friction.
-struct MeshLaw {
+struct MeshLaw<'a> {
     rb: [f64; 2],
     ip: f64,
     ig: f64,
@@ -407,9 +443,52 @@ struct MeshLaw {
     tg: f64,
     me: f64,
     f_mean: f64,
+    /// The loaded mesh law's gaps (None: the nominal-path law `k(Ω t) δ`).
+    gaps: Option<&'a GapTable>,
+    /// Damping time τ of the loaded law, `c_ij = τ k_ij` with `τ = c_m / k̄`.
+    tau: f64,
+    /// Penetration over which a slice's damping ramps in (loaded law).
+    ramp: f64,
+    /// `m_e r_b1 / I_p`: the pinion's rotation per unit relative displacement
+    /// (the centre-of-mass split of the relative motion).
+    pinion_share: f64,
+    /// `1 / cos β_b`: normal force per transverse force (friction acts on the normal load).
+    normal_per_transverse: f64,
 }
 
-impl MeshLaw {
+impl MeshLaw<'_> {
+    /// The mesh force and the friction data `[k, w_a, X1_a, w_r, X1_r]` at
+    /// time `t` with pinion deviation `x1`, deflection `d` and rate `dd`; `ex`
+    /// is the nominal-path excitation at the stage time.
+    ///
+    /// Loaded law (gear-physics.md §9.4): the sum over the slices in contact
+    /// at the actual pinion angle `Ω t + x1`; the back flank beyond the
+    /// backlash mirrors the drive flank's table (its own gaps are not
+    /// modelled). Nominal-path law: `(k δ + c_m δ̇)⁺` at the nominal angle.
+    #[inline(always)]
+    fn mesh_force(&self, t: f64, x1: f64, d: f64, dd: f64, ex: &[f64; 5]) -> (f64, [f64; 5]) {
+        let Some(g) = self.gaps else {
+            return (self.force(d, dd, ex[0]), *ex);
+        };
+        let th = self.omega[0] * t + x1;
+        let (c, sign) = if d >= -self.bl {
+            (g.force(th, d, dd, self.tau, self.ramp), 1.0)
+        } else {
+            (g.force(th, -(d + self.bl), -dd, self.tau, self.ramp), -1.0)
+        };
+        let f = c.force_n;
+        let group = |i: usize| {
+            if f > 0.0 && c.load_n[i] > 0.0 {
+                (c.load_n[i] / f, c.load_roll_nm[i] / c.load_n[i])
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let (wa, xa) = group(0);
+        let (wr, xr) = group(1);
+        (sign * f, [c.stiffness_n_per_m, wa, xa, wr, xr])
+    }
+
     /// `(e, ė, ë)` of the static transmission error.
     #[inline(always)]
     fn ste(&self, t: f64) -> [f64; 3] {
@@ -459,7 +538,7 @@ impl MeshLaw {
     }
 
     /// Friction moments `(M1, M2)` on pinion and gear and the friction power
-    /// for a normal (transverse) force of magnitude `f_abs` and absolute speeds
+    /// for a transverse mesh force of magnitude `f_abs` and absolute speeds
     /// `w`: with `X1` the load-weighted distance from T1 of a group and
     /// `v_s = ω1 X1 − ω2 X2` its sliding speed, `M_i = Σ μ λ w X_i F`, λ = sign v_s
     /// (the sign change at the pitch point), power `= −Σ μ w |v_s| F ≤ 0`.
@@ -469,6 +548,8 @@ impl MeshLaw {
             return (0.0, 0.0, 0.0);
         }
         let (mut m1, mut m2, mut p) = (0.0, 0.0, 0.0);
+        // The sliding force is μ times the normal force F_t / cos β_b (gear-physics.md §9.4).
+        let f_abs = f_abs * self.normal_per_transverse;
         for (wg, x1) in [(ex[1], ex[2]), (ex[3], ex[4])] {
             if wg > 0.0 {
                 let x2 = self.loa - x1;
@@ -517,6 +598,14 @@ trait Dofs<const N: usize> {
     fn mesh_acc(&self, law: &MeshLaw, t: f64, dy: &[f64; N]) -> f64;
     /// Absolute speeds of pinion and gear (nominal when the model has no rotations).
     fn speeds(&self, law: &MeshLaw, y: &[f64; N]) -> [f64; 2];
+    /// Pinion angle deviation from the nominal `Ω t` that sets the mesh
+    /// phase: the pinion's share `m_e r_b1 / I_p` of the relative rotation
+    /// `u = r_b1 x1 − r_b2 x2` (its motion about the pair's centre of mass).
+    /// The rigid-body rotation is left out: the speed-balanced load torque
+    /// holds it at the nominal speed (a speed-controlled drive), and a slow
+    /// drift of the free rigid-body mode, an artefact of the constant-torque
+    /// idealisation, must not shift the mesh phase.
+    fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; N]) -> f64;
     /// Pinion bearing `[y, ẏ, ÿ, z̈]`, if the model has bearings.
     fn bearing(&self, _y: &[f64; N], _dy: &[f64; N]) -> Option<[f64; 4]> {
         None
@@ -535,7 +624,7 @@ impl Dofs<2> for SingleDof {
     #[inline(always)]
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 2], ex: &[f64; 5]) -> [f64; 2] {
         let [e, de, _] = law.ste(t);
-        let f = law.force(y[0] - e, y[1] - de, ex[0]);
+        let (f, _) = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
         [y[1], (law.f_mean - f) / law.me]
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 2]) -> (f64, f64) {
@@ -547,6 +636,9 @@ impl Dofs<2> for SingleDof {
     }
     fn speeds(&self, law: &MeshLaw, _y: &[f64; 2]) -> [f64; 2] {
         law.omega
+    }
+    fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 2]) -> f64 {
+        y[0] * law.pinion_share
     }
     fn start(&self, law: &MeshLaw, d0: f64, _f0: f64) -> [f64; 2] {
         [d0 + law.ste(0.0)[0], 0.0]
@@ -564,12 +656,14 @@ impl Dofs<4> for TorsionalDofs {
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &[f64; 5]) -> [f64; 4] {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
-        let f = law.force(
+        let (f, ex) = law.mesh_force(
+            t,
+            self.pinion_deviation(law, y),
             rb1 * y[0] - rb2 * y[1] - e,
             rb1 * y[2] - rb2 * y[3] - de,
-            ex[0],
+            ex,
         );
-        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), ex);
+        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), &ex);
         [
             y[2],
             y[3],
@@ -588,6 +682,9 @@ impl Dofs<4> for TorsionalDofs {
     #[inline(always)]
     fn speeds(&self, law: &MeshLaw, y: &[f64; 4]) -> [f64; 2] {
         [law.omega[0] + y[2], law.omega[1] + y[3]]
+    }
+    fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 4]) -> f64 {
+        (law.rb[0] * y[0] - law.rb[1] * y[1]) * law.pinion_share
     }
     fn start(&self, law: &MeshLaw, d0: f64, _f0: f64) -> [f64; 4] {
         [(d0 + law.ste(0.0)[0]) / law.rb[0], 0.0, 0.0, 0.0]
@@ -624,9 +721,9 @@ impl Dofs<12> for LtaDofs {
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 12], ex: &[f64; 5]) -> [f64; 12] {
         let [rb1, rb2] = law.rb;
         let (d, dd) = self.deflection(law, t, y);
-        let f = law.force(d, dd, ex[0]);
+        let (f, ex) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let fa = f * self.tb;
-        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), ex);
+        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), &ex);
         let [ma, mb] = self.mass;
         let [ky, kz] = self.k;
         let c = &self.c;
@@ -655,6 +752,9 @@ impl Dofs<12> for LtaDofs {
     #[inline(always)]
     fn speeds(&self, law: &MeshLaw, y: &[f64; 12]) -> [f64; 2] {
         [law.omega[0] + y[6], law.omega[1] + y[7]]
+    }
+    fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 12]) -> f64 {
+        (law.rb[0] * y[0] - law.rb[1] * y[1]) * law.pinion_share
     }
     fn bearing(&self, y: &[f64; 12], dy: &[f64; 12]) -> Option<[f64; 4]> {
         Some([y[2], y[8], dy[8], dy[10]])
@@ -710,7 +810,15 @@ fn drive<const N: usize, S: Dofs<N>>(
 ) -> Result<Response, DynamicsError> {
     let me = model.equivalent_mass_kg();
     let k_mean = mesh.mean_stiffness();
-    let k_max = mesh.max_stiffness();
+    let gaps = mesh.gaps();
+    // The loaded law stiffens as more slices close their gaps: take the step
+    // from the stiffest active set within three times the mean static deflection.
+    let k_max = match gaps {
+        Some(g) => mesh.max_stiffness().max(g.max_stiffness_at(
+            3.0 * model.pinion_torque_nm.abs() / model.base_radius_m[0] / k_mean,
+        )),
+        None => mesh.max_stiffness(),
+    };
     let freqs = model.natural_frequencies_hz(k_max);
     let fnat = freqs.last().copied().unwrap_or(0.0);
     let fm = model.mesh_frequency_hz();
@@ -749,6 +857,12 @@ fn drive<const N: usize, S: Dofs<N>>(
         tg: 0.0,
         me,
         f_mean: 0.0,
+        gaps,
+        tau: 2.0 * model.mesh_damping_ratio * (me / k_mean).sqrt(),
+        // 5 % of the mean static deflection: keeps the law homogeneous in the load.
+        ramp: (0.05 * model.pinion_torque_nm.abs() / rb1 / k_mean).max(1e-12),
+        pinion_share: me * rb1 / model.pinion_inertia_kg_m2,
+        normal_per_transverse: 1.0 / model.base_helix_angle_rad.cos(),
     };
     if model.model == DynamicModel::SingleDof {
         law.mu = 0.0;
@@ -796,9 +910,12 @@ fn drive<const N: usize, S: Dofs<N>>(
     law.tg = gear_torque;
     law.f_mean = f_mean;
     let law = law;
-    // Static start: δ0 = F̄/k(0), the bearings deflected by F̄.
-    let k0 = mesh.at(0.0)[0].max(k_mean * 1e-3);
-    let static_dte = f_mean / k0;
+    // Static start: δ0 = F̄/k(0) (the loaded law: the static LTCA at θ = 0),
+    // the bearings deflected by F̄.
+    let static_dte = match gaps {
+        Some(g) => g.static_deflection(0.0, f_mean),
+        None => f_mean / mesh.at(0.0)[0].max(k_mean * 1e-3),
+    };
     let mut y = sys.start(&law, static_dte, f_mean);
     let scale = static_dte.abs().max(1e-9);
     let mut stepper = match opts.solver {
@@ -899,6 +1016,11 @@ fn drive<const N: usize, S: Dofs<N>>(
         natural_frequencies_hz: freqs,
         mesh_damping_n_s_per_m: law.cm,
         gear_torque_nm: gear_torque,
+        contact: if gaps.is_some() {
+            "loaded"
+        } else {
+            "nominal-path"
+        },
         ..Default::default()
     };
     for v in [
@@ -926,7 +1048,10 @@ fn drive<const N: usize, S: Dofs<N>>(
         let (d, dd) = sys.mesh(&law, t, &y);
         check(d, t)?;
         let dy = sys.rhs(&law, t, &y, &ex);
-        let f = law.force(d, dd, ex[0]);
+        let (f, ex) = law.mesh_force(t, sys.pinion_deviation(&law, &y), d, dd, &ex);
+        if gaps.is_some_and(|g| d > g.gap_limit_m) {
+            r.beyond_gap_table_samples += 1;
+        }
         if d < -law.bl {
             r.back_contact_samples += 1;
         } else if d < 0.0 {
@@ -940,7 +1065,8 @@ fn drive<const N: usize, S: Dofs<N>>(
         r.acceleration_m_s2.push(sys.mesh_acc(&law, t, &dy));
         r.force_n.push(f);
         r.stiffness_n_per_m.push(ex[0]);
-        r.pinion_angle_rad.push(omega * t);
+        r.pinion_angle_rad
+            .push(omega * t + sys.pinion_deviation(&law, &y));
         r.friction_power_w.push(pf);
         r.speed_deviation_rad_s[0].push(w[0] - law.omega[0]);
         r.speed_deviation_rad_s[1].push(w[1] - law.omega[1]);

@@ -23,6 +23,7 @@
 //! `0 ≤ s < g_α`. θ = 0 is the instant pinion tooth 0 enters mesh at its lead face.
 
 pub mod iso;
+pub mod loaded;
 pub mod pe;
 pub mod quad;
 

@@ -1,0 +1,851 @@
+//! Loaded tooth contact: the no-load gap of every tooth pair and slice
+//! outside the nominal path of contact, the static loaded tooth contact
+//! analysis (LTCA), and the gap table the dynamic mesh law evaluates.
+//!
+//! **Gap** (gear-physics.md §9.2; Munro, Morrish & Palmer, Proc. IMechE C 213
+//! (1999): transmission error outside the normal path; Velex & Maatar, JSV 191
+//! (1996): local deflection = structural displacement − initial separation).
+//! For pair J (pinion tooth J mod z1, gear tooth J mod z2) and slice j, whose
+//! involutes would touch on the transverse line of action at roll `x1` from T1,
+//! the gap `g` is the extra rotation, as a displacement along the transverse
+//! line of action, that brings the flanks into touch with the gear held:
+//! `g = r_b1 Δθ1`. Rotating an involute by Δθ moves it along its normal by
+//! `r_b Δθ` everywhere, so on the involute part `g` is the normal distance.
+//! * On the path (`x_start ≤ x1 ≤ x_end`) the involutes touch: `g = 0`.
+//! * Before it (approach) the **gear's tip corner** (radius `r_c2`: the tip
+//!   circle, or a broken gear tooth's break radius) meets the pinion flank:
+//!   `g = r_b1 (∠Q2 − c1 − ψ1(|Q2|))`, with `c1` the pinion tooth's centreline
+//!   angle, `ψ1` the real profile's half angle (involute, trochoidal fillet)
+//!   and `Q2` the corner in the pinion frame.
+//! * After it (recess) the **pinion's tip corner** (its tip circle, or the
+//!   break radius of a broken stump) meets the gear flank:
+//!   `g = r_b2 (∠Q1 − c2 − ψ2(|Q1|))` about the gear centre (the gear turned
+//!   back against its motion, which opens δ by `r_b2 Δθ2`).
+//! * A corner beyond the other tooth's tip or below its root touches nothing:
+//!   `g = ∞`.
+//!
+//! Coordinates: pinion centre at the origin turning counter-clockwise, gear
+//! centre at `(a, 0)`; the involute of base radius `r_b` whose line-of-action
+//! point has roll `ξ` from its tangency point has the polar angle
+//! `φ0 − inv α(r)` at radius r, `φ0 = ∠T + ξ/r_b` (T the tangency point:
+//! `−α_wt` for the pinion, `π − α_wt` about the gear centre for the gear).
+//!
+//! **Modifications** add to the gap (ISO 21771 §7, profile and helix
+//! modifications): tip relief `C_a ((L_a − d)/L_a)^q` where the contact lies
+//! within the roll length `L_a` of a tooth's tip (d the roll distance to the
+//! tip's path end; q = 1 linear, 2 parabolic), the full `C_a` on that tip's
+//! corner; lead crowning `C_β (2z/b − 1)²`; and the position error of each
+//! tooth (`e_J > 0`: the tooth lags, the gap opens). The gaps therefore hold
+//! the unloaded transmission error of the geometry: a separate STE input
+//! (`dynamics.ste_*`) would count the same error twice, which is why it stays
+//! zero by default and the loaded law does not need it.
+//!
+//! **Slice stiffness in corner contact**: the compliance at the nearest end of
+//! the slice's window of involute contact (gear-physics.md §9.2, first step).
+//!
+//! **Static LTCA** (gear-physics.md §9.3, independent slices): for a
+//! transverse force F the common deflection δ solves `Σ k_ij (δ − g_ij)⁺ = F`.
+//! With the gaps sorted and prefix sums `K_m = Σ k`, `G_m = Σ k g` of the m
+//! smallest, `δ = (F + G_m)/K_m` for the first m whose next gap is above δ.
+
+use std::f64::consts::PI;
+
+use super::MeshModel;
+use crate::gear::{GearPair, Member};
+
+/// Tip relief of one gear: amount and roll length along the line of action.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TipRelief {
+    pub amount_m: f64,
+    pub length_m: f64,
+}
+
+/// Shape of the tip relief.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReliefShape {
+    Linear,
+    Parabolic,
+}
+
+/// Micro-geometry and errors that add to the gaps.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Modifications {
+    /// Tip relief of pinion and gear.
+    pub tip_relief: [Option<TipRelief>; 2],
+    pub relief_shape: ReliefShape,
+    /// Lead crowning amount at each face, m.
+    pub lead_crowning_m: f64,
+    /// Position error of each tooth (index = tooth number), pinion and gear, m.
+    pub pitch_errors_m: [Vec<f64>; 2],
+}
+
+impl Default for Modifications {
+    fn default() -> Self {
+        Modifications {
+            tip_relief: [None, None],
+            relief_shape: ReliefShape::Linear,
+            lead_crowning_m: 0.0,
+            pitch_errors_m: [Vec::new(), Vec::new()],
+        }
+    }
+}
+
+impl Modifications {
+    /// Largest amount any modification adds (for the reach of the gap table).
+    pub fn max_amount_m(&self) -> f64 {
+        let relief = self
+            .tip_relief
+            .iter()
+            .flatten()
+            .map(|t| t.amount_m)
+            .fold(0.0, f64::max);
+        let pitch = self
+            .pitch_errors_m
+            .iter()
+            .flatten()
+            .map(|e| e.abs())
+            .fold(0.0, f64::max);
+        relief + self.lead_crowning_m.abs() + 2.0 * pitch
+    }
+
+    fn relief(&self, member: usize, d: f64) -> f64 {
+        match self.tip_relief[member] {
+            Some(t) if t.length_m > 0.0 && d < t.length_m => {
+                let w = ((t.length_m - d) / t.length_m).clamp(0.0, 1.0);
+                t.amount_m
+                    * match self.relief_shape {
+                        ReliefShape::Linear => w,
+                        ReliefShape::Parabolic => w * w,
+                    }
+            }
+            _ => 0.0,
+        }
+    }
+
+    fn pitch(&self, member: usize, tooth: u32) -> f64 {
+        self.pitch_errors_m[member]
+            .get(tooth as usize)
+            .copied()
+            .unwrap_or(0.0)
+    }
+}
+
+/// Half angle of a flank at radius `r`: the exact involute above the form
+/// circle, the generated fillet below it.
+fn half_angle(g: &crate::gear::GearGeom, r: f64) -> f64 {
+    if r >= g.form_radius_m {
+        g.involute_half_angle(r)
+    } else {
+        g.profile.half_angle_at(r)
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// Pinion and gear tooth centreline angles (fixed frame; the gear's about its
+/// own centre) for the pair whose involutes meet at roll `x1` from T1.
+fn centrelines(pair: &GearPair, x1: f64) -> [f64; 2] {
+    let aw = pair.working_pressure_angle_rad;
+    let [g1, g2] = &pair.gears;
+    let x2 = pair.line_of_action_m - x1;
+    [
+        -aw + x1 / g1.base_radius_m - g1.half_angle_base_rad,
+        PI - aw + x2 / g2.base_radius_m - g2.half_angle_base_rad,
+    ]
+}
+
+/// Approach gap: the gear's corner at radius `rc2` against the pinion flank,
+/// which ends at radius `lim1` (its tip or break radius); ∞ if they cannot touch.
+pub fn approach_gap(pair: &GearPair, x1: f64, rc2: f64, lim1: f64) -> f64 {
+    let [g1, g2] = &pair.gears;
+    let [c1, c2] = centrelines(pair, x1);
+    let ang = c2 + half_angle(g2, rc2);
+    let q = [pair.centre_distance_m + rc2 * ang.cos(), rc2 * ang.sin()];
+    let rho = q[0].hypot(q[1]);
+    if rho > lim1 || rho < g1.root_radius_m {
+        return f64::INFINITY;
+    }
+    g1.base_radius_m * wrap(q[1].atan2(q[0]) - c1 - half_angle(g1, rho))
+}
+
+/// Recess gap: the pinion's corner at radius `rc1` against the gear flank,
+/// which ends at radius `lim2`; ∞ if they cannot touch.
+pub fn recess_gap(pair: &GearPair, x1: f64, rc1: f64, lim2: f64) -> f64 {
+    let [g1, g2] = &pair.gears;
+    let [c1, c2] = centrelines(pair, x1);
+    let ang = c1 + half_angle(g1, rc1);
+    let v = [rc1 * ang.cos() - pair.centre_distance_m, rc1 * ang.sin()];
+    let rho = v[0].hypot(v[1]);
+    if rho > lim2 || rho < g2.root_radius_m {
+        return f64::INFINITY;
+    }
+    g2.base_radius_m * wrap(v[1].atan2(v[0]) - c2 - half_angle(g2, rho))
+}
+
+/// Brute-force gap for a check: the smallest rotation over points of both
+/// whole flanks (root to the corner radius), sampled at `n` radii each.
+pub fn brute_force_gap(pair: &GearPair, x1: f64, rc: [f64; 2], n: usize) -> f64 {
+    let [g1, g2] = &pair.gears;
+    let [c1, c2] = centrelines(pair, x1);
+    let a = pair.centre_distance_m;
+    let mut best = f64::INFINITY;
+    for i in 0..=n {
+        // Gear flank points against the pinion flank (pinion turned forward).
+        let r = g2.root_radius_m + (rc[1] - g2.root_radius_m) * i as f64 / n as f64;
+        let ang = c2 + half_angle(g2, r);
+        let q = [a + r * ang.cos(), r * ang.sin()];
+        let rho = q[0].hypot(q[1]);
+        if rho <= rc[0] && rho >= g1.root_radius_m {
+            let g = g1.base_radius_m * wrap(q[1].atan2(q[0]) - c1 - half_angle(g1, rho));
+            best = best.min(g);
+        }
+        // Pinion flank points against the gear flank (gear turned back).
+        let r = g1.root_radius_m + (rc[0] - g1.root_radius_m) * i as f64 / n as f64;
+        let ang = c1 + half_angle(g1, r);
+        let v = [r * ang.cos() - a, r * ang.sin()];
+        let rho = v[0].hypot(v[1]);
+        if rho <= rc[1] && rho >= g2.root_radius_m {
+            let g = g2.base_radius_m * wrap(v[1].atan2(v[0]) - c2 - half_angle(g2, rho));
+            best = best.min(g);
+        }
+    }
+    best
+}
+
+/// Roll from T1 at which the pinion's contact radius is `r`.
+fn pinion_roll(pair: &GearPair, r: f64) -> f64 {
+    let rb = pair.gears[0].base_radius_m;
+    (r * r - rb * rb).max(0.0).sqrt()
+}
+
+/// Roll from T1 at which the gear's contact radius is `r`.
+fn gear_roll(pair: &GearPair, r: f64) -> f64 {
+    let rb = pair.gears[1].base_radius_m;
+    pair.line_of_action_m - (r * r - rb * rb).max(0.0).sqrt()
+}
+
+/// The healthy corners' gaps tabulated over the roll distance outside the path.
+#[derive(Debug, Clone)]
+struct GapCurve {
+    step: f64,
+    values: Vec<f64>,
+}
+
+impl GapCurve {
+    fn at(&self, u: f64) -> f64 {
+        let x = u / self.step;
+        let i = x.floor() as usize;
+        if i + 1 >= self.values.len() {
+            return f64::INFINITY;
+        }
+        let w = x - i as f64;
+        self.values[i] * (1.0 - w) + self.values[i + 1] * w
+    }
+    /// Roll distance at which the gap first exceeds `g`.
+    fn reach(&self, g: f64) -> f64 {
+        let i = self.values.partition_point(|&v| v <= g);
+        i as f64 * self.step
+    }
+}
+
+/// Step of the tabulated healthy gap over the roll distance outside the path.
+const GAP_STEP_M: f64 = 5e-6;
+
+/// One slice of one tooth pair that is in contact or within the gap limit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SliceGap {
+    pub pair: i64,
+    pub slice: usize,
+    /// Roll of the (extended) involute contact from T1.
+    pub roll_m: f64,
+    /// No-load gap, m (0 on the path without modifications).
+    pub gap_m: f64,
+    pub stiffness_n_per_m: f64,
+    /// On the nominal path of involute contact (false: corner contact).
+    pub on_path: bool,
+    /// Roll distance outside the slice's window of involute contact: < 0
+    /// before it (approach), > 0 after it (recess), 0 on it.
+    pub outside_m: f64,
+}
+
+/// Gaps of a mesh model: the slice model with its faults and modifications.
+#[derive(Debug, Clone)]
+pub struct GapModel<'a> {
+    pub model: &'a MeshModel,
+    pub mods: Modifications,
+    /// Gaps above this are left out (they cannot close under the loads studied).
+    pub gap_limit_m: f64,
+    approach: GapCurve,
+    recess: GapCurve,
+    reach: [f64; 2],
+}
+
+impl<'a> GapModel<'a> {
+    /// Tabulate the healthy corners' gaps up to `gap_limit_m` (plus the
+    /// modifications' largest amount).
+    pub fn new(model: &'a MeshModel, mods: Modifications, gap_limit_m: f64) -> GapModel<'a> {
+        let p = &model.pair;
+        let [g1, g2] = &p.gears;
+        let (ra1, ra2) = (g1.tip_radius_m, g2.tip_radius_m);
+        let limit = gap_limit_m + mods.max_amount_m();
+        let curve = |f: &dyn Fn(f64) -> f64| {
+            let mut values = Vec::new();
+            let mut u = 0.0;
+            loop {
+                let g = f(u).max(0.0);
+                values.push(g);
+                // Up to the limit, or until the corner leaves the other flank.
+                if g.is_nan() || g > limit || values.len() > 1_000_000 {
+                    break;
+                }
+                u += GAP_STEP_M;
+            }
+            GapCurve {
+                step: GAP_STEP_M,
+                values,
+            }
+        };
+        let approach = curve(&|u| approach_gap(p, p.roll_start_m - u, ra2, ra1));
+        let recess = curve(&|u| recess_gap(p, p.roll_end_m + u, ra1, ra2));
+        let reach = [approach.reach(limit), recess.reach(limit)];
+        GapModel {
+            model,
+            mods,
+            gap_limit_m: limit,
+            approach,
+            recess,
+            reach,
+        }
+    }
+
+    /// Largest roll distance outside the path (approach, recess) within the gap limit.
+    pub fn reach_m(&self) -> [f64; 2] {
+        self.reach
+    }
+
+    /// Every slice of every pair at pinion angle `theta` that is in contact
+    /// or within the gap limit, into `out` (cleared first).
+    pub fn slices(&self, theta: f64, faulty: bool, out: &mut Vec<SliceGap>) {
+        out.clear();
+        let m = self.model;
+        let p = &m.pair;
+        let [g1, g2] = &p.gears;
+        let rb1 = g1.base_radius_m;
+        let pbt = p.base_pitch_m;
+        let tb = p.base_helix_angle_rad.tan();
+        let n = m.slices;
+        let db = p.face_width_m / n as f64;
+        let (lo, hi) = (-self.reach[0] * 1.5, m.path + self.reach[1] * 1.5);
+        let check_faults = faulty && !m.faults.is_empty();
+        for j in 0..n {
+            let z = (j as f64 + 0.5) * db;
+            let u = (j as f64 + 0.5) / n as f64;
+            let s0 = rb1 * theta - crate::gear::mesh::lead_axial(p, z) * tb;
+            let j_hi = ((s0 - lo) / pbt).floor() as i64;
+            let j_lo = ((s0 - hi) / pbt).floor() as i64 + 1;
+            let crown = self.mods.lead_crowning_m * (2.0 * z / p.face_width_m - 1.0).powi(2);
+            for pair in j_lo..=j_hi {
+                let s = s0 - pair as f64 * pbt;
+                let x1 = p.roll_start_m + s;
+                let teeth = [
+                    pair.rem_euclid(g1.teeth as i64) as u32,
+                    pair.rem_euclid(g2.teeth as i64) as u32,
+                ];
+                let mut rc = [g1.tip_radius_m, g2.tip_radius_m];
+                if check_faults {
+                    for (i, member) in [Member::Pinion, Member::Gear].into_iter().enumerate() {
+                        rc[i] = rc[i].min(m.faults.break_radius(&p.gears[i], member, teeth[i], u));
+                    }
+                }
+                // A tooth broken below its involute has no flank to touch here.
+                if rc[0] <= g1.form_radius_m || rc[1] <= g2.form_radius_m {
+                    continue;
+                }
+                let broken = [rc[0] < g1.tip_radius_m, rc[1] < g2.tip_radius_m];
+                let x_start = gear_roll(p, rc[1]);
+                let x_end = pinion_roll(p, rc[0]);
+                let mut g = f64::INFINITY;
+                let mut outside = 0.0;
+                let mut s_eval = s;
+                // Corner contact takes the compliance just inside the window.
+                let nudge = 1e-9 * m.path;
+                if x1 < x_start {
+                    let du = x_start - x1;
+                    g = if broken[1] {
+                        approach_gap(p, x1, rc[1], rc[0])
+                    } else {
+                        self.approach.at(du)
+                    };
+                    if !broken[1] {
+                        g += self.mods.relief(1, 0.0);
+                    }
+                    outside = -du;
+                    s_eval = x_start - p.roll_start_m + nudge;
+                }
+                if x1 > x_end {
+                    let du = x1 - x_end;
+                    let mut gr = if broken[0] {
+                        recess_gap(p, x1, rc[0], rc[1])
+                    } else {
+                        self.recess.at(du)
+                    };
+                    if !broken[0] {
+                        gr += self.mods.relief(0, 0.0);
+                    }
+                    if gr < g {
+                        g = gr;
+                        outside = du;
+                        s_eval = x_end - p.roll_start_m - nudge;
+                    }
+                }
+                let on_path = x1 >= x_start && x1 <= x_end;
+                if on_path {
+                    g = self.mods.relief(0, x_end - x1) * f64::from(u8::from(!broken[0]))
+                        + self.mods.relief(1, x1 - x_start) * f64::from(u8::from(!broken[1]));
+                }
+                if !g.is_finite() {
+                    continue;
+                }
+                g += crown + self.mods.pitch(0, teeth[0]) + self.mods.pitch(1, teeth[1]);
+                if g > self.gap_limit_m {
+                    continue;
+                }
+                let k = m.slice_stiffness(pair, j, s_eval.clamp(0.0, m.path), faulty);
+                if k <= 0.0 {
+                    continue;
+                }
+                out.push(SliceGap {
+                    pair,
+                    slice: j,
+                    roll_m: x1,
+                    gap_m: g,
+                    stiffness_n_per_m: k,
+                    on_path,
+                    outside_m: outside,
+                });
+            }
+        }
+    }
+}
+
+/// Static solution at one angle.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StaticPoint {
+    /// Loaded transmission error (the common deflection δ), m.
+    pub lte_m: f64,
+    /// Tangent mesh stiffness `K_m` of the active set, N/m.
+    pub tangent_n_per_m: f64,
+    /// Number of slices carrying load.
+    pub active_slices: usize,
+}
+
+/// Solve `Σ k (δ − g)⁺ = F` exactly for slices sorted by gap (gear-physics.md §9.3).
+/// Returns `None` when no slice exists.
+pub fn solve_sorted(slices: &[SliceGap], force: f64) -> Option<StaticPoint> {
+    let (mut k, mut kg) = (0.0, 0.0);
+    for (m, s) in slices.iter().enumerate() {
+        k += s.stiffness_n_per_m;
+        kg += s.stiffness_n_per_m * s.gap_m;
+        let d = (force + kg) / k;
+        let next = slices.get(m + 1).map_or(f64::INFINITY, |n| n.gap_m);
+        if d <= next {
+            return Some(StaticPoint {
+                lte_m: d,
+                tangent_n_per_m: k,
+                active_slices: m + 1,
+            });
+        }
+    }
+    None
+}
+
+/// Sort slices by gap (ascending).
+pub fn sort_by_gap(slices: &mut [SliceGap]) {
+    slices.sort_by(|a, b| a.gap_m.total_cmp(&b.gap_m));
+}
+
+/// Prefix sums through one breakpoint, by friction group (0 approach, 1 recess):
+/// `Σ k`, `Σ k g`, `Σ k X1`, `Σ k g X1` over the slices with gaps up to `g`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Breakpoint {
+    pub g: f64,
+    pub k: [f64; 2],
+    pub kg: [f64; 2],
+    pub kx: [f64; 2],
+    pub kgx: [f64; 2],
+}
+
+/// The gap table of the dynamic mesh law (gear-physics.md §9.4): at every
+/// pinion angle of a grid over the excitation period, the sorted gaps with
+/// prefix sums, so that the force at any deflection is a binary search.
+#[derive(Debug, Clone)]
+pub struct GapTable {
+    pub dtheta_rad: f64,
+    pub period_rad: f64,
+    offsets: Vec<u32>,
+    points: Vec<Breakpoint>,
+    /// Gaps above this were left out.
+    pub gap_limit_m: f64,
+}
+
+/// What the loaded mesh law gives for one state: total force, tangent
+/// stiffness, and per friction group the load and the load × roll from T1.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactForce {
+    pub force_n: f64,
+    pub stiffness_n_per_m: f64,
+    pub load_n: [f64; 2],
+    pub load_roll_nm: [f64; 2],
+}
+
+impl GapTable {
+    /// Build over `revolutions` pinion revolutions at `dtheta` (rounded to
+    /// a whole number of rows per revolution).
+    pub fn build(gaps: &GapModel, faulty: bool, revolutions: u32, dtheta: f64) -> GapTable {
+        use rayon::prelude::*;
+        let period = 2.0 * PI * revolutions as f64;
+        let n = ((period / dtheta).round() as usize).max(1);
+        let dtheta = period / n as f64;
+        let pitch = gaps.model.pair.roll_pitch_m;
+        let rows: Vec<Vec<Breakpoint>> = (0..n)
+            .into_par_iter()
+            .map_init(Vec::new, |buf, i| {
+                gaps.slices(i as f64 * dtheta, faulty, buf);
+                sort_by_gap(buf);
+                let mut row: Vec<Breakpoint> = Vec::with_capacity(buf.len());
+                let mut acc = Breakpoint::default();
+                for s in buf.iter() {
+                    let grp = usize::from(s.roll_m >= pitch);
+                    let k = s.stiffness_n_per_m;
+                    // Friction arm: the contact stays near the path end in corner contact.
+                    let x = s.roll_m - s.outside_m;
+                    acc.g = s.gap_m;
+                    acc.k[grp] += k;
+                    acc.kg[grp] += k * s.gap_m;
+                    acc.kx[grp] += k * x;
+                    acc.kgx[grp] += k * s.gap_m * x;
+                    match row.last_mut() {
+                        Some(last) if last.g == s.gap_m => *last = acc,
+                        _ => row.push(acc),
+                    }
+                }
+                row
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        let mut points = Vec::with_capacity(rows.iter().map(Vec::len).sum());
+        offsets.push(0);
+        for r in rows {
+            points.extend(r);
+            offsets.push(points.len() as u32);
+        }
+        GapTable {
+            dtheta_rad: dtheta,
+            period_rad: period,
+            offsets,
+            points,
+            gap_limit_m: gaps.gap_limit_m,
+        }
+    }
+
+    /// A table from given slices per row, `(gap, stiffness, roll from T1)`
+    /// over one revolution (tests and what-if studies); `pitch_roll_m`
+    /// splits the slices into the approach and recess friction groups.
+    pub fn from_rows(
+        rows: &[Vec<(f64, f64, f64)>],
+        pitch_roll_m: f64,
+        gap_limit_m: f64,
+    ) -> GapTable {
+        let n = rows.len().max(1);
+        let mut offsets = vec![0u32];
+        let mut points: Vec<Breakpoint> = Vec::new();
+        for r in rows {
+            let mut r = r.clone();
+            r.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut acc = Breakpoint::default();
+            let start = points.len();
+            for (g, k, x) in r {
+                let grp = usize::from(x >= pitch_roll_m);
+                acc.g = g;
+                acc.k[grp] += k;
+                acc.kg[grp] += k * g;
+                acc.kx[grp] += k * x;
+                acc.kgx[grp] += k * g * x;
+                let n_row = points.len() - start;
+                match points.last_mut() {
+                    Some(last) if n_row > 0 && last.g == g => *last = acc,
+                    _ => points.push(acc),
+                }
+            }
+            offsets.push(points.len() as u32);
+        }
+        GapTable {
+            dtheta_rad: 2.0 * PI / n as f64,
+            period_rad: 2.0 * PI,
+            offsets,
+            points,
+            gap_limit_m,
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Breakpoints stored (memory: 72 bytes each).
+    pub fn breakpoints(&self) -> usize {
+        self.points.len()
+    }
+
+    #[inline(always)]
+    fn row(&self, i: usize) -> &[Breakpoint] {
+        &self.points[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Prefix sums over the gaps strictly below `x` in row `i`.
+    #[inline(always)]
+    fn below(&self, i: usize, x: f64) -> Breakpoint {
+        let r = self.row(i);
+        let m = r.partition_point(|b| b.g < x);
+        if m == 0 {
+            Breakpoint::default()
+        } else {
+            r[m - 1]
+        }
+    }
+
+    /// The loaded mesh law in row `i` for deflection `d`, rate `dd` and
+    /// damping time `tau` (c_ij = τ k_ij), with each slice's damping ramped in
+    /// over its first `ramp` of penetration (Hunt & Crossley, J. Appl. Mech. 42
+    /// (1975) 440–445: contact damping grows with the indentation, so the force
+    /// is continuous when a slice enters contact):
+    /// `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
+    #[inline(always)]
+    fn row_force(&self, i: usize, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
+        let v = tau * dd;
+        let mut out = ContactForce::default();
+        if v >= -ramp {
+            let a = self.below(i, d);
+            let b = self.below(i, d - ramp);
+            for g in 0..2 {
+                let lin = |k: f64, kg: f64| k * d - kg;
+                let ramp_part = |ka: f64, kga: f64, kb: f64, kgb: f64| {
+                    kb + ((ka - kb) * d - (kga - kgb)) / ramp
+                };
+                out.load_n[g] =
+                    lin(a.k[g], a.kg[g]) + v * ramp_part(a.k[g], a.kg[g], b.k[g], b.kg[g]);
+                out.load_roll_nm[g] =
+                    lin(a.kx[g], a.kgx[g]) + v * ramp_part(a.kx[g], a.kgx[g], b.kx[g], b.kgx[g]);
+            }
+            out.stiffness_n_per_m = a.k[0] + a.k[1];
+        } else {
+            // Fast separation: only slices with p ≥ −τ δ̇ push, each with k (δ* − g).
+            let ds = d + v;
+            let a = self.below(i, ds);
+            for g in 0..2 {
+                out.load_n[g] = a.k[g] * ds - a.kg[g];
+                out.load_roll_nm[g] = a.kx[g] * ds - a.kgx[g];
+            }
+            out.stiffness_n_per_m = self.below(i, d).k.iter().sum();
+        }
+        out.force_n = out.load_n[0] + out.load_n[1];
+        out
+    }
+
+    /// The loaded mesh law at pinion angle `theta`, interpolated linearly between rows.
+    #[inline]
+    pub fn force(&self, theta: f64, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
+        let n = self.rows();
+        let x = theta.rem_euclid(self.period_rad) / self.dtheta_rad;
+        let i = (x as usize).min(n - 1);
+        let w = x - i as f64;
+        let a = self.row_force(i, d, dd, tau, ramp);
+        if w <= 0.0 {
+            return a;
+        }
+        let b = self.row_force((i + 1) % n, d, dd, tau, ramp);
+        let l = |p: f64, q: f64| p + w * (q - p);
+        ContactForce {
+            force_n: l(a.force_n, b.force_n),
+            stiffness_n_per_m: l(a.stiffness_n_per_m, b.stiffness_n_per_m),
+            load_n: [l(a.load_n[0], b.load_n[0]), l(a.load_n[1], b.load_n[1])],
+            load_roll_nm: [
+                l(a.load_roll_nm[0], b.load_roll_nm[0]),
+                l(a.load_roll_nm[1], b.load_roll_nm[1]),
+            ],
+        }
+    }
+
+    /// Static deflection at `theta` under the transverse force `f` (no damping).
+    pub fn static_deflection(&self, theta: f64, f: f64) -> f64 {
+        // The force is continuous and increasing in δ: bracket, then bisect.
+        let mut lo = -self.gap_limit_m;
+        let mut hi = self.gap_limit_m.max(1e-9);
+        while self.force(theta, hi, 0.0, 0.0, 1.0).force_n < f {
+            if hi > 1.0 {
+                return hi;
+            }
+            lo = hi;
+            hi *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if self.force(theta, mid, 0.0, 0.0, 1.0).force_n < f {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo < 1e-15 {
+                break;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// Largest tangent stiffness at deflection `d` over the rows.
+    pub fn max_stiffness_at(&self, d: f64) -> f64 {
+        (0..self.rows())
+            .map(|i| self.below(i, d).k.iter().sum::<f64>())
+            .fold(0.0, f64::max)
+    }
+
+    /// Mean tangent stiffness at deflection `d` over the rows.
+    pub fn mean_stiffness_at(&self, d: f64) -> f64 {
+        let n = self.rows();
+        (0..n)
+            .map(|i| self.below(i, d).k.iter().sum::<f64>())
+            .sum::<f64>()
+            / n as f64
+    }
+}
+
+/// Static LTCA over one period for one transverse force.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StaticAnalysis {
+    pub force_n: f64,
+    pub angle_rad: Vec<f64>,
+    /// Loaded transmission error δ(θ), m.
+    pub lte_m: Vec<f64>,
+    /// Tangent stiffness `K_m(θ)`, N/m.
+    pub tangent_n_per_m: Vec<f64>,
+    /// Load of each pair, in columns by pair number J mod (number of columns), N.
+    pub pair_load_n: Vec<Vec<f64>>,
+    /// Largest load share of one pair over the period.
+    pub max_pair_share: f64,
+    /// Largest roll distance outside the window of involute contact at which a
+    /// slice carries load, before (approach) and after (recess), m.
+    pub extended_m: [f64; 2],
+    /// Duration of load-carrying contact of one healthy tooth pair, in angular pitches.
+    pub loaded_contact_ratio: f64,
+    /// Unloaded transmission error (the smallest gap) at each angle, m.
+    pub unloaded_te_m: Vec<f64>,
+}
+
+impl StaticAnalysis {
+    pub fn max_lte(&self) -> f64 {
+        self.lte_m.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+    pub fn mean_lte(&self) -> f64 {
+        self.lte_m.iter().sum::<f64>() / self.lte_m.len().max(1) as f64
+    }
+    pub fn pp_lte(&self) -> f64 {
+        self.max_lte() - self.lte_m.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+    /// Secant stiffness `F / δ` at each angle.
+    pub fn secant_n_per_m(&self) -> Vec<f64> {
+        self.lte_m.iter().map(|d| self.force_n / d).collect()
+    }
+}
+
+/// Static LTCA over `revolutions` revolutions at step `dtheta` for the transverse force `f`.
+pub fn static_analysis(
+    gaps: &GapModel,
+    faulty: bool,
+    revolutions: u32,
+    dtheta: f64,
+    f: f64,
+) -> StaticAnalysis {
+    use rayon::prelude::*;
+    let period = 2.0 * PI * revolutions as f64;
+    let n = ((period / dtheta).round() as usize).max(1);
+    let dtheta = period / n as f64;
+    let p = &gaps.model.pair;
+    let slots = (p.contact_ratio_total().ceil() as usize + 2).max(3);
+    // Per angle: (δ, K, per-slot loads, extension, unloaded TE, loaded pairs).
+    type Row = (f64, f64, Vec<f64>, [f64; 2], f64, Vec<i64>);
+    let rows: Vec<Row> = (0..n)
+        .into_par_iter()
+        .map_init(Vec::new, |buf: &mut Vec<SliceGap>, i| {
+            gaps.slices(i as f64 * dtheta, faulty, buf);
+            sort_by_gap(buf);
+            let ute = buf.first().map_or(f64::NAN, |s| s.gap_m);
+            let sp = solve_sorted(buf, f).unwrap_or(StaticPoint {
+                lte_m: f64::INFINITY,
+                tangent_n_per_m: 0.0,
+                active_slices: 0,
+            });
+            let mut loads = vec![0.0; slots];
+            let mut ext = [0.0f64; 2];
+            let mut pairs = Vec::new();
+            for s in &buf[..sp.active_slices] {
+                let load = s.stiffness_n_per_m * (sp.lte_m - s.gap_m);
+                if load <= 0.0 {
+                    continue;
+                }
+                loads[s.pair.rem_euclid(slots as i64) as usize] += load;
+                if s.outside_m < 0.0 {
+                    ext[0] = ext[0].max(-s.outside_m);
+                } else {
+                    ext[1] = ext[1].max(s.outside_m);
+                }
+                if !pairs.contains(&s.pair) {
+                    pairs.push(s.pair);
+                }
+            }
+            (sp.lte_m, sp.tangent_n_per_m, loads, ext, ute, pairs)
+        })
+        .collect();
+    let mut out = StaticAnalysis {
+        force_n: f,
+        angle_rad: Vec::with_capacity(n),
+        lte_m: Vec::with_capacity(n),
+        tangent_n_per_m: Vec::with_capacity(n),
+        pair_load_n: vec![Vec::with_capacity(n); slots],
+        max_pair_share: 0.0,
+        extended_m: [0.0; 2],
+        loaded_contact_ratio: 0.0,
+        unloaded_te_m: Vec::with_capacity(n),
+    };
+    // Loaded-contact duration of every pair seen; the ratio is that of a pair
+    // whose teeth are both intact (the largest one).
+    let mut first_last: Vec<(i64, usize, usize)> = Vec::new();
+    for (i, (d, k, loads, ext, ute, pairs)) in rows.into_iter().enumerate() {
+        out.angle_rad.push(i as f64 * dtheta);
+        out.lte_m.push(d);
+        out.tangent_n_per_m.push(k);
+        let share = loads.iter().copied().fold(0.0, f64::max) / f;
+        out.max_pair_share = out.max_pair_share.max(share);
+        for (c, v) in out.pair_load_n.iter_mut().zip(loads) {
+            c.push(v);
+        }
+        out.extended_m = [out.extended_m[0].max(ext[0]), out.extended_m[1].max(ext[1])];
+        out.unloaded_te_m.push(ute);
+        for pj in pairs {
+            match first_last.iter_mut().find(|e| e.0 == pj) {
+                Some(e) => e.2 = i,
+                None => first_last.push((pj, i, i)),
+            }
+        }
+    }
+    // A pair's contact is complete when it starts after the first row and ends before the last.
+    let pitch_angle = p.base_pitch_m / p.gears[0].base_radius_m;
+    out.loaded_contact_ratio = first_last
+        .iter()
+        .filter(|e| e.1 > 0 && e.2 + 1 < n)
+        .map(|e| (e.2 - e.1 + 1) as f64 * dtheta / pitch_angle)
+        .fold(0.0, f64::max);
+    out
+}

@@ -1,0 +1,510 @@
+//! Loaded tooth contact: gaps outside the path, the static LTCA and the
+//! loaded dynamic mesh law (gear-physics.md §9). Runs without Rerun.
+
+use gearscope::config::Case;
+use gearscope::dynamics::{self, Drivetrain, DynamicModel, LoadedMesh, SolverOptions};
+use gearscope::stiffness::loaded::{
+    GapModel, GapTable, Modifications, approach_gap, brute_force_gap, recess_gap, solve_sorted,
+    sort_by_gap, static_analysis,
+};
+
+fn preset(name: &str) -> Case {
+    Case::from_preset(name).expect("preset parses")
+}
+
+fn with(name: &str, edit: impl Fn(&mut String)) -> Case {
+    let mut t = gearscope::presets::get(name).expect("preset").to_string();
+    edit(&mut t);
+    Case::from_toml(&t).expect("edited preset parses")
+}
+
+fn tips(c: &Case) -> [f64; 2] {
+    [c.pair.gears[0].tip_radius_m, c.pair.gears[1].tip_radius_m]
+}
+
+#[test]
+fn gaps_vanish_with_zero_slope_at_the_path_ends_and_grow_quadratically() {
+    for name in ["seed", "seed-spur"] {
+        let c = preset(name);
+        let p = &c.pair;
+        let [ra1, ra2] = tips(&c);
+        let entry = |u: f64| approach_gap(p, p.roll_start_m - u, ra2, ra1);
+        let exit = |u: f64| recess_gap(p, p.roll_end_m + u, ra1, ra2);
+        for (side, g) in [("entry", &entry as &dyn Fn(f64) -> f64), ("exit", &exit)] {
+            // Zero at the end (to rounding), zero slope: g(h)/h → 0.
+            assert!(g(0.0).abs() < 1e-12, "{name} {side}: g(0) = {:e}", g(0.0));
+            let h = 1e-5;
+            assert!(g(h) / h < 1e-3, "{name} {side}: slope {:e}", g(h) / h);
+            // Quadratic for small u: g(2u)/g(u) → 4; the curvature converges.
+            let (a, b) = (g(2e-5), g(1e-5));
+            assert!((a / b - 4.0).abs() < 0.02, "{name} {side}: ratio {}", a / b);
+            let (c1, c2) = (g(1e-5) / 1e-10, g(2e-6) / 4e-12);
+            assert!((c1 - c2).abs() < 1e-2 * c2, "{name} {side}: {c1} vs {c2}");
+            // Positive and increasing outside.
+            let mut prev = 0.0;
+            for i in 1..40 {
+                let v = g(i as f64 * 5e-5);
+                assert!(v > prev, "{name} {side}: g not increasing at {i}");
+                prev = v;
+            }
+            let per_mm2 = c2 * 1e6 * 1e-6;
+            eprintln!("{name} {side}: g/u² = {per_mm2:.2} µm/mm²");
+            // gear-physics.md §9.2: an independent estimate from the
+            // curvatures gives about 40–45 µm/mm² at entry, 20 at exit.
+            if name == "seed" {
+                let want = if side == "entry" {
+                    40.0..45.0
+                } else {
+                    18.0..22.0
+                };
+                assert!(want.contains(&per_mm2), "{side}: {per_mm2}");
+            }
+        }
+    }
+}
+
+#[test]
+fn corner_gaps_match_a_brute_force_minimum_over_both_flanks() {
+    let c = preset("seed");
+    let p = &c.pair;
+    let rc = tips(&c);
+    for i in 1..=30 {
+        let u = i as f64 * 1e-4;
+        for x1 in [p.roll_start_m - u, p.roll_end_m + u] {
+            let g = if x1 < p.roll_start_m {
+                approach_gap(p, x1, rc[1], rc[0])
+            } else {
+                recess_gap(p, x1, rc[0], rc[1])
+            };
+            let bf = brute_force_gap(p, x1, rc, 4000);
+            // The corner is the argmin: the brute force can only be larger
+            // (it samples) and comes within the sampling error.
+            assert!(
+                bf >= g - 1e-9,
+                "u {u}: brute force {bf:e} below the corner gap {g:e}"
+            );
+            assert!(
+                bf - g < 2e-3 * g + 2e-8,
+                "u {u} at x1 {x1}: corner {g:e}, brute force {bf:e}"
+            );
+        }
+    }
+    // On the path the flanks touch: the brute-force minimum is zero.
+    let mid = 0.5 * (p.roll_start_m + p.roll_end_m);
+    assert!(brute_force_gap(p, mid, rc, 4000).abs() < 1e-7);
+}
+
+fn model_and_gaps(c: &Case) -> gearscope::stiffness::StiffnessReport {
+    gearscope::stiffness::report(c)
+}
+
+#[test]
+fn single_pair_zone_far_from_the_gaps_gives_lte_f_over_k_exactly() {
+    let c = preset("seed-spur");
+    let st = model_and_gaps(&c);
+    let gm = GapModel::new(&st.model, Modifications::default(), 1e-3);
+    let p = &c.pair;
+    // Mid single-pair zone of the spur pair: pair 0 at the pitch region while
+    // the neighbours are a base pitch away, outside the path by more than
+    // (p_bt − g_α/2) − g_α/2 … choose the angle where pair 0 sits at the
+    // middle of the path.
+    let rb1 = p.gears[0].base_radius_m;
+    let theta = 0.5 * p.path_of_contact_m() / rb1;
+    let mut buf = Vec::new();
+    gm.slices(theta, false, &mut buf);
+    sort_by_gap(&mut buf);
+    let f = 2000.0;
+    let sp = solve_sorted(&buf, f).unwrap();
+    let mut pairs = Vec::new();
+    let k = st.model.at(theta, false, &mut pairs);
+    assert_eq!(pairs.len(), 1, "single-pair zone expected");
+    assert!(
+        ((sp.lte_m - f / k) / (f / k)).abs() < 1e-12,
+        "LTE {} vs F/k {}",
+        sp.lte_m,
+        f / k
+    );
+}
+
+#[test]
+fn lte_is_linear_where_no_extended_contact_is_reached_and_sub_linear_for_the_broken_tooth() {
+    let c = preset("seed-spur");
+    let st = model_and_gaps(&c);
+    let gm = GapModel::new(&st.model, Modifications::default(), 2e-3);
+    let dtheta = 0.05f64.to_radians();
+    let (f1, f2) = (500.0, 1000.0);
+    let a = static_analysis(&gm, false, 1, dtheta, f1);
+    let b = static_analysis(&gm, false, 1, dtheta, f2);
+    // Where no slice carries load off the path at the larger load, the LTE
+    // doubles exactly; mark those angles by re-solving with the slices.
+    let mut checked = 0;
+    let mut buf = Vec::new();
+    for i in 0..a.lte_m.len() {
+        gm.slices(a.angle_rad[i], false, &mut buf);
+        let off_active = buf.iter().any(|s| !s.on_path && s.gap_m < b.lte_m[i]);
+        if !off_active {
+            checked += 1;
+            assert!(
+                (b.lte_m[i] / a.lte_m[i] - 2.0).abs() < 1e-9,
+                "angle {i}: {} vs {}",
+                b.lte_m[i],
+                a.lte_m[i]
+            );
+        }
+    }
+    assert!(
+        checked > a.lte_m.len() / 4,
+        "only {checked} angles without extended contact"
+    );
+    // Extended contact stiffens the mesh as the load grows: sub-linear.
+    let fa = static_analysis(&gm, true, 1, dtheta, f1);
+    let fb = static_analysis(&gm, true, 1, dtheta, f2);
+    assert!(
+        fb.max_lte() < 2.0 * fa.max_lte() * 0.99,
+        "{} vs {}",
+        fb.max_lte(),
+        fa.max_lte()
+    );
+    // With the tooth missing the neighbours must carry in corner contact at
+    // any load (the extension there is set by the geometry); healthy, the
+    // extension grows with the load.
+    assert!(fa.extended_m[0] > 0.0 && fb.extended_m[0] >= fa.extended_m[0]);
+    assert!(
+        b.extended_m[0] > a.extended_m[0] && b.extended_m[1] > a.extended_m[1],
+        "{:?} {:?}",
+        a.extended_m,
+        b.extended_m
+    );
+}
+
+#[test]
+fn the_missing_tooth_no_longer_leaves_a_window_without_contact() {
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    assert!(
+        st.faulty.as_ref().unwrap().min() == 0.0,
+        "nominal path: a window with no contact"
+    );
+    let f = c.operating.pinion_torque_nm / c.pair.gears[0].base_radius_m;
+    let gm = GapModel::new(
+        &st.model,
+        Modifications::default(),
+        10.0 * f / st.healthy.mean(),
+    );
+    let s = static_analysis(&gm, true, 1, 0.1f64.to_radians(), f);
+    // Every angle has a finite LTE, bounded by a few static deflections.
+    let healthy = static_analysis(&gm, false, 1, 0.1f64.to_radians(), f);
+    assert!(s.lte_m.iter().all(|d| d.is_finite()));
+    assert!(
+        s.max_lte() < 4.0 * healthy.max_lte(),
+        "{} vs {}",
+        s.max_lte(),
+        healthy.max_lte()
+    );
+    assert!(s.max_lte() > 1.5 * healthy.max_lte());
+}
+
+/// A table with the same row at every angle.
+fn constant_table(slices: &[(f64, f64, f64)]) -> GapTable {
+    GapTable::from_rows(&vec![slices.to_vec(); 360], 0.01, 1.0)
+}
+
+#[test]
+fn loaded_law_has_no_force_without_contact_and_is_continuous_at_slice_entry() {
+    let t = constant_table(&[(0.0, 1e8, 0.005), (10e-6, 5e7, 0.015), (25e-6, 2e7, 0.012)]);
+    let (tau, ramp) = (1e-5, 1e-6);
+    // Below every gap: nothing, whatever the approach speed.
+    for dd in [-5.0, 0.0, 0.3, 10.0] {
+        assert_eq!(t.force(0.3, -1e-7, dd, tau, ramp).force_n, 0.0);
+    }
+    // At the entry of the second slice, approaching fast: continuous.
+    for dd in [0.0, 0.5, 3.0] {
+        let eps = 1e-12;
+        let a = t.force(0.3, 10e-6 - eps, dd, tau, ramp).force_n;
+        let b = t.force(0.3, 10e-6 + eps, dd, tau, ramp).force_n;
+        // The change is what the two slices' laws give over 2 ε: no jump.
+        let bound = 2.0 * eps * (1.5e8 * (1.0 + tau * dd / ramp)) + 1e-9;
+        assert!(
+            (a - b).abs() < bound,
+            "dd {dd}: jump {} (bound {bound:e})",
+            b - a
+        );
+    }
+    // Never pulling, fully released when separating fast.
+    assert_eq!(t.force(0.3, 5e-6, -100.0, tau, ramp).force_n, 0.0);
+    // Without damping: the piecewise-linear elastic law.
+    let f = t.force(0.3, 30e-6, 0.0, 0.0, ramp);
+    let want = 1e8 * 30e-6 + 5e7 * 20e-6 + 2e7 * 5e-6;
+    assert!((f.force_n - want).abs() < 1e-9 * want);
+    assert_eq!(f.stiffness_n_per_m, 1e8 + 5e7 + 2e7);
+}
+
+#[test]
+fn loaded_table_with_no_gaps_outside_the_path_is_the_nominal_stiffness() {
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    let gm = GapModel::new(&st.model, Modifications::default(), 0.0);
+    let dtheta = 0.1f64.to_radians();
+    for faulty in [false, true] {
+        let table = GapTable::build(&gm, faulty, 1, dtheta);
+        let mut pairs = Vec::new();
+        for i in (0..3600).step_by(7) {
+            let th = i as f64 * dtheta;
+            let k = st.model.at(th, faulty, &mut pairs);
+            let f = table.force(th, 1e-5, 0.0, 0.0, 1e-7);
+            assert!(
+                (f.stiffness_n_per_m - k).abs() <= 1e-9 * k.max(1.0),
+                "{faulty} {i}: {} vs {k}",
+                f.stiffness_n_per_m
+            );
+            assert!((f.force_n - k * 1e-5).abs() <= 1e-9 * (k * 1e-5).max(1e-9));
+        }
+    }
+}
+
+fn drivetrain(c: &Case) -> Drivetrain {
+    Drivetrain::from_case(c, [184e-6, 7500e-6], [0.38, 2.4])
+}
+
+#[test]
+fn loaded_law_without_gaps_reduces_to_the_nominal_path_law() {
+    // ζ = 0, μ = 0, a light load (the actual angle differs from the nominal
+    // one by δ/r_b1 ≈ 2e-7 rad): the two laws give the same response.
+    let c = with("seed", |t| {
+        *t = t.replace("torque_nm = 500.0", "torque_nm = 2.0");
+        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.0");
+        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
+    });
+    let st = model_and_gaps(&c);
+    let gm = GapModel::new(&st.model, Modifications::default(), 0.0);
+    let table = GapTable::build(&gm, false, 1, c.model.angle_step_rad);
+    let t = drivetrain(&c);
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 2,
+        steps_per_mesh: Some(128),
+        ..Default::default()
+    };
+    let nominal = dynamics::simulate(&t, &st.healthy, &opts).unwrap();
+    let loaded = dynamics::simulate(
+        &t,
+        &LoadedMesh {
+            nominal: &st.healthy,
+            gaps: &table,
+        },
+        &opts,
+    )
+    .unwrap();
+    assert_eq!(loaded.contact, "loaded");
+    assert_eq!(nominal.contact, "nominal-path");
+    let scale = nominal.peaks().max_dte_m;
+    let diff = nominal
+        .dte_m
+        .iter()
+        .zip(&loaded.dte_m)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff < 2e-3 * scale, "difference {:e} of {scale:e}", diff);
+}
+
+#[test]
+fn dynamic_dte_at_a_very_low_speed_equals_the_static_lte() {
+    let c = with("seed", |t| {
+        *t = t.replace("speed_rpm = 3785.0", "speed_rpm = 60.0");
+        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
+        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.3");
+    });
+    let st = model_and_gaps(&c);
+    let (_, faulty) = gearscope::analysis::gap_tables(&c, &st);
+    let table = faulty.unwrap();
+    let t = drivetrain(&c);
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 1,
+        steps_per_mesh: Some(4096),
+        ..Default::default()
+    };
+    let r = dynamics::simulate(
+        &t,
+        &LoadedMesh {
+            nominal: st.faulty.as_ref().unwrap(),
+            gaps: &table,
+        },
+        &opts,
+    )
+    .unwrap();
+    let f = r.gear_torque_nm / t.base_radius_m[1];
+    let gm = gearscope::analysis::gap_model(&c, &st);
+    let s = static_analysis(&gm, true, 1, 0.1f64.to_radians(), f);
+    let dyn_max = r.peaks().max_dte_m;
+    let dyn_mean = r.dte_m.iter().sum::<f64>() / r.dte_m.len() as f64;
+    assert!(
+        (dyn_max - s.max_lte()).abs() < 0.02 * s.max_lte(),
+        "max: dynamic {dyn_max:e}, static {:e}",
+        s.max_lte()
+    );
+    assert!(
+        (dyn_mean - s.mean_lte()).abs() < 0.005 * s.mean_lte(),
+        "mean: dynamic {dyn_mean:e}, static {:e}",
+        s.mean_lte()
+    );
+}
+
+#[test]
+fn energy_balance_closes_with_the_loaded_law() {
+    // Constant table of three slices with gaps, damping and friction on:
+    // ∫(T_p ω1 − T_g ω2) dt = ∫(F − F_el) δ̇ dt − ∫P_friction dt + Δ(KE + PE),
+    // PE = Σ ½ k (δ − g)⁺².
+    let slices = [
+        (0.0, 1.2e8, 0.012),
+        (20e-6, 1.0e8, 0.016),
+        (45e-6, 0.8e8, 0.009),
+    ];
+    let table = constant_table(&slices);
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    let mut t = drivetrain(&c);
+    t.pinion_torque_nm = 250.0;
+    t.friction_coefficient = 0.05;
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 0,
+        steps_per_mesh: Some(512),
+        ..Default::default()
+    };
+    let r = dynamics::simulate(
+        &t,
+        &LoadedMesh {
+            nominal: &st.healthy,
+            gaps: &table,
+        },
+        &opts,
+    )
+    .unwrap();
+    let n = r.dte_m.len();
+    let [v1, v2] = &r.speed_deviation_rad_s;
+    let (o1, o2) = (
+        t.pinion_speed_rad_s,
+        t.pinion_speed_rad_s * t.base_radius_m[0] / t.base_radius_m[1],
+    );
+    let el = |d: f64| {
+        slices
+            .iter()
+            .map(|&(g, k, _)| k * (d - g).max(0.0))
+            .sum::<f64>()
+    };
+    let pe = |d: f64| {
+        slices
+            .iter()
+            .map(|&(g, k, _)| 0.5 * k * (d - g).max(0.0).powi(2))
+            .sum::<f64>()
+    };
+    let trap = |f: &dyn Fn(usize) -> f64| {
+        (1..n)
+            .map(|i| 0.5 * (f(i - 1) + f(i)) * r.dt_s)
+            .sum::<f64>()
+    };
+    let w_in = trap(&|i| t.pinion_torque_nm * (o1 + v1[i]) - r.gear_torque_nm * (o2 + v2[i]));
+    let damped = trap(&|i| (r.force_n[i] - el(r.dte_m[i])) * r.velocity_m_s[i]);
+    let friction = -trap(&|i| r.friction_power_w[i]);
+    let e = |i: usize| {
+        0.5 * t.pinion_inertia_kg_m2 * (o1 + v1[i]).powi(2)
+            + 0.5 * t.gear_inertia_kg_m2 * (o2 + v2[i]).powi(2)
+            + pe(r.dte_m[i])
+    };
+    let stored = e(n - 1) - e(0);
+    let scale = w_in.abs().max(damped.abs()).max(friction).max(stored.abs());
+    assert!(friction > 0.0 && damped >= 0.0);
+    assert!(
+        (w_in - damped - friction - stored).abs() < 1e-3 * scale,
+        "in {w_in}, damped {damped}, friction {friction}, stored {stored}"
+    );
+}
+
+#[test]
+fn a_uniform_position_error_shifts_the_lte_by_exactly_that_amount() {
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    let e = 7e-6;
+    let mods = Modifications {
+        pitch_errors_m: [vec![e; 19], vec![]],
+        ..Default::default()
+    };
+    let f = 10_000.0;
+    let a = static_analysis(
+        &GapModel::new(&st.model, Modifications::default(), 5e-4),
+        false,
+        1,
+        0.2f64.to_radians(),
+        f,
+    );
+    let b = static_analysis(
+        &GapModel::new(&st.model, mods, 5e-4),
+        false,
+        1,
+        0.2f64.to_radians(),
+        f,
+    );
+    for (x, y) in a.lte_m.iter().zip(&b.lte_m) {
+        assert!((y - x - e).abs() < 1e-12, "{x} {y}");
+    }
+}
+
+#[test]
+fn tip_relief_and_crowning_give_an_unloaded_transmission_error() {
+    let plain = preset("seed-spur");
+    let relieved = with("seed-spur", |t| {
+        t.push_str(
+            "\n[modifications]\npinion_tip_relief_um = 15.0\npinion_tip_relief_length_mm = 3.0\ngear_tip_relief_um = 15.0\ngear_tip_relief_length_mm = 3.0\ntip_relief_shape = \"parabolic\"\n",
+        );
+    });
+    let st = model_and_gaps(&plain);
+    let dtheta = 0.1f64.to_radians();
+    let f = 5000.0;
+    let a = static_analysis(
+        &GapModel::new(&st.model, plain.modifications.clone(), 5e-4),
+        false,
+        1,
+        dtheta,
+        f,
+    );
+    let b = static_analysis(
+        &GapModel::new(&st.model, relieved.modifications.clone(), 5e-4),
+        false,
+        1,
+        dtheta,
+        f,
+    );
+    let pp = |v: &[f64]| {
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    // Unmodified: the flanks touch somewhere at every angle (no unloaded TE).
+    assert!(pp(&a.unloaded_te_m) < 1e-12);
+    // Relieved: in the double-pair zone the smallest gap is 0 (mid-path),
+    // so the unloaded TE is 0 there too, but the loaded TE changes: relief
+    // takes load off the entering and leaving pairs, so the mean LTE rises.
+    assert!(b.mean_lte() > a.mean_lte());
+    // Crowning: the smallest gap is at the middle slice; with 10 µm the
+    // edges are 10 µm away and carry less load.
+    let crowned = with("seed-spur", |t| {
+        t.push_str("\n[modifications]\nlead_crowning_um = 10.0\n");
+    });
+    let mut buf = Vec::new();
+    let gm = GapModel::new(&st.model, crowned.modifications.clone(), 5e-4);
+    gm.slices(
+        0.5 * plain.pair.path_of_contact_m() / plain.pair.gears[0].base_radius_m,
+        false,
+        &mut buf,
+    );
+    let on = buf.iter().filter(|s| s.on_path && s.pair == 0);
+    let edge = on.clone().map(|s| s.gap_m).fold(0.0, f64::max);
+    let centre = on.map(|s| s.gap_m).fold(f64::INFINITY, f64::min);
+    let n = st.model.slices as f64;
+    let want_edge = 10e-6 * (1.0 - 1.0 / n).powi(2);
+    assert!(
+        (edge - want_edge).abs() < 1e-12 && centre < 10e-6 / n,
+        "{edge} {centre}"
+    );
+    let _ = DynamicModel::Torsional;
+}
