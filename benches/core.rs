@@ -72,6 +72,59 @@ fn rk4_single_dof_53504_steps(bencher: divan::Bencher) {
     bencher.bench(|| dynamics::simulate(&t, &faulty, &opts).map(|r| r.dte_m.len()));
 }
 
+/// The seed case's faulty gap table (loaded mesh law, 0.1° rows, gaps up to
+/// 10 static deflections at 500 N·m) and its nominal curve.
+fn seed_loaded() -> (
+    Drivetrain,
+    gearscope::stiffness::StiffnessCurve,
+    gearscope::stiffness::loaded::GapTable,
+) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let (_, gaps) = gearscope::analysis::gap_tables(&c, &r);
+    let t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    (
+        t,
+        r.faulty.expect("seed has a fault"),
+        gaps.expect("faulty table"),
+    )
+}
+
+/// RK4 with the loaded mesh law (the default): same grid as
+/// `rk4_torsional_53504_steps`, the force a binary search in the gap table at
+/// the actual pinion angle at every stage.
+#[divan::bench]
+fn rk4_torsional_loaded_53504_steps(bencher: divan::Bencher) {
+    let (t, faulty, gaps) = seed_loaded();
+    let mesh = dynamics::LoadedMesh {
+        nominal: &faulty,
+        gaps: &gaps,
+    };
+    let opts = grid(Some(128), 20, SolverKind::Rk4);
+    bencher.bench(|| dynamics::simulate(&t, &mesh, &opts).map(|r| r.dte_m.len()));
+}
+
+/// Static LTCA of one revolution at 0.1° (3600 angles), 64 slices, one load, faulty.
+#[divan::bench]
+fn static_ltca_revolution_one_load(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    let gm = gearscope::analysis::gap_model(&c, &r);
+    let f = c.operating.pinion_torque_nm / c.pair.gears[0].base_radius_m;
+    bencher.bench(|| {
+        gearscope::stiffness::loaded::static_analysis(&gm, true, 1, 0.1f64.to_radians(), f)
+            .max_lte()
+    });
+}
+
+/// Tabulating the healthy corners' gaps and building the faulty gap table (3600 rows).
+#[divan::bench]
+fn gap_model_and_table_build(bencher: divan::Bencher) {
+    let c = seed();
+    let r = gearscope::stiffness::report(&c);
+    bencher.bench(|| gearscope::analysis::gap_tables(&c, &r).0.breakpoints());
+}
+
 /// Lateral–torsional–axial model at its automatic step (256 per mesh period
 /// for `seed`): 2 settling revolutions plus 63 recorded = 1.03 s of simulated
 /// time, 65 × 19 × 256 = 316 160 steps of a 12-component state.

@@ -45,6 +45,17 @@ pub struct RunResult {
     pub contact_stress_pa: f64,
     /// Load and model warnings (torque beyond what the teeth carry, contact loss, ...).
     pub warnings: Vec<String>,
+    /// Static loaded tooth contact at the run torque (loaded mesh law only).
+    pub loaded: Option<LoadedStatic>,
+}
+
+/// The static loaded tooth contact at the run's torque, healthy and faulty:
+/// the loaded transmission error and the load of each pair over the pinion angle.
+#[derive(Debug, Clone)]
+pub struct LoadedStatic {
+    pub gap_limit_m: f64,
+    pub healthy: stiffness::loaded::StaticAnalysis,
+    pub faulty: Option<stiffness::loaded::StaticAnalysis>,
 }
 
 /// The paper's result table (max DTE mm, velocity mm/s, acceleration mm/s²) for
@@ -255,6 +266,25 @@ pub fn run_with_progress(
         progress("gaps and loaded contact");
         gap_tables(case, &st)
     });
+    let loaded = gaps.as_ref().map(|(h, _)| {
+        let gm = gap_model(case, &st);
+        let f = case.operating.pinion_torque_nm / case.pair.gears[0].base_radius_m;
+        let dtheta = case.model.angle_step_rad;
+        LoadedStatic {
+            gap_limit_m: h.gap_limit_m,
+            healthy: stiffness::loaded::static_analysis(
+                &gm,
+                false,
+                st.healthy.revolutions,
+                dtheta,
+                f,
+            ),
+            faulty: st
+                .faulty
+                .as_ref()
+                .map(|c| stiffness::loaded::static_analysis(&gm, true, c.revolutions, dtheta, f)),
+        }
+    });
     progress("dynamics, healthy");
     let healthy = match &gaps {
         Some((h, _)) => dynamics::simulate(
@@ -310,6 +340,13 @@ pub fn run_with_progress(
                 dynamics::SETTLE_TOLERANCE
             ));
         }
+        if r.beyond_gap_table_samples > 0 {
+            warnings.push(format!(
+                "{label}: the deflection exceeded the gap table's reach ({:.1} µm, model.gap_reach_factor static deflections) in {} recorded samples: slices beyond it were left out, so the force there is too low; raise model.gap_reach_factor",
+                gaps.as_ref().map_or(f64::NAN, |g| g.0.gap_limit_m * 1e6),
+                r.beyond_gap_table_samples
+            ));
+        }
         if r.separated_samples + r.back_contact_samples > 0 {
             warnings.push(format!(
                 "{label}: the teeth separate in {:.2} % of the recorded samples ({} in back-flank contact)",
@@ -334,6 +371,7 @@ pub fn run_with_progress(
         inertia_source: source,
         mesh_frequency_hz: fm,
         rotation_frequency_hz: fr,
+        loaded,
     })
 }
 
@@ -526,14 +564,35 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         g,
         "1. **Gears**: the broken tooth is red. Scrub the time line: the contact lines (yellow → orange with load) sweep diagonally across the flanks; on the broken tooth they turn red (no load)."
     );
+    let _ = match &r.loaded {
+        Some(l) => writeln!(
+            g,
+            "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right), coloured by the static load each slice carries at {:.0} N·m; cyan lines lie outside the grey active zone: extended contact, the next pair touching before SAP and the last one after EAP under load (up to {:.2} mm before and {:.2} mm after, faulty). Where the broken tooth should carry, its neighbours carry in corner contact.",
+            case.operating.pinion_torque_nm,
+            l.faulty.as_ref().unwrap_or(&l.healthy).extended_m[0] * 1e3,
+            l.faulty.as_ref().unwrap_or(&l.healthy).extended_m[1] * 1e3,
+        ),
+        None => writeln!(
+            g,
+            "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right); where the broken tooth should carry, its lines are red and the other pair carries everything (nominal-path law: no contact outside the path)."
+        ),
+    };
     let _ = writeln!(
         g,
-        "2. **Plane of action**: the lines move from the start (left) to the end of active profile (right); where the broken tooth should carry, its lines are red and the other pair carries everything."
+        "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape (loaded law: the tangent stiffness of the slices in contact at the actual deflection). The load-share tab shows each tooth pair's share of the load (static, at the run torque)."
     );
-    let _ = writeln!(
-        g,
-        "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape."
-    );
+    if let Some(l) = &r.loaded {
+        let f = l.faulty.as_ref();
+        let _ = writeln!(
+            g,
+            "   Static loaded transmission error at {:.0} N·m: healthy max {:.1} µm, faulty max {:.1} µm (the dashed lines in the DTE view); loaded contact ratio {:.3} (ε_γ = {:.3} without load).",
+            case.operating.pinion_torque_nm,
+            l.healthy.max_lte() * 1e6,
+            f.map_or(f64::NAN, |f| f.max_lte() * 1e6),
+            l.healthy.loaded_contact_ratio,
+            case.pair.contact_ratio_total()
+        );
+    }
     let _ = writeln!(
         g,
         "4. **Responses**: an impulse every pinion revolution ({:.4} s).",
@@ -566,8 +625,9 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let tr = &r.drivetrain;
     let _ = writeln!(
         g,
-        "## Solver\n\n{} model, {} solver, {} steps per mesh period (dt = {:.3e} s), highest natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, {} after {:.4} s (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}).",
+        "## Solver\n\n{} model, {} mesh law, {} solver, {} steps per mesh period (dt = {:.3e} s), highest natural frequency {:.0} Hz, m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, {} after {:.4} s (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}).",
         r.healthy.response.model,
+        r.healthy.response.contact,
         r.healthy.response.solver,
         r.healthy.response.steps_per_mesh,
         r.healthy.response.dt_s,

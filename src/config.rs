@@ -320,7 +320,7 @@ fn default_contact() -> String {
     "loaded".into()
 }
 fn default_gap_reach() -> f64 {
-    10.0
+    5.0
 }
 
 /// `[modifications]`: tip relief and lead crowning, µm and mm.

@@ -454,6 +454,8 @@ struct MeshLaw<'a> {
     pinion_share: f64,
     /// `1 / cos β_b`: normal force per transverse force (friction acts on the normal load).
     normal_per_transverse: f64,
+    /// Active-set counts of the last gap-table evaluation (a search hint).
+    hint: [std::cell::Cell<usize>; 2],
 }
 
 impl MeshLaw<'_> {
@@ -472,9 +474,15 @@ impl MeshLaw<'_> {
         };
         let th = self.omega[0] * t + x1;
         let (c, sign) = if d >= -self.bl {
-            (g.force(th, d, dd, self.tau, self.ramp), 1.0)
+            (
+                g.force_hinted(th, d, dd, self.tau, self.ramp, &self.hint),
+                1.0,
+            )
         } else {
-            (g.force(th, -(d + self.bl), -dd, self.tau, self.ramp), -1.0)
+            (
+                g.force_hinted(th, -(d + self.bl), -dd, self.tau, self.ramp, &self.hint),
+                -1.0,
+            )
         };
         let f = c.force_n;
         let group = |i: usize| {
@@ -863,6 +871,7 @@ fn drive<const N: usize, S: Dofs<N>>(
         ramp: (0.05 * model.pinion_torque_nm.abs() / rb1 / k_mean).max(1e-12),
         pinion_share: me * rb1 / model.pinion_inertia_kg_m2,
         normal_per_transverse: 1.0 / model.base_helix_angle_rad.cos(),
+        hint: Default::default(),
     };
     if model.model == DynamicModel::SingleDof {
         law.mu = 0.0;

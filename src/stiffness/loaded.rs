@@ -487,6 +487,8 @@ pub struct GapTable {
     pub period_rad: f64,
     offsets: Vec<u32>,
     points: Vec<Breakpoint>,
+    /// The breakpoints' gaps alone, contiguous, for the binary search.
+    gaps: Vec<f64>,
     /// Gaps above this were left out.
     pub gap_limit_m: f64,
 }
@@ -545,6 +547,7 @@ impl GapTable {
         GapTable {
             dtheta_rad: dtheta,
             period_rad: period,
+            gaps: points.iter().map(|b| b.g).collect(),
             offsets,
             points,
             gap_limit_m: gaps.gap_limit_m,
@@ -585,6 +588,7 @@ impl GapTable {
         GapTable {
             dtheta_rad: 2.0 * PI / n as f64,
             period_rad: 2.0 * PI,
+            gaps: points.iter().map(|b| b.g).collect(),
             offsets,
             points,
             gap_limit_m,
@@ -600,21 +604,49 @@ impl GapTable {
         self.points.len()
     }
 
+    /// Number of breakpoints of row `i` with gaps strictly below `x`, and the row's start.
     #[inline(always)]
-    fn row(&self, i: usize) -> &[Breakpoint] {
-        &self.points[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    fn count_below(&self, i: usize, x: f64) -> (usize, usize) {
+        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        (a, self.gaps[a..b].partition_point(|&g| g < x))
+    }
+
+    /// As [`Self::count_below`], walking from the count `hint` (the previous
+    /// evaluation's): the active set changes by a few slices between stages,
+    /// so this touches one or two cache lines instead of a binary search's
+    /// scattered ones. Updates the hint.
+    #[inline(always)]
+    fn count_below_from(&self, i: usize, x: f64, hint: &std::cell::Cell<usize>) -> (usize, usize) {
+        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        let g = &self.gaps[a..b];
+        let mut m = hint.get().min(g.len());
+        if m > 0 && g[m - 1] >= x {
+            while m > 0 && g[m - 1] >= x {
+                m -= 1;
+            }
+        } else {
+            while m < g.len() && g[m] < x {
+                m += 1;
+            }
+        }
+        hint.set(m);
+        (a, m)
+    }
+
+    #[inline(always)]
+    fn sums(&self, start: usize, m: usize) -> Breakpoint {
+        if m == 0 {
+            Breakpoint::default()
+        } else {
+            self.points[start + m - 1]
+        }
     }
 
     /// Prefix sums over the gaps strictly below `x` in row `i`.
     #[inline(always)]
     fn below(&self, i: usize, x: f64) -> Breakpoint {
-        let r = self.row(i);
-        let m = r.partition_point(|b| b.g < x);
-        if m == 0 {
-            Breakpoint::default()
-        } else {
-            r[m - 1]
-        }
+        let (start, m) = self.count_below(i, x);
+        self.sums(start, m)
     }
 
     /// The loaded mesh law in row `i` for deflection `d`, rate `dd` and
@@ -624,12 +656,25 @@ impl GapTable {
     /// is continuous when a slice enters contact):
     /// `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
     #[inline(always)]
-    fn row_force(&self, i: usize, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
+    fn row_force(
+        &self,
+        i: usize,
+        d: f64,
+        dd: f64,
+        tau: f64,
+        ramp: f64,
+        hint: &std::cell::Cell<usize>,
+    ) -> ContactForce {
         let v = tau * dd;
         let mut out = ContactForce::default();
         if v >= -ramp {
-            let a = self.below(i, d);
-            let b = self.below(i, d - ramp);
+            let (start, ma) = self.count_below_from(i, d, hint);
+            // The ramp's lower end is a few breakpoints below: walk down.
+            let mut mb = ma;
+            while mb > 0 && self.gaps[start + mb - 1] >= d - ramp {
+                mb -= 1;
+            }
+            let (a, b) = (self.sums(start, ma), self.sums(start, mb));
             for g in 0..2 {
                 let lin = |k: f64, kg: f64| k * d - kg;
                 let ramp_part = |ka: f64, kga: f64, kb: f64, kgb: f64| {
@@ -658,15 +703,32 @@ impl GapTable {
     /// The loaded mesh law at pinion angle `theta`, interpolated linearly between rows.
     #[inline]
     pub fn force(&self, theta: f64, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
+        self.force_hinted(theta, d, dd, tau, ramp, &Default::default())
+    }
+
+    /// As [`Self::force`], with the active-set counts of the previous call in
+    /// `hint` (the solver keeps one per simulation; the result is the same).
+    #[inline]
+    pub fn force_hinted(
+        &self,
+        theta: f64,
+        d: f64,
+        dd: f64,
+        tau: f64,
+        ramp: f64,
+        hint: &[std::cell::Cell<usize>; 2],
+    ) -> ContactForce {
         let n = self.rows();
-        let x = theta.rem_euclid(self.period_rad) / self.dtheta_rad;
-        let i = (x as usize).min(n - 1);
-        let w = x - i as f64;
-        let a = self.row_force(i, d, dd, tau, ramp);
+        let x = theta / self.dtheta_rad;
+        let fl = x.floor();
+        let w = x - fl;
+        // Row index modulo the period without a floating-point remainder.
+        let i = (fl as i64).rem_euclid(n as i64) as usize;
+        let a = self.row_force(i, d, dd, tau, ramp, &hint[0]);
         if w <= 0.0 {
             return a;
         }
-        let b = self.row_force((i + 1) % n, d, dd, tau, ramp);
+        let b = self.row_force((i + 1) % n, d, dd, tau, ramp, &hint[1]);
         let l = |p: f64, q: f64| p + w * (q - p);
         ContactForce {
             force_n: l(a.force_n, b.force_n),
