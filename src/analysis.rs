@@ -585,7 +585,7 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         let f = l.faulty.as_ref();
         let _ = writeln!(
             g,
-            "   Static loaded transmission error at {:.0} N·m: healthy max {:.1} µm, faulty max {:.1} µm (the dashed lines in the DTE view); loaded contact ratio {:.3} (ε_γ = {:.3} without load).",
+            "   Static loaded transmission error at {:.0} N·m: healthy max {:.1} µm, faulty max {:.1} µm (the pale lines under the DTE curves); loaded contact ratio {:.3} (ε_γ = {:.3} without load).",
             case.operating.pinion_torque_nm,
             l.healthy.max_lte() * 1e6,
             f.map_or(f64::NAN, |f| f.max_lte() * 1e6),
@@ -612,7 +612,7 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let st = &r.stiffness;
     let _ = writeln!(
         g,
-        "## Stiffness\n\nhealthy min/mean/max {:.3e} / {:.3e} / {:.3e} N/m; {} slices; ISO 6336 c_γα·b = {:.3e} N/m.\n",
+        "## Stiffness\n\nnominal path (slices loaded only on the path of contact): healthy min/mean/max {:.3e} / {:.3e} / {:.3e} N/m; {} slices; ISO 6336 c_γα·b = {:.3e} N/m. With the loaded law the stiffness view shows the tangent stiffness of the slices in contact at the actual deflection, which includes the extended contact and so lies above the nominal minimum.\n",
         st.healthy.min(),
         st.healthy.mean(),
         st.healthy.max(),

@@ -239,16 +239,23 @@ fn loaded_law_has_no_force_without_contact_and_is_continuous_at_slice_entry() {
     assert_eq!(f.stiffness_n_per_m, 1e8 + 5e7 + 2e7);
 }
 
+/// The angle step of the seed case made a whole fraction of the angular
+/// pitch (190 per pitch), so the stiffness curve and the gap table share one grid.
+const PITCH_STEP: &str = "angle_step_deg = 0.09972299168975069";
+
 #[test]
 fn loaded_table_with_no_gaps_outside_the_path_is_the_nominal_stiffness() {
-    let c = preset("seed");
+    let c = with("seed", |t| {
+        *t = t.replace("angle_step_deg = 0.1", PITCH_STEP)
+    });
     let st = model_and_gaps(&c);
     let gm = GapModel::new(&st.model, Modifications::default(), 0.0);
-    let dtheta = 0.1f64.to_radians();
+    let dtheta = c.model.angle_step_rad;
     for faulty in [false, true] {
         let table = GapTable::build(&gm, faulty, 1, dtheta);
+        assert_eq!(table.rows(), 3610);
         let mut pairs = Vec::new();
-        for i in (0..3600).step_by(7) {
+        for i in (0..3610).step_by(7) {
             let th = i as f64 * dtheta;
             let k = st.model.at(th, faulty, &mut pairs);
             let f = table.force(th, 1e-5, 0.0, 0.0, 1e-7);
@@ -271,6 +278,7 @@ fn loaded_law_without_gaps_reduces_to_the_nominal_path_law() {
     // ζ = 0, μ = 0, a light load (the actual angle differs from the nominal
     // one by δ/r_b1 ≈ 2e-7 rad): the two laws give the same response.
     let c = with("seed", |t| {
+        *t = t.replace("angle_step_deg = 0.1", PITCH_STEP);
         *t = t.replace("torque_nm = 500.0", "torque_nm = 2.0");
         *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.0");
         *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");

@@ -458,19 +458,34 @@ struct MeshLaw<'a> {
     hint: [std::cell::Cell<usize>; 2],
 }
 
+/// Per friction group (0 approach, 1 recess): the transverse load `P` it
+/// carries and `P X1`, its load times the load-weighted distance from T1.
+type Groups = [[f64; 2]; 2];
+
+/// The friction groups of the nominal-path excitation `ex` for a force `f`.
+#[inline(always)]
+fn groups_of(f: f64, ex: &[f64; 5]) -> Groups {
+    let f = f.abs();
+    [
+        [f * ex[1], f * ex[1] * ex[2]],
+        [f * ex[3], f * ex[3] * ex[4]],
+    ]
+}
+
 impl MeshLaw<'_> {
-    /// The mesh force and the friction data `[k, w_a, X1_a, w_r, X1_r]` at
-    /// time `t` with pinion deviation `x1`, deflection `d` and rate `dd`; `ex`
-    /// is the nominal-path excitation at the stage time.
+    /// The mesh force, the stiffness and the friction groups at time `t`
+    /// with pinion deviation `x1`, deflection `d` and rate `dd`; `ex` is the
+    /// nominal-path excitation `[k, w_a, X1_a, w_r, X1_r]` at the stage time.
     ///
     /// Loaded law (gear-physics.md §9.4): the sum over the slices in contact
     /// at the actual pinion angle `Ω t + x1`; the back flank beyond the
     /// backlash mirrors the drive flank's table (its own gaps are not
     /// modelled). Nominal-path law: `(k δ + c_m δ̇)⁺` at the nominal angle.
     #[inline(always)]
-    fn mesh_force(&self, t: f64, x1: f64, d: f64, dd: f64, ex: &[f64; 5]) -> (f64, [f64; 5]) {
+    fn mesh_force(&self, t: f64, x1: f64, d: f64, dd: f64, ex: &[f64; 5]) -> (f64, f64, Groups) {
         let Some(g) = self.gaps else {
-            return (self.force(d, dd, ex[0]), *ex);
+            let f = self.force(d, dd, ex[0]);
+            return (f, ex[0], groups_of(f, ex));
         };
         let th = self.omega[0] * t + x1;
         let (c, sign) = if d >= -self.bl {
@@ -484,17 +499,14 @@ impl MeshLaw<'_> {
                 -1.0,
             )
         };
-        let f = c.force_n;
-        let group = |i: usize| {
-            if f > 0.0 && c.load_n[i] > 0.0 {
-                (c.load_n[i] / f, c.load_roll_nm[i] / c.load_n[i])
-            } else {
-                (0.0, 0.0)
-            }
-        };
-        let (wa, xa) = group(0);
-        let (wr, xr) = group(1);
-        (sign * f, [c.stiffness_n_per_m, wa, xa, wr, xr])
+        (
+            sign * c.force_n,
+            c.stiffness_n_per_m,
+            [
+                [c.load_n[0], c.load_roll_nm[0]],
+                [c.load_n[1], c.load_roll_nm[1]],
+            ],
+        )
     }
 
     /// `(e, ė, ë)` of the static transmission error.
@@ -526,8 +538,8 @@ impl MeshLaw<'_> {
         }
     }
 
-    /// Friction coefficient of a contact group (normal load per length from
-    /// the transverse force and the mean contact length).
+    /// Friction coefficient of a contact group carrying the transverse load
+    /// `f_abs` (normal load per length from it and the mean contact length).
     #[inline(always)]
     fn mu(&self, f_abs: f64, vs: f64, ve: f64) -> f64 {
         match self.friction {
@@ -546,27 +558,39 @@ impl MeshLaw<'_> {
     }
 
     /// Friction moments `(M1, M2)` on pinion and gear and the friction power
-    /// for a transverse mesh force of magnitude `f_abs` and absolute speeds
-    /// `w`: with `X1` the load-weighted distance from T1 of a group and
-    /// `v_s = ω1 X1 − ω2 X2` its sliding speed, `M_i = Σ μ λ w X_i F`, λ = sign v_s
-    /// (the sign change at the pitch point), power `= −Σ μ w |v_s| F ≤ 0`.
+    /// for the friction groups `groups` (transverse load `P` and `P X1` of
+    /// each) at absolute speeds `w`: with `X1` the load-weighted distance
+    /// from T1 of a group, `X2 = T1T2 − X1` and `v_s = ω1 X1 − ω2 X2` its
+    /// sliding speed, `M_i = Σ μ λ P_n X_i`, λ = sign v_s (the sign change at
+    /// the pitch point), power `= −Σ μ P_n |v_s| ≤ 0`. The sliding force is μ
+    /// times the normal load `P_n = P / cos β_b` (gear-physics.md §9.4).
     #[inline(always)]
-    fn friction(&self, f_abs: f64, w: [f64; 2], ex: &[f64; 5]) -> (f64, f64, f64) {
+    fn friction(&self, groups: &Groups, w: [f64; 2]) -> (f64, f64, f64) {
         if self.mu == 0.0 && matches!(self.friction, FrictionModel::Constant) {
             return (0.0, 0.0, 0.0);
         }
         let (mut m1, mut m2, mut p) = (0.0, 0.0, 0.0);
-        // The sliding force is μ times the normal force F_t / cos β_b (gear-physics.md §9.4).
-        let f_abs = f_abs * self.normal_per_transverse;
-        for (wg, x1) in [(ex[1], ex[2]), (ex[3], ex[4])] {
-            if wg > 0.0 {
-                let x2 = self.loa - x1;
-                let vs = w[0] * x1 - w[1] * x2;
-                let mu = self.mu(f_abs * wg, vs, w[0] * x1 + w[1] * x2);
-                let lam = vs.signum();
-                m1 += mu * lam * wg * x1 * f_abs;
-                m2 += mu * lam * wg * x2 * f_abs;
-                p -= mu * wg * vs.abs() * f_abs;
+        for &[pg, px] in groups {
+            if pg > 0.0 {
+                let (pn, pxn) = (
+                    pg * self.normal_per_transverse,
+                    px * self.normal_per_transverse,
+                );
+                let px2 = self.loa * pn - pxn;
+                // P_n v_s, without dividing by the load.
+                let pvs = w[0] * pxn - w[1] * px2;
+                let mu = match self.friction {
+                    FrictionModel::Constant => self.mu,
+                    FrictionModel::BenedictKelley { .. } => {
+                        let x1 = px / pg;
+                        let x2 = self.loa - x1;
+                        self.mu(pg, w[0] * x1 - w[1] * x2, w[0] * x1 + w[1] * x2)
+                    }
+                };
+                let lam = pvs.signum();
+                m1 += mu * lam * pxn;
+                m2 += mu * lam * px2;
+                p -= mu * pvs.abs();
             }
         }
         (m1, m2, p)
@@ -632,7 +656,7 @@ impl Dofs<2> for SingleDof {
     #[inline(always)]
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 2], ex: &[f64; 5]) -> [f64; 2] {
         let [e, de, _] = law.ste(t);
-        let (f, _) = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
+        let (f, _, _) = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
         [y[1], (law.f_mean - f) / law.me]
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 2]) -> (f64, f64) {
@@ -664,14 +688,14 @@ impl Dofs<4> for TorsionalDofs {
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &[f64; 5]) -> [f64; 4] {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
-        let (f, ex) = law.mesh_force(
+        let (f, _, groups) = law.mesh_force(
             t,
             self.pinion_deviation(law, y),
             rb1 * y[0] - rb2 * y[1] - e,
             rb1 * y[2] - rb2 * y[3] - de,
             ex,
         );
-        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), &ex);
+        let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
         [
             y[2],
             y[3],
@@ -729,9 +753,9 @@ impl Dofs<12> for LtaDofs {
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 12], ex: &[f64; 5]) -> [f64; 12] {
         let [rb1, rb2] = law.rb;
         let (d, dd) = self.deflection(law, t, y);
-        let (f, ex) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
+        let (f, _, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let fa = f * self.tb;
-        let (m1, m2, _) = law.friction(f.abs(), self.speeds(law, y), &ex);
+        let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
         let [ma, mb] = self.mass;
         let [ky, kz] = self.k;
         let c = &self.c;
@@ -899,7 +923,7 @@ fn drive<const N: usize, S: Dofs<N>>(
     let mean_friction = |f: f64| {
         let (mut s1, mut s2) = (0.0, 0.0);
         for row in &table {
-            let (a1, a2, _) = law.friction(f, law.omega, &row[1]);
+            let (a1, a2, _) = law.friction(&groups_of(f, &row[1]), law.omega);
             s1 += a1;
             s2 += a2;
         }
@@ -1057,7 +1081,7 @@ fn drive<const N: usize, S: Dofs<N>>(
         let (d, dd) = sys.mesh(&law, t, &y);
         check(d, t)?;
         let dy = sys.rhs(&law, t, &y, &ex);
-        let (f, ex) = law.mesh_force(t, sys.pinion_deviation(&law, &y), d, dd, &ex);
+        let (f, k, groups) = law.mesh_force(t, sys.pinion_deviation(&law, &y), d, dd, &ex);
         if gaps.is_some_and(|g| d > g.gap_limit_m) {
             r.beyond_gap_table_samples += 1;
         }
@@ -1067,13 +1091,13 @@ fn drive<const N: usize, S: Dofs<N>>(
             r.separated_samples += 1;
         }
         let w = sys.speeds(&law, &y);
-        let (_, _, pf) = law.friction(f.abs(), w, &ex);
+        let (_, _, pf) = law.friction(&groups, w);
         r.time_s.push(t - t_rec0);
         r.dte_m.push(d);
         r.velocity_m_s.push(dd);
         r.acceleration_m_s2.push(sys.mesh_acc(&law, t, &dy));
         r.force_n.push(f);
-        r.stiffness_n_per_m.push(ex[0]);
+        r.stiffness_n_per_m.push(k);
         r.pinion_angle_rad
             .push(omega * t + sys.pinion_deviation(&law, &y));
         r.friction_power_w.push(pf);

@@ -484,7 +484,13 @@ pub struct Breakpoint {
 #[derive(Debug, Clone)]
 pub struct GapTable {
     pub dtheta_rad: f64,
+    inv_dtheta: f64,
     pub period_rad: f64,
+    /// Logical row (angle index) → stored row: rows equal to the row one or
+    /// more base pitches earlier share its storage, so a fault's table holds
+    /// only the rows the fault changes beside one healthy mesh cycle.
+    map: Vec<u32>,
+    /// Start of each stored row in `points` (one more than stored rows).
     offsets: Vec<u32>,
     points: Vec<Breakpoint>,
     /// The breakpoints' gaps alone, contiguous, for the binary search.
@@ -504,12 +510,15 @@ pub struct ContactForce {
 }
 
 impl GapTable {
-    /// Build over `revolutions` pinion revolutions at `dtheta` (rounded to
-    /// a whole number of rows per revolution).
+    /// Build over `revolutions` pinion revolutions at about `dtheta`
+    /// (rounded to a whole number of rows per angular pitch, so a healthy
+    /// mesh cycle repeats row for row).
     pub fn build(gaps: &GapModel, faulty: bool, revolutions: u32, dtheta: f64) -> GapTable {
         use rayon::prelude::*;
         let period = 2.0 * PI * revolutions as f64;
-        let n = ((period / dtheta).round() as usize).max(1);
+        let z1 = gaps.model.pair.gears[0].teeth as usize;
+        let per_pitch = ((2.0 * PI / z1 as f64 / dtheta).round() as usize).max(1);
+        let n = per_pitch * z1 * revolutions as usize;
         let dtheta = period / n as f64;
         let pitch = gaps.model.pair.roll_pitch_m;
         let rows: Vec<Vec<Breakpoint>> = (0..n)
@@ -537,17 +546,37 @@ impl GapTable {
                 row
             })
             .collect();
-        let mut offsets = Vec::with_capacity(n + 1);
-        let mut points = Vec::with_capacity(rows.iter().map(Vec::len).sum());
-        offsets.push(0);
-        for r in rows {
-            points.extend(r);
-            offsets.push(points.len() as u32);
+        let same = |a: &[Breakpoint], b: &[Breakpoint]| {
+            let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-18;
+            a.len() == b.len()
+                && a.iter().zip(b).all(|(p, q)| {
+                    close(p.g, q.g)
+                        && (0..2).all(|g| {
+                            close(p.k[g], q.k[g])
+                                && close(p.kg[g], q.kg[g])
+                                && close(p.kx[g], q.kx[g])
+                                && close(p.kgx[g], q.kgx[g])
+                        })
+                })
+        };
+        let mut map = Vec::with_capacity(n);
+        let mut offsets = vec![0u32];
+        let mut points = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            if i >= per_pitch && same(r, &rows[i - per_pitch]) {
+                map.push(map[i - per_pitch]);
+            } else {
+                map.push((offsets.len() - 1) as u32);
+                points.extend_from_slice(r);
+                offsets.push(points.len() as u32);
+            }
         }
         GapTable {
             dtheta_rad: dtheta,
+            inv_dtheta: 1.0 / dtheta,
             period_rad: period,
             gaps: points.iter().map(|b| b.g).collect(),
+            map,
             offsets,
             points,
             gap_limit_m: gaps.gap_limit_m,
@@ -587,15 +616,23 @@ impl GapTable {
         }
         GapTable {
             dtheta_rad: 2.0 * PI / n as f64,
+            inv_dtheta: n as f64 / (2.0 * PI),
             period_rad: 2.0 * PI,
             gaps: points.iter().map(|b| b.g).collect(),
+            map: (0..n as u32).collect(),
             offsets,
             points,
             gap_limit_m,
         }
     }
 
+    /// Angles of the grid over the period.
     pub fn rows(&self) -> usize {
+        self.map.len()
+    }
+
+    /// Rows stored (the others share a stored row one or more pitches earlier).
+    pub fn stored_rows(&self) -> usize {
         self.offsets.len() - 1
     }
 
@@ -607,7 +644,8 @@ impl GapTable {
     /// Number of breakpoints of row `i` with gaps strictly below `x`, and the row's start.
     #[inline(always)]
     fn count_below(&self, i: usize, x: f64) -> (usize, usize) {
-        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        let p = self.map[i] as usize;
+        let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
         (a, self.gaps[a..b].partition_point(|&g| g < x))
     }
 
@@ -617,7 +655,8 @@ impl GapTable {
     /// scattered ones. Updates the hint.
     #[inline(always)]
     fn count_below_from(&self, i: usize, x: f64, hint: &std::cell::Cell<usize>) -> (usize, usize) {
-        let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+        let p = self.map[i] as usize;
+        let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
         let g = &self.gaps[a..b];
         let mut m = hint.get().min(g.len());
         if m > 0 && g[m - 1] >= x {
@@ -675,10 +714,11 @@ impl GapTable {
                 mb -= 1;
             }
             let (a, b) = (self.sums(start, ma), self.sums(start, mb));
+            let inv_ramp = 1.0 / ramp;
             for g in 0..2 {
                 let lin = |k: f64, kg: f64| k * d - kg;
                 let ramp_part = |ka: f64, kga: f64, kb: f64, kgb: f64| {
-                    kb + ((ka - kb) * d - (kga - kgb)) / ramp
+                    kb + ((ka - kb) * d - (kga - kgb)) * inv_ramp
                 };
                 out.load_n[g] =
                     lin(a.k[g], a.kg[g]) + v * ramp_part(a.k[g], a.kg[g], b.k[g], b.kg[g]);
@@ -719,16 +759,29 @@ impl GapTable {
         hint: &[std::cell::Cell<usize>; 2],
     ) -> ContactForce {
         let n = self.rows();
-        let x = theta / self.dtheta_rad;
-        let fl = x.floor();
-        let w = x - fl;
-        // Row index modulo the period without a floating-point remainder.
-        let i = (fl as i64).rem_euclid(n as i64) as usize;
+        let x = theta * self.inv_dtheta;
+        // floor, the row index modulo the period: no libm call, no
+        // floating-point remainder, no integer division (hot path).
+        let mut xi = x as i64;
+        if (xi as f64) > x {
+            xi -= 1;
+        }
+        let w = x - xi as f64;
+        let n64 = n as i64;
+        let mut i = xi - ((x / n as f64) as i64) * n64;
+        while i < 0 {
+            i += n64;
+        }
+        while i >= n64 {
+            i -= n64;
+        }
+        let i = i as usize;
         let a = self.row_force(i, d, dd, tau, ramp, &hint[0]);
         if w <= 0.0 {
             return a;
         }
-        let b = self.row_force((i + 1) % n, d, dd, tau, ramp, &hint[1]);
+        let next = if i + 1 == n { 0 } else { i + 1 };
+        let b = self.row_force(next, d, dd, tau, ramp, &hint[1]);
         let l = |p: f64, q: f64| p + w * (q - p);
         ContactForce {
             force_n: l(a.force_n, b.force_n),

@@ -10,7 +10,9 @@
 //!   `gears/mesh_force`: `Arrows3D` along the line of action.
 //! * `plane_of_action/*`: the same contact lines on the plane of action (mm), the active zone,
 //!   the broken tooth's lines in red.
-//! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`
+//! * `stiffness/{healthy,faulty}`, `response/{dte,velocity,acceleration}/{healthy,faulty}`: `Scalars`;
+//!   `response/dte/{healthy,faulty}_static_lte` and `load_share/pair{j}`: the static loaded contact at
+//!   the run torque (loaded law); extended contact lines (outside the path) in cyan.
 //!   (plus `response/bearing_{velocity,acceleration}/*` and `spectrum/bearing/*` with bearings).
 //! * `spectrum/...`: `BarChart`s with a frequency abscissa; `spectrum/short_time` follows the cursor;
 //!   `spectrum/{acceleration,order}/{run}/{mesh_harmonics,sidebands}` mark the lines found.
@@ -39,6 +41,14 @@ const FAULTY: [u8; 3] = [214, 39, 40];
 /// Markers drawn over the spectra: mesh harmonics and their sidebands.
 const MESH_MARK: [u8; 3] = [235, 235, 235];
 const SIDEBAND_MARK: [u8; 3] = [250, 215, 40];
+/// Colours of the tooth-pair columns of the load share.
+const PAIR_COLORS: [[u8; 3]; 5] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [148, 103, 189],
+    [23, 190, 207],
+];
 
 /// Named layouts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,7 +96,14 @@ pub fn traces<'a>(
 fn blueprint(layout: Layout, traces: &[Trace]) -> Blueprint {
     let gears = Spatial3DView::new("Gears (broken tooth red)").with_origin("/gears");
     let plane = Spatial2DView::new("Plane of action [mm]").with_origin("/plane_of_action");
-    let stiff = TimeSeriesView::new("Mesh stiffness [N/m]").with_origin("/stiffness");
+    let stiff = Tabs::new([
+        TimeSeriesView::new("Mesh stiffness [N/m]")
+            .with_origin("/stiffness")
+            .into(),
+        TimeSeriesView::new("Load share of each tooth pair (static, run torque)")
+            .with_origin("/load_share")
+            .into(),
+    ]);
     let dte = TimeSeriesView::new("Dynamic transmission error [µm]").with_origin("/response/dte");
     let vel = TimeSeriesView::new("Vibration velocity [mm/s]").with_origin("/response/velocity");
     let acc_view =
@@ -509,20 +526,60 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             .with_colors([rerun::Color::from_rgb(90, 90, 200)])
             .with_labels(["pitch point"]),
     )?;
+    // With the loaded law: the slices carrying load in the static solution at
+    // the run torque, extended contact (outside the path) in cyan.
+    let gaps = result
+        .loaded
+        .as_ref()
+        .map(|l| (analysis::gap_model(case, &result.stiffness), l));
+    let mut buf = Vec::new();
     for (i, &th) in thetas.iter().enumerate() {
         rec.set_duration_secs("time", times[i]);
-        let contacts = model.slice_contacts(th, faulty);
+        let contacts: Vec<(crate::stiffness::SliceContact, bool)> = match &gaps {
+            Some((gm, l)) => {
+                let st = if faulty {
+                    l.faulty.as_ref().unwrap_or(&l.healthy)
+                } else {
+                    &l.healthy
+                };
+                let d = interpolate_periodic(&st.lte_m, st.angle_rad.len(), th, l_period(st));
+                gm.slices(th, faulty, &mut buf);
+                buf.iter()
+                    .filter(|s| s.gap_m < d)
+                    .map(|s| {
+                        (
+                            crate::stiffness::SliceContact {
+                                pair: s.pair,
+                                z_m: (s.slice as f64 + 0.5) * pair.face_width_m
+                                    / model.slices as f64,
+                                roll_m: s.roll_m,
+                                // The slice's load over the static deflection: an equivalent stiffness for the colour.
+                                stiffness_n_per_m: s.stiffness_n_per_m * (d - s.gap_m) / d,
+                            },
+                            !s.on_path,
+                        )
+                    })
+                    .collect()
+            }
+            None => model
+                .slice_contacts(th, faulty)
+                .into_iter()
+                .map(|c| (c, false))
+                .collect(),
+        };
         let mut strips3: Vec<Vec<[f32; 3]>> = Vec::new();
         let mut colors3: Vec<rerun::Color> = Vec::new();
         let mut strips2: Vec<Vec<[f32; 2]>> = Vec::new();
         let mut colors2: Vec<rerun::Color> = Vec::new();
         let (mut fsum, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
-        for c in &contacts {
+        for (c, extended) in &contacts {
             let p = pair.line_of_action_point(c.roll_m);
             let db = pair.face_width_m / model.slices as f64;
             let load = (c.stiffness_n_per_m / k_ref).clamp(0.0, 1.5) as f32;
             let col = if c.stiffness_n_per_m <= 0.0 {
                 rerun::Color::from_rgb(230, 40, 30)
+            } else if *extended {
+                rerun::Color::from_rgb(40, 220, 230)
             } else {
                 let g = (255.0 * (1.0 - 0.6 * load)) as u8;
                 rerun::Color::from_rgb(255, g, 40)
@@ -535,7 +592,7 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
             colors3.push(col);
             let r = c.roll_m as f32 * 1e3;
             strips2.push(vec![[r, z0 * 1e3], [r, z1 * 1e3]]);
-            colors2.push(if broken_pair(c.pair) && faulty {
+            colors2.push(if broken_pair(c.pair) && faulty && !*extended {
                 rerun::Color::from_rgb(230, 40, 30)
             } else {
                 col
@@ -577,6 +634,26 @@ fn log_motion(rec: &rerun::RecordingStream, case: &Case, result: &RunResult) -> 
     }
     rec.reset_time();
     Ok(())
+}
+
+/// Period (rad) of a static analysis.
+fn l_period(s: &crate::stiffness::loaded::StaticAnalysis) -> f64 {
+    let n = s.angle_rad.len();
+    if n < 2 {
+        return std::f64::consts::TAU;
+    }
+    s.angle_rad[1] * n as f64
+}
+
+/// `v` sampled on `n` equal steps over `period`, at angle `th` (periodic, linear).
+fn interpolate_periodic(v: &[f64], n: usize, th: f64, period: f64) -> f64 {
+    if n == 0 {
+        return f64::NAN;
+    }
+    let x = th.rem_euclid(period) / period * n as f64;
+    let i = (x.floor() as usize) % n;
+    let w = x - x.floor();
+    v[i] * (1.0 - w) + v[(i + 1) % n] * w
 }
 
 fn series_style(
@@ -641,6 +718,46 @@ fn log_series(
                 let path = format!("{group}/{}", tr.key);
                 series_style(rec, &path, &tr.name, tr.color)?;
                 send_series(rec, &path, t, values[..n].iter().map(|v| v * scale))?;
+            }
+        }
+    }
+    // Static loaded transmission error beside the DTE, and the static load
+    // share of each tooth pair, over the shown revolutions.
+    if let Some(l) = &result.loaded {
+        let omega = case.operating.pinion_speed_rad_s;
+        let shown = SHOWN_REVOLUTIONS as f64 * std::f64::consts::TAU;
+        for (key, name, color, st) in [
+            ("healthy", "healthy", [150, 210, 170], Some(&l.healthy)),
+            ("faulty", "faulty", [240, 150, 150], l.faulty.as_ref()),
+        ] {
+            let Some(st) = st else { continue };
+            let period = l_period(st);
+            let n = st.angle_rad.len();
+            let reps = (shown / period).ceil() as usize;
+            let th: Vec<f64> = (0..n * reps)
+                .map(|i| i as f64 * period / n as f64)
+                .collect();
+            let t: Vec<f64> = th.iter().map(|a| a / omega).collect();
+            let path = format!("response/dte/{key}_static_lte");
+            series_style(rec, &path, &format!("{name}, static LTE"), color)?;
+            send_series(rec, &path, &t, (0..th.len()).map(|i| st.lte_m[i % n] * 1e6))?;
+            if key == "faulty" || l.faulty.is_none() {
+                for (j, col) in st.pair_load_n.iter().enumerate() {
+                    let path = format!("load_share/pair{j}");
+                    let hue = PAIR_COLORS[j % PAIR_COLORS.len()];
+                    series_style(
+                        rec,
+                        &path,
+                        &format!("pairs J = {j} mod {}", st.pair_load_n.len()),
+                        hue,
+                    )?;
+                    send_series(
+                        rec,
+                        &path,
+                        &t,
+                        (0..th.len()).map(|i| col[i % n] / st.force_n),
+                    )?;
+                }
             }
         }
     }
