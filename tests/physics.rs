@@ -1080,8 +1080,10 @@ fn dormand_prince_agrees_with_rk4_on_the_seed_fault() {
         let (coarse, fine) = (gap(128), gap(1024));
         eprintln!("{model:?}: RK4-128 {coarse:.2e}, RK4-1024 {fine:.2e} of max DTE");
         assert!(coarse < 1e-2, "{model:?}: {coarse:e}");
+        // Refining RK4 must approach the adaptive solution, until both agree
+        // to the adaptive solver's own accuracy (a few 1e-6 of the DTE).
         assert!(
-            fine < 1e-3 && fine < coarse / 4.0,
+            fine < 1e-3 && (fine < coarse / 4.0 || fine < 5e-6),
             "{model:?}: {fine:e} vs {coarse:e}"
         );
     }
