@@ -623,7 +623,18 @@ pub fn benedict_kelley(
 
 /// A model's equations over an `N`-component state.
 trait Dofs<const N: usize> {
-    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &[f64; 5]) -> [f64; N];
+    #[inline(always)]
+    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &[f64; 5]) -> [f64; N] {
+        self.rhs_full(law, t, y, ex).0
+    }
+    /// The state derivative and the mesh force, stiffness and friction groups it used.
+    fn rhs_full(
+        &self,
+        law: &MeshLaw,
+        t: f64,
+        y: &[f64; N],
+        ex: &[f64; 5],
+    ) -> ([f64; N], (f64, f64, Groups));
     /// Deflection δ (net of the STE) and its rate.
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> (f64, f64);
     /// δ̈ from the state derivative `dy`.
@@ -654,10 +665,16 @@ struct SingleDof;
 
 impl Dofs<2> for SingleDof {
     #[inline(always)]
-    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 2], ex: &[f64; 5]) -> [f64; 2] {
+    fn rhs_full(
+        &self,
+        law: &MeshLaw,
+        t: f64,
+        y: &[f64; 2],
+        ex: &[f64; 5],
+    ) -> ([f64; 2], (f64, f64, Groups)) {
         let [e, de, _] = law.ste(t);
-        let (f, _, _) = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
-        [y[1], (law.f_mean - f) / law.me]
+        let m = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
+        ([y[1], (law.f_mean - m.0) / law.me], m)
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 2]) -> (f64, f64) {
         let [e, de, _] = law.ste(t);
@@ -685,10 +702,16 @@ struct TorsionalDofs;
 
 impl Dofs<4> for TorsionalDofs {
     #[inline(always)]
-    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &[f64; 5]) -> [f64; 4] {
+    fn rhs_full(
+        &self,
+        law: &MeshLaw,
+        t: f64,
+        y: &[f64; 4],
+        ex: &[f64; 5],
+    ) -> ([f64; 4], (f64, f64, Groups)) {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
-        let (f, _, groups) = law.mesh_force(
+        let (f, k, groups) = law.mesh_force(
             t,
             self.pinion_deviation(law, y),
             rb1 * y[0] - rb2 * y[1] - e,
@@ -696,12 +719,15 @@ impl Dofs<4> for TorsionalDofs {
             ex,
         );
         let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
-        [
-            y[2],
-            y[3],
-            (law.tp - rb1 * f - m1) / law.ip,
-            (rb2 * f - law.tg + m2) / law.ig,
-        ]
+        (
+            [
+                y[2],
+                y[3],
+                (law.tp - rb1 * f - m1) / law.ip,
+                (rb2 * f - law.tg + m2) / law.ig,
+            ],
+            (f, k, groups),
+        )
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 4]) -> (f64, f64) {
         let [e, de, _] = law.ste(t);
@@ -750,29 +776,38 @@ impl LtaDofs {
 
 impl Dofs<12> for LtaDofs {
     #[inline(always)]
-    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; 12], ex: &[f64; 5]) -> [f64; 12] {
+    fn rhs_full(
+        &self,
+        law: &MeshLaw,
+        t: f64,
+        y: &[f64; 12],
+        ex: &[f64; 5],
+    ) -> ([f64; 12], (f64, f64, Groups)) {
         let [rb1, rb2] = law.rb;
         let (d, dd) = self.deflection(law, t, y);
-        let (f, _, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
+        let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let fa = f * self.tb;
         let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
         let [ma, mb] = self.mass;
         let [ky, kz] = self.k;
         let c = &self.c;
-        [
-            y[6],
-            y[7],
-            y[8],
-            y[9],
-            y[10],
-            y[11],
-            (law.tp - rb1 * f - m1) / law.ip,
-            (rb2 * f - law.tg + m2) / law.ig,
-            (-f - ky * y[2] - c[0] * y[8]) / ma,
-            (f - ky * y[3] - c[1] * y[9]) / mb,
-            (-fa - kz * y[4] - c[2] * y[10]) / ma,
-            (fa - kz * y[5] - c[3] * y[11]) / mb,
-        ]
+        (
+            [
+                y[6],
+                y[7],
+                y[8],
+                y[9],
+                y[10],
+                y[11],
+                (law.tp - rb1 * f - m1) / law.ip,
+                (rb2 * f - law.tg + m2) / law.ig,
+                (-f - ky * y[2] - c[0] * y[8]) / ma,
+                (f - ky * y[3] - c[1] * y[9]) / mb,
+                (-fa - kz * y[4] - c[2] * y[10]) / ma,
+                (fa - kz * y[5] - c[3] * y[11]) / mb,
+            ],
+            (f, k, groups),
+        )
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 12]) -> (f64, f64) {
         self.deflection(law, t, y)
@@ -1080,8 +1115,7 @@ fn drive<const N: usize, S: Dofs<N>>(
         t = step as f64 * dt;
         let (d, dd) = sys.mesh(&law, t, &y);
         check(d, t)?;
-        let dy = sys.rhs(&law, t, &y, &ex);
-        let (f, k, groups) = law.mesh_force(t, sys.pinion_deviation(&law, &y), d, dd, &ex);
+        let (dy, (f, k, groups)) = sys.rhs_full(&law, t, &y, &ex);
         if gaps.is_some_and(|g| d > g.gap_limit_m) {
             r.beyond_gap_table_samples += 1;
         }

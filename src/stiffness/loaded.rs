@@ -485,6 +485,8 @@ pub struct Breakpoint {
 pub struct GapTable {
     pub dtheta_rad: f64,
     inv_dtheta: f64,
+    /// `1 / rows()`.
+    inv_rows: f64,
     pub period_rad: f64,
     /// Logical row (angle index) → stored row: rows equal to the row one or
     /// more base pitches earlier share its storage, so a fault's table holds
@@ -574,6 +576,7 @@ impl GapTable {
         GapTable {
             dtheta_rad: dtheta,
             inv_dtheta: 1.0 / dtheta,
+            inv_rows: 1.0 / n as f64,
             period_rad: period,
             gaps: points.iter().map(|b| b.g).collect(),
             map,
@@ -617,6 +620,7 @@ impl GapTable {
         GapTable {
             dtheta_rad: 2.0 * PI / n as f64,
             inv_dtheta: n as f64 / (2.0 * PI),
+            inv_rows: 1.0 / n as f64,
             period_rad: 2.0 * PI,
             gaps: points.iter().map(|b| b.g).collect(),
             map: (0..n as u32).collect(),
@@ -713,7 +717,19 @@ impl GapTable {
             while mb > 0 && self.gaps[start + mb - 1] >= d - ramp {
                 mb -= 1;
             }
-            let (a, b) = (self.sums(start, ma), self.sums(start, mb));
+            let a = self.sums(start, ma);
+            if ma == mb {
+                // No slice within its ramp: every active slice fully damped.
+                let dv = d + v;
+                for g in 0..2 {
+                    out.load_n[g] = a.k[g] * dv - a.kg[g];
+                    out.load_roll_nm[g] = a.kx[g] * dv - a.kgx[g];
+                }
+                out.stiffness_n_per_m = a.k[0] + a.k[1];
+                out.force_n = out.load_n[0] + out.load_n[1];
+                return out;
+            }
+            let b = self.sums(start, mb);
             let inv_ramp = 1.0 / ramp;
             for g in 0..2 {
                 let lin = |k: f64, kg: f64| k * d - kg;
@@ -748,7 +764,7 @@ impl GapTable {
 
     /// As [`Self::force`], with the active-set counts of the previous call in
     /// `hint` (the solver keeps one per simulation; the result is the same).
-    #[inline]
+    #[inline(never)]
     pub fn force_hinted(
         &self,
         theta: f64,
@@ -768,7 +784,7 @@ impl GapTable {
         }
         let w = x - xi as f64;
         let n64 = n as i64;
-        let mut i = xi - ((x / n as f64) as i64) * n64;
+        let mut i = xi - ((x * self.inv_rows) as i64) * n64;
         while i < 0 {
             i += n64;
         }
