@@ -321,6 +321,12 @@ pub struct Row {
     /// Fraction of the recorded samples with the teeth apart (contact loss).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub separated_fraction: f64,
+    /// Static loaded transmission error at the point's torque (loaded law; NaN otherwise).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub max_static_lte_m: f64,
+    /// Largest extended contact (roll outside the window of involute contact) at that torque.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub extended_contact_m: f64,
 }
 
 impl Row {
@@ -349,11 +355,13 @@ impl Row {
             sideband_spacing_hz: n,
             settle_change: n,
             separated_fraction: n,
+            max_static_lte_m: n,
+            extended_contact_m: n,
         }
     }
 
     /// Column names after the axis columns.
-    pub const FIELDS: [&'static str; 19] = [
+    pub const FIELDS: [&'static str; 21] = [
         "mean_stiffness_n_per_m",
         "max_dte_m",
         "max_velocity_m_s",
@@ -373,9 +381,11 @@ impl Row {
         "sideband_spacing_hz",
         "settle_change",
         "separated_fraction",
+        "max_static_lte_m",
+        "extended_contact_m",
     ];
 
-    pub fn figures(&self) -> [f64; 19] {
+    pub fn figures(&self) -> [f64; 21] {
         [
             self.mean_stiffness_n_per_m,
             self.max_dte_m,
@@ -396,6 +406,8 @@ impl Row {
             self.sideband_spacing_hz,
             self.settle_change,
             self.separated_fraction,
+            self.max_static_lte_m,
+            self.extended_contact_m,
         ]
     }
 }
@@ -427,6 +439,10 @@ pub fn run_point(s: &Sweep, p: &Point) -> Row {
         .unwrap_or(&r.stiffness.healthy)
         .mean();
     let i = &c.indicators;
+    let st = r
+        .loaded
+        .as_ref()
+        .map(|l| l.faulty.as_ref().unwrap_or(&l.healthy));
     Row {
         index: p.index,
         values: p.values.clone(),
@@ -450,6 +466,8 @@ pub fn run_point(s: &Sweep, p: &Point) -> Row {
         sideband_spacing_hz: c.sidebands.measured_spacing_hz,
         settle_change: c.response.settle_change,
         separated_fraction: c.response.separated_fraction(),
+        max_static_lte_m: st.map_or(f64::NAN, |s| s.max_lte()),
+        extended_contact_m: st.map_or(f64::NAN, |s| s.extended_m[0].max(s.extended_m[1])),
     }
 }
 
