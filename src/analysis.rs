@@ -383,8 +383,9 @@ pub fn gap_model<'a>(case: &Case, st: &'a StiffnessReport) -> stiffness::loaded:
     stiffness::loaded::GapModel::new(&st.model, case.modifications.clone(), limit)
 }
 
-/// Gap tables of the loaded mesh law, healthy (over one revolution) and
-/// faulty (over the fault's repeat period), at the stiffness curve's angle step.
+/// Gap tables of the loaded mesh law, drive and back flanks, healthy (over
+/// one revolution) and faulty (over the fault's repeat period), at the
+/// stiffness curve's angle step.
 pub fn gap_tables(
     case: &Case,
     st: &StiffnessReport,
@@ -394,11 +395,12 @@ pub fn gap_tables(
 ) {
     let gm = gap_model(case, st);
     let dtheta = case.model.angle_step_rad;
-    let healthy = stiffness::loaded::GapTable::build(&gm, false, st.healthy.revolutions, dtheta);
+    let healthy =
+        stiffness::loaded::GapTable::build_both(&gm, false, st.healthy.revolutions, dtheta);
     let faulty = st
         .faulty
         .as_ref()
-        .map(|c| stiffness::loaded::GapTable::build(&gm, true, c.revolutions, dtheta));
+        .map(|c| stiffness::loaded::GapTable::build_both(&gm, true, c.revolutions, dtheta));
     (healthy, faulty)
 }
 

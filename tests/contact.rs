@@ -516,3 +516,109 @@ fn tip_relief_and_crowning_give_an_unloaded_transmission_error() {
     );
     let _ = DynamicModel::Torsional;
 }
+
+#[test]
+fn symmetric_angle_puts_tooth_0_on_the_line_of_centres_as_the_3d_poses_do() {
+    for name in ["seed", "seed-spur"] {
+        let c = preset(name);
+        let th = gearscope::stiffness::loaded::symmetric_angle(&c.pair);
+        // The 3D mesh poses (gear::mesh) turn tooth 0's centreline to this angle.
+        let (p, _) = gearscope::gear::mesh::mesh_poses(&c.pair, th);
+        let a = (p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        assert!(a.abs() < 1e-12, "{name}: tooth 0 at {a} rad");
+    }
+}
+
+#[test]
+fn a_position_error_opens_the_drive_flank_and_closes_the_back_flank() {
+    let c = preset("seed-spur");
+    let st = model_and_gaps(&c);
+    let e = 5e-6;
+    let mut errs = vec![0.0; 19];
+    errs[3] = e;
+    let mods = Modifications {
+        pitch_errors_m: [errs, vec![]],
+        ..Default::default()
+    };
+    let plain = GapModel::new(&st.model, Modifications::default(), 5e-4);
+    let shifted = GapModel::new(&st.model, mods, 5e-4);
+    let th = 3.3 * std::f64::consts::TAU / 19.0;
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for (flank, sign) in [(false, 1.0), (true, -1.0)] {
+        let (pm, sm) = if flank {
+            (plain.back_flank(), shifted.back_flank())
+        } else {
+            (plain.clone(), shifted.clone())
+        };
+        // The mirrored model's pair J holds tooth −J: look near pair −3 there.
+        let at = if flank {
+            -2.5 * std::f64::consts::TAU / 19.0
+        } else {
+            th
+        };
+        pm.slices(at, false, &mut a);
+        sm.slices(at, false, &mut b);
+        let mut seen = 0;
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!((x.pair, x.slice), (y.pair, y.slice));
+            // Drive flank: pair J holds pinion tooth J; back flank: tooth −J.
+            let tooth = if flank {
+                (-x.pair).rem_euclid(19)
+            } else {
+                x.pair.rem_euclid(19)
+            };
+            let want = if tooth == 3 { sign * e } else { 0.0 };
+            assert!(
+                (y.gap_m - x.gap_m - want).abs() < 1e-15,
+                "back {flank}, pair {}",
+                x.pair
+            );
+            seen += usize::from(tooth == 3);
+        }
+        assert!(seen > 0, "back {flank}: tooth 3 not near the mesh");
+    }
+}
+
+#[test]
+fn a_reversed_torque_runs_on_the_back_flanks_with_their_own_gaps() {
+    // Slow, friction-free: the DTE settles on −(backlash + static back-flank LTE).
+    let c = with("seed", |t| {
+        *t = t.replace("speed_rpm = 3785.0", "speed_rpm = 60.0");
+        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
+        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.3");
+    });
+    let st = model_and_gaps(&c);
+    let (healthy, _) = gearscope::analysis::gap_tables(&c, &st);
+    let mut t = drivetrain(&c);
+    t.pinion_torque_nm = -500.0;
+    t.backlash_m = 100e-6;
+    let opts = SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: 1,
+        steps_per_mesh: Some(4096),
+        ..Default::default()
+    };
+    let r = dynamics::simulate(
+        &t,
+        &LoadedMesh {
+            nominal: &st.healthy,
+            gaps: &healthy,
+        },
+        &opts,
+    )
+    .unwrap();
+    let back = healthy.back.as_ref().unwrap();
+    let f = 500.0 / t.base_radius_m[0];
+    let n = r.dte_m.len();
+    let mut worst: f64 = 0.0;
+    for i in (0..n).step_by(97) {
+        let want = -t.backlash_m - back.0.static_deflection(back.1 - r.pinion_angle_rad[i], f);
+        worst = worst.max((r.dte_m[i] - want).abs());
+    }
+    assert!(
+        r.back_contact_samples == n,
+        "{} of {n} on the back flank",
+        r.back_contact_samples
+    );
+    assert!(worst < 1e-6, "worst {worst:e} m");
+}

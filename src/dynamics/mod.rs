@@ -478,9 +478,9 @@ impl MeshLaw<'_> {
     /// nominal-path excitation `[k, w_a, X1_a, w_r, X1_r]` at the stage time.
     ///
     /// Loaded law (gear-physics.md §9.4): the sum over the slices in contact
-    /// at the actual pinion angle `Ω t + x1`; the back flank beyond the
-    /// backlash mirrors the drive flank's table (its own gaps are not
-    /// modelled). Nominal-path law: `(k δ + c_m δ̇)⁺` at the nominal angle.
+    /// at the actual pinion angle `Ω t + x1`; beyond the backlash the back
+    /// flanks with their own gaps and phase (the table's `back`).
+    /// Nominal-path law: `(k δ + c_m δ̇)⁺` at the nominal angle.
     #[inline(always)]
     fn mesh_force(&self, t: f64, x1: f64, d: f64, dd: f64, ex: &[f64; 5]) -> (f64, f64, Groups) {
         let Some(g) = self.gaps else {
@@ -494,8 +494,14 @@ impl MeshLaw<'_> {
                 1.0,
             )
         } else {
+            // Back flanks: their own gaps at the mirrored angle (or, for a
+            // table without them, the drive flank's).
+            let (table, angle) = match &g.back {
+                Some(b) => (&b.0, b.1 - th),
+                None => (g, th),
+            };
             (
-                g.force_hinted(th, -(d + self.bl), -dd, self.tau, self.ramp, &self.hint),
+                table.force_hinted(angle, -(d + self.bl), -dd, self.tau, self.ramp, &self.hint),
                 -1.0,
             )
         };
@@ -981,7 +987,15 @@ fn drive<const N: usize, S: Dofs<N>>(
     // Static start: δ0 = F̄/k(0) (the loaded law: the static LTCA at θ = 0),
     // the bearings deflected by F̄.
     let static_dte = match gaps {
-        Some(g) => g.static_deflection(0.0, f_mean),
+        Some(g) if f_mean >= 0.0 => g.static_deflection(0.0, f_mean),
+        // A reversed torque loads the back flanks, beyond the backlash.
+        Some(g) => {
+            let (table, angle) = match &g.back {
+                Some(b) => (&b.0, b.1),
+                None => (g, 0.0),
+            };
+            -model.backlash_m - table.static_deflection(angle, -f_mean)
+        }
         None => f_mean / mesh.at(0.0)[0].max(k_mean * 1e-3),
     };
     let mut y = sys.start(&law, static_dte, f_mean);

@@ -281,6 +281,26 @@ pub struct GapModel<'a> {
     approach: GapCurve,
     recess: GapCurve,
     reach: [f64; 2],
+    /// The back (coast) flanks, as the drive flanks of the pair mirrored
+    /// about the line of centres (see [`GapModel::back_flank`]).
+    mirror: bool,
+}
+
+/// Pinion angle (in the stiffness model's convention, θ = 0: tooth 0 enters
+/// at its lead face) at which pinion tooth 0's centreline lies on the line of
+/// centres: the zero-backlash mesh is then symmetric about that line.
+pub fn symmetric_angle(pair: &GearPair) -> f64 {
+    let g = &pair.gears[0];
+    pair.working_pressure_angle_rad + g.half_angle_base_rad - pair.roll_start_m / g.base_radius_m
+}
+
+/// Phase of the back flanks: the back-flank state at pinion angle θ is the
+/// drive-flank state of the mirrored pair at `back_phase − θ`, with
+/// `back_phase = 2 θ_c + b tan β_b / r_b1` (the mirror swaps the helix hand,
+/// which moves the lead face to the other end of the face width).
+pub fn back_phase(pair: &GearPair) -> f64 {
+    2.0 * symmetric_angle(pair)
+        + pair.face_width_m * pair.base_helix_angle_rad.tan() / pair.gears[0].base_radius_m
 }
 
 impl<'a> GapModel<'a> {
@@ -318,7 +338,21 @@ impl<'a> GapModel<'a> {
             approach,
             recess,
             reach,
+            mirror: false,
         }
+    }
+
+    /// The back flanks. Mirroring the pair about the line of centres maps
+    /// each back flank onto a drive flank (the profiles are symmetric), the
+    /// helix onto the other hand, pinion tooth k onto tooth −k and the
+    /// rotation onto its reverse: the back-flank gaps are this model's
+    /// drive-flank gaps of the mirrored pair, evaluated at
+    /// [`back_phase`]` − θ`. A tooth's position error opens one flank and
+    /// closes the other: it enters with the opposite sign.
+    pub fn back_flank(&self) -> GapModel<'a> {
+        let mut b = self.clone();
+        b.mirror = !self.mirror;
+        b
     }
 
     /// Largest roll distance outside the path (approach, recess) within the gap limit.
@@ -343,16 +377,25 @@ impl<'a> GapModel<'a> {
         for j in 0..n {
             let z = (j as f64 + 0.5) * db;
             let u = (j as f64 + 0.5) / n as f64;
-            let s0 = rb1 * theta - crate::gear::mesh::lead_axial(p, z) * tb;
+            let lead = crate::gear::mesh::lead_axial(p, z);
+            let lead = if self.mirror {
+                p.face_width_m - lead
+            } else {
+                lead
+            };
+            let s0 = rb1 * theta - lead * tb;
+            let error_sign = if self.mirror { -1.0 } else { 1.0 };
             let j_hi = ((s0 - lo) / pbt).floor() as i64;
             let j_lo = ((s0 - hi) / pbt).floor() as i64 + 1;
             let crown = self.mods.lead_crowning_m * (2.0 * z / p.face_width_m - 1.0).powi(2);
             for pair in j_lo..=j_hi {
                 let s = s0 - pair as f64 * pbt;
                 let x1 = p.roll_start_m + s;
+                // The teeth of this pair (mirrored: pinion tooth −J, gear tooth −J).
+                let pair_t = if self.mirror { -pair } else { pair };
                 let teeth = [
-                    pair.rem_euclid(g1.teeth as i64) as u32,
-                    pair.rem_euclid(g2.teeth as i64) as u32,
+                    pair_t.rem_euclid(g1.teeth as i64) as u32,
+                    pair_t.rem_euclid(g2.teeth as i64) as u32,
                 ];
                 let mut rc = [g1.tip_radius_m, g2.tip_radius_m];
                 if check_faults {
@@ -409,11 +452,12 @@ impl<'a> GapModel<'a> {
                 if !g.is_finite() {
                     continue;
                 }
-                g += crown + self.mods.pitch(0, teeth[0]) + self.mods.pitch(1, teeth[1]);
+                g += crown
+                    + error_sign * (self.mods.pitch(0, teeth[0]) + self.mods.pitch(1, teeth[1]));
                 if g > self.gap_limit_m {
                     continue;
                 }
-                let k = m.slice_stiffness(pair, j, s_eval.clamp(0.0, m.path), faulty);
+                let k = m.slice_stiffness(pair_t, j, s_eval.clamp(0.0, m.path), faulty);
                 if k <= 0.0 {
                     continue;
                 }
@@ -499,6 +543,9 @@ pub struct GapTable {
     gaps: Vec<f64>,
     /// Gaps above this were left out.
     pub gap_limit_m: f64,
+    /// The back flanks' table and [`back_phase`]: back-flank contact at pinion
+    /// angle θ is drive-flank contact of this table at `phase − θ`.
+    pub back: Option<Box<(GapTable, f64)>>,
 }
 
 /// What the loaded mesh law gives for one state: total force, tangent
@@ -583,6 +630,7 @@ impl GapTable {
             offsets,
             points,
             gap_limit_m: gaps.gap_limit_m,
+            back: None,
         }
     }
 
@@ -627,12 +675,21 @@ impl GapTable {
             offsets,
             points,
             gap_limit_m,
+            back: None,
         }
     }
 
     /// Angles of the grid over the period.
     pub fn rows(&self) -> usize {
         self.map.len()
+    }
+
+    /// Build the drive-flank table and attach the back flanks' one.
+    pub fn build_both(gaps: &GapModel, faulty: bool, revolutions: u32, dtheta: f64) -> GapTable {
+        let mut t = GapTable::build(gaps, faulty, revolutions, dtheta);
+        let back = GapTable::build(&gaps.back_flank(), faulty, revolutions, dtheta);
+        t.back = Some(Box::new((back, back_phase(&gaps.model.pair))));
+        t
     }
 
     /// Rows stored (the others share a stored row one or more pitches earlier).
