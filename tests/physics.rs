@@ -549,7 +549,18 @@ fn hertz_term_is_constant_yang_lin() {
     let (h1, _, _) = m.pair_terms(c.pair.path_of_contact_m() * 0.7);
     assert_eq!(h0, h1);
     let e = 206e9;
-    assert!((h0 - 4.0 * (1.0 - 0.09) / (std::f64::consts::PI * e)).abs() < 1e-25);
+    // Per unit contact length 4(1 − ν²)/(π E); a slice's contact line is
+    // Δb / cos β_b long, so per unit face width the compliance is × cos β_b.
+    let per_length = 4.0 * (1.0 - 0.09) / (std::f64::consts::PI * e);
+    let cb = c.pair.base_helix_angle_rad.cos();
+    assert!((h0 - per_length * cb).abs() < 1e-25);
+    let spur = preset("seed-spur");
+    let m = MeshModel::new(&spur.pair, &spur.material, &spur.model, &FaultMap::default(), 8);
+    let mat = &spur.material;
+    let spur_per_length = 4.0 * (1.0 - mat.poisson_ratio.powi(2))
+        / (std::f64::consts::PI * mat.youngs_modulus_pa);
+    assert_eq!(spur.pair.base_helix_angle_rad, 0.0);
+    assert!((m.pair_terms(0.0).0 - spur_per_length).abs() < 1e-25);
 }
 
 // ---------- dynamics ----------

@@ -15,7 +15,10 @@
 //! transverse line of action). The normal stiffness is `k_n = k_t / cos² β_b`
 //! (gear-physics.md §3.2); the dynamic model takes `k_t` with the transverse
 //! deflection `r_b1 θ1 − r_b2 θ2`, which applies the cos² β_b exactly once. The
-//! Hertz term uses the slice width Δb (not the contact-line length Δb / cos β_b).
+//! Hertz term (Yang & Lin 1987, per unit contact length) acts over the slice's
+//! contact-line length `Δb / cos β_b` (gear-physics.md §9.4 lists the earlier
+//! use of Δb as a defect): its compliance per unit face width is
+//! `4(1 − ν²) cos β_b / (π E)`; for a spur pair nothing changes.
 //!
 //! **Kinematics**: roll distance along the transverse line of action is linear in
 //! pinion rotation, `s = r_b1 θ − J p_bt − lead(z) tan β_b` for the J-th pair
@@ -158,7 +161,8 @@ impl MeshModel {
             faults: faults.clone(),
             slices,
             path,
-            hertz: hertz_compliance(mat),
+            // Per unit face width: the contact line of a slice is Δb / cos β_b long.
+            hertz: hertz_compliance(mat) * pair.base_helix_angle_rad.cos(),
             healthy: [ToothTable { terms: vec![] }, ToothTable { terms: vec![] }],
             cracked: Vec::new(),
             quad_panels: panels,
