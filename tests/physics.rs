@@ -555,10 +555,16 @@ fn hertz_term_is_constant_yang_lin() {
     let cb = c.pair.base_helix_angle_rad.cos();
     assert!((h0 - per_length * cb).abs() < 1e-25);
     let spur = preset("seed-spur");
-    let m = MeshModel::new(&spur.pair, &spur.material, &spur.model, &FaultMap::default(), 8);
+    let m = MeshModel::new(
+        &spur.pair,
+        &spur.material,
+        &spur.model,
+        &FaultMap::default(),
+        8,
+    );
     let mat = &spur.material;
-    let spur_per_length = 4.0 * (1.0 - mat.poisson_ratio.powi(2))
-        / (std::f64::consts::PI * mat.youngs_modulus_pa);
+    let spur_per_length =
+        4.0 * (1.0 - mat.poisson_ratio.powi(2)) / (std::f64::consts::PI * mat.youngs_modulus_pa);
     assert_eq!(spur.pair.base_helix_angle_rad, 0.0);
     assert!((m.pair_terms(0.0).0 - spur_per_length).abs() < 1e-25);
 }

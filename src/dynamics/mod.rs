@@ -454,8 +454,8 @@ struct MeshLaw<'a> {
     pinion_share: f64,
     /// `1 / cos β_b`: normal force per transverse force (friction acts on the normal load).
     normal_per_transverse: f64,
-    /// Active-set counts of the last gap-table evaluation (a search hint).
-    hint: [std::cell::Cell<usize>; 2],
+    /// Active-set count of the last gap-table evaluation (a search hint).
+    hint: std::cell::Cell<usize>,
 }
 
 /// Per friction group (0 approach, 1 recess): the transverse load `P` it

@@ -524,7 +524,13 @@ pub struct Breakpoint {
 
 /// The gap table of the dynamic mesh law (gear-physics.md §9.4): at every
 /// pinion angle of a grid over the excitation period, the sorted gaps with
-/// prefix sums, so that the force at any deflection is a binary search.
+/// prefix sums, so that the force at any deflection is a search.
+///
+/// Stored per grid *interval* `[θ_i, θ_i+1]`: the union of both rows' gaps,
+/// row i's prefix sums through each and the change to row i+1's. The force is
+/// linear in the prefix sums at a given deflection, so blending the sums with
+/// the interpolation weight and evaluating once gives exactly the linear
+/// interpolation of the two rows' forces, with one search instead of two.
 #[derive(Debug, Clone)]
 pub struct GapTable {
     pub dtheta_rad: f64,
@@ -532,15 +538,18 @@ pub struct GapTable {
     /// `1 / rows()`.
     inv_rows: f64,
     pub period_rad: f64,
-    /// Logical row (angle index) → stored row: rows equal to the row one or
-    /// more base pitches earlier share its storage, so a fault's table holds
-    /// only the rows the fault changes beside one healthy mesh cycle.
+    /// Logical interval (angle index) → stored interval: intervals equal to
+    /// the one a base pitch earlier share its storage, so a fault's table
+    /// holds only the intervals the fault changes beside one healthy mesh cycle.
     map: Vec<u32>,
-    /// Start of each stored row in `points` (one more than stored rows).
+    /// Start of each stored interval in `gaps`, `base`, `delta` (one more than stored).
     offsets: Vec<u32>,
-    points: Vec<Breakpoint>,
-    /// The breakpoints' gaps alone, contiguous, for the binary search.
+    /// The merged gaps, contiguous, for the search.
     gaps: Vec<f64>,
+    /// Row i's prefix sums through each merged gap.
+    base: Vec<Breakpoint>,
+    /// Row i+1's prefix sums minus row i's.
+    delta: Vec<Breakpoint>,
     /// Gaps above this were left out.
     pub gap_limit_m: f64,
     /// The back flanks' table and [`back_phase`]: back-flank contact at pinion
@@ -556,6 +565,61 @@ pub struct ContactForce {
     pub stiffness_n_per_m: f64,
     pub load_n: [f64; 2],
     pub load_roll_nm: [f64; 2],
+}
+
+impl Breakpoint {
+    /// `self + w (o − self)` field by field (the gap is kept).
+    #[inline(always)]
+    fn lerp(&self, o: &Breakpoint, w: f64) -> Breakpoint {
+        let l = |a: [f64; 2], b: [f64; 2]| [a[0] + w * b[0], a[1] + w * b[1]];
+        Breakpoint {
+            g: self.g,
+            k: l(self.k, o.k),
+            kg: l(self.kg, o.kg),
+            kx: l(self.kx, o.kx),
+            kgx: l(self.kgx, o.kgx),
+        }
+    }
+    fn minus(&self, o: &Breakpoint) -> Breakpoint {
+        let d = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
+        Breakpoint {
+            g: self.g,
+            k: d(self.k, o.k),
+            kg: d(self.kg, o.kg),
+            kx: d(self.kx, o.kx),
+            kgx: d(self.kgx, o.kgx),
+        }
+    }
+    fn close(&self, o: &Breakpoint) -> bool {
+        let c = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-18;
+        c(self.g, o.g)
+            && (0..2).all(|g| {
+                c(self.k[g], o.k[g])
+                    && c(self.kg[g], o.kg[g])
+                    && c(self.kx[g], o.kx[g])
+                    && c(self.kgx[g], o.kgx[g])
+            })
+    }
+}
+
+/// A row's prefix sums through each distinct gap of its sorted slices
+/// `(gap, stiffness, friction roll from T1)`, grouped by `pitch` (approach/recess).
+fn row_sums(slices: impl Iterator<Item = (f64, f64, f64)>, pitch: f64) -> Vec<Breakpoint> {
+    let mut row: Vec<Breakpoint> = Vec::new();
+    let mut acc = Breakpoint::default();
+    for (g, k, x) in slices {
+        let grp = usize::from(x >= pitch);
+        acc.g = g;
+        acc.k[grp] += k;
+        acc.kg[grp] += k * g;
+        acc.kx[grp] += k * x;
+        acc.kgx[grp] += k * g * x;
+        match row.last_mut() {
+            Some(last) if last.g == g => *last = acc,
+            _ => row.push(acc),
+        }
+    }
+    row
 }
 
 impl GapTable {
@@ -575,61 +639,73 @@ impl GapTable {
             .map_init(Vec::new, |buf, i| {
                 gaps.slices(i as f64 * dtheta, faulty, buf);
                 sort_by_gap(buf);
-                let mut row: Vec<Breakpoint> = Vec::with_capacity(buf.len());
-                let mut acc = Breakpoint::default();
-                for s in buf.iter() {
-                    let grp = usize::from(s.roll_m >= pitch);
-                    let k = s.stiffness_n_per_m;
-                    // Friction arm: the contact stays near the path end in corner contact.
-                    let x = s.roll_m - s.outside_m;
-                    acc.g = s.gap_m;
-                    acc.k[grp] += k;
-                    acc.kg[grp] += k * s.gap_m;
-                    acc.kx[grp] += k * x;
-                    acc.kgx[grp] += k * s.gap_m * x;
-                    match row.last_mut() {
-                        Some(last) if last.g == s.gap_m => *last = acc,
-                        _ => row.push(acc),
-                    }
-                }
-                row
+                // Friction arm: the contact stays near the path end in corner contact.
+                row_sums(
+                    buf.iter()
+                        .map(|s| (s.gap_m, s.stiffness_n_per_m, s.roll_m - s.outside_m)),
+                    pitch,
+                )
             })
             .collect();
+        GapTable::from_row_sums(&rows, per_pitch, period, gaps.gap_limit_m)
+    }
+
+    /// Merge each row with the next into the stored intervals.
+    fn from_row_sums(
+        rows: &[Vec<Breakpoint>],
+        per_pitch: usize,
+        period: f64,
+        limit: f64,
+    ) -> GapTable {
+        let n = rows.len().max(1);
         let same = |a: &[Breakpoint], b: &[Breakpoint]| {
-            let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()) + 1e-18;
-            a.len() == b.len()
-                && a.iter().zip(b).all(|(p, q)| {
-                    close(p.g, q.g)
-                        && (0..2).all(|g| {
-                            close(p.k[g], q.k[g])
-                                && close(p.kg[g], q.kg[g])
-                                && close(p.kx[g], q.kx[g])
-                                && close(p.kgx[g], q.kgx[g])
-                        })
-                })
+            a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.close(q))
         };
         let mut map = Vec::with_capacity(n);
         let mut offsets = vec![0u32];
-        let mut points = Vec::new();
-        for (i, r) in rows.iter().enumerate() {
-            if i >= per_pitch && same(r, &rows[i - per_pitch]) {
+        let (mut gaps, mut base, mut delta) = (Vec::new(), Vec::new(), Vec::new());
+        let zero = Breakpoint::default();
+        for i in 0..rows.len() {
+            let j = (i + 1) % rows.len();
+            if i >= per_pitch
+                && same(&rows[i], &rows[i - per_pitch])
+                && same(&rows[j], &rows[(j + rows.len() - per_pitch) % rows.len()])
+            {
                 map.push(map[i - per_pitch]);
-            } else {
-                map.push((offsets.len() - 1) as u32);
-                points.extend_from_slice(r);
-                offsets.push(points.len() as u32);
+                continue;
             }
+            map.push((offsets.len() - 1) as u32);
+            let (a, b) = (&rows[i], &rows[j]);
+            let (mut ia, mut ib) = (0, 0);
+            while ia < a.len() || ib < b.len() {
+                let ga = a.get(ia).map_or(f64::INFINITY, |p| p.g);
+                let gb = b.get(ib).map_or(f64::INFINITY, |p| p.g);
+                let g = ga.min(gb);
+                if ga == g {
+                    ia += 1;
+                }
+                if gb == g {
+                    ib += 1;
+                }
+                let sa = if ia > 0 { a[ia - 1] } else { zero };
+                let sb = if ib > 0 { b[ib - 1] } else { zero };
+                gaps.push(g);
+                base.push(Breakpoint { g, ..sa });
+                delta.push(sb.minus(&sa));
+            }
+            offsets.push(gaps.len() as u32);
         }
         GapTable {
-            dtheta_rad: dtheta,
-            inv_dtheta: 1.0 / dtheta,
+            dtheta_rad: period / n as f64,
+            inv_dtheta: n as f64 / period,
             inv_rows: 1.0 / n as f64,
             period_rad: period,
-            gaps: points.iter().map(|b| b.g).collect(),
             map,
             offsets,
-            points,
-            gap_limit_m: gaps.gap_limit_m,
+            gaps,
+            base,
+            delta,
+            gap_limit_m: limit,
             back: None,
         }
     }
@@ -642,41 +718,15 @@ impl GapTable {
         pitch_roll_m: f64,
         gap_limit_m: f64,
     ) -> GapTable {
-        let n = rows.len().max(1);
-        let mut offsets = vec![0u32];
-        let mut points: Vec<Breakpoint> = Vec::new();
-        for r in rows {
-            let mut r = r.clone();
-            r.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut acc = Breakpoint::default();
-            let start = points.len();
-            for (g, k, x) in r {
-                let grp = usize::from(x >= pitch_roll_m);
-                acc.g = g;
-                acc.k[grp] += k;
-                acc.kg[grp] += k * g;
-                acc.kx[grp] += k * x;
-                acc.kgx[grp] += k * g * x;
-                let n_row = points.len() - start;
-                match points.last_mut() {
-                    Some(last) if n_row > 0 && last.g == g => *last = acc,
-                    _ => points.push(acc),
-                }
-            }
-            offsets.push(points.len() as u32);
-        }
-        GapTable {
-            dtheta_rad: 2.0 * PI / n as f64,
-            inv_dtheta: n as f64 / (2.0 * PI),
-            inv_rows: 1.0 / n as f64,
-            period_rad: 2.0 * PI,
-            gaps: points.iter().map(|b| b.g).collect(),
-            map: (0..n as u32).collect(),
-            offsets,
-            points,
-            gap_limit_m,
-            back: None,
-        }
+        let sums: Vec<Vec<Breakpoint>> = rows
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                r.sort_by(|a, b| a.0.total_cmp(&b.0));
+                row_sums(r.into_iter(), pitch_roll_m)
+            })
+            .collect();
+        GapTable::from_row_sums(&sums, sums.len().max(1), 2.0 * PI, gap_limit_m)
     }
 
     /// Angles of the grid over the period.
@@ -692,32 +742,29 @@ impl GapTable {
         t
     }
 
-    /// Rows stored (the others share a stored row one or more pitches earlier).
+    /// Intervals stored (the others share one a base pitch or more earlier).
     pub fn stored_rows(&self) -> usize {
         self.offsets.len() - 1
     }
 
-    /// Breakpoints stored (memory: 72 bytes each).
+    /// Merged breakpoints stored (memory: 136 bytes each).
     pub fn breakpoints(&self) -> usize {
-        self.points.len()
+        self.gaps.len()
     }
 
-    /// Number of breakpoints of row `i` with gaps strictly below `x`, and the row's start.
+    /// Start and end of interval `i`'s breakpoints.
     #[inline(always)]
-    fn count_below(&self, i: usize, x: f64) -> (usize, usize) {
+    fn span(&self, i: usize) -> (usize, usize) {
         let p = self.map[i] as usize;
-        let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
-        (a, self.gaps[a..b].partition_point(|&g| g < x))
+        (self.offsets[p] as usize, self.offsets[p + 1] as usize)
     }
 
-    /// As [`Self::count_below`], walking from the count `hint` (the previous
-    /// evaluation's): the active set changes by a few slices between stages,
-    /// so this touches one or two cache lines instead of a binary search's
-    /// scattered ones. Updates the hint.
+    /// Number of breakpoints of interval `i` with gaps strictly below `x`,
+    /// walking from the count `hint` (the previous evaluation's: the active
+    /// set changes by a few slices between stages). Updates the hint.
     #[inline(always)]
     fn count_below_from(&self, i: usize, x: f64, hint: &std::cell::Cell<usize>) -> (usize, usize) {
-        let p = self.map[i] as usize;
-        let (a, b) = (self.offsets[p] as usize, self.offsets[p + 1] as usize);
+        let (a, b) = self.span(i);
         let g = &self.gaps[a..b];
         let mut m = hint.get().min(g.len());
         if m > 0 && g[m - 1] >= x {
@@ -733,32 +780,36 @@ impl GapTable {
         (a, m)
     }
 
+    /// The sums through the first `m` breakpoints at interpolation weight `w`.
     #[inline(always)]
-    fn sums(&self, start: usize, m: usize) -> Breakpoint {
+    fn sums(&self, start: usize, m: usize, w: f64) -> Breakpoint {
         if m == 0 {
             Breakpoint::default()
         } else {
-            self.points[start + m - 1]
+            self.base[start + m - 1].lerp(&self.delta[start + m - 1], w)
         }
     }
 
-    /// Prefix sums over the gaps strictly below `x` in row `i`.
+    /// Row `i`'s prefix sums over the gaps strictly below `x`.
     #[inline(always)]
     fn below(&self, i: usize, x: f64) -> Breakpoint {
-        let (start, m) = self.count_below(i, x);
-        self.sums(start, m)
+        let (a, b) = self.span(i);
+        let m = self.gaps[a..b].partition_point(|&g| g < x);
+        self.sums(a, m, 0.0)
     }
 
-    /// The loaded mesh law in row `i` for deflection `d`, rate `dd` and
-    /// damping time `tau` (c_ij = τ k_ij), with each slice's damping ramped in
-    /// over its first `ramp` of penetration (Hunt & Crossley, J. Appl. Mech. 42
-    /// (1975) 440–445: contact damping grows with the indentation, so the force
-    /// is continuous when a slice enters contact):
-    /// `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
+    /// The loaded mesh law in interval `i` at weight `w` for deflection `d`,
+    /// rate `dd` and damping time `tau` (c_ij = τ k_ij), with each slice's
+    /// damping ramped in over its first `ramp` of penetration (Hunt &
+    /// Crossley, J. Appl. Mech. 42 (1975) 440–445: contact damping grows with
+    /// the indentation, so the force is continuous when a slice enters
+    /// contact): `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
     #[inline(always)]
-    fn row_force(
+    #[allow(clippy::too_many_arguments)]
+    fn interval_force(
         &self,
         i: usize,
+        w: f64,
         d: f64,
         dd: f64,
         tau: f64,
@@ -767,14 +818,14 @@ impl GapTable {
     ) -> ContactForce {
         let v = tau * dd;
         let mut out = ContactForce::default();
+        let (start, ma) = self.count_below_from(i, d, hint);
         if v >= -ramp {
-            let (start, ma) = self.count_below_from(i, d, hint);
             // The ramp's lower end is a few breakpoints below: walk down.
             let mut mb = ma;
             while mb > 0 && self.gaps[start + mb - 1] >= d - ramp {
                 mb -= 1;
             }
-            let a = self.sums(start, ma);
+            let a = self.sums(start, ma, w);
             if ma == mb {
                 // No slice within its ramp: every active slice fully damped.
                 let dv = d + v;
@@ -782,32 +833,35 @@ impl GapTable {
                     out.load_n[g] = a.k[g] * dv - a.kg[g];
                     out.load_roll_nm[g] = a.kx[g] * dv - a.kgx[g];
                 }
-                out.stiffness_n_per_m = a.k[0] + a.k[1];
-                out.force_n = out.load_n[0] + out.load_n[1];
-                return out;
-            }
-            let b = self.sums(start, mb);
-            let inv_ramp = 1.0 / ramp;
-            for g in 0..2 {
-                let lin = |k: f64, kg: f64| k * d - kg;
-                let ramp_part = |ka: f64, kga: f64, kb: f64, kgb: f64| {
-                    kb + ((ka - kb) * d - (kga - kgb)) * inv_ramp
-                };
-                out.load_n[g] =
-                    lin(a.k[g], a.kg[g]) + v * ramp_part(a.k[g], a.kg[g], b.k[g], b.kg[g]);
-                out.load_roll_nm[g] =
-                    lin(a.kx[g], a.kgx[g]) + v * ramp_part(a.kx[g], a.kgx[g], b.kx[g], b.kgx[g]);
+            } else {
+                let b = self.sums(start, mb, w);
+                let inv_ramp = 1.0 / ramp;
+                for g in 0..2 {
+                    let lin = |k: f64, kg: f64| k * d - kg;
+                    let ramp_part = |ka: f64, kga: f64, kb: f64, kgb: f64| {
+                        kb + ((ka - kb) * d - (kga - kgb)) * inv_ramp
+                    };
+                    out.load_n[g] =
+                        lin(a.k[g], a.kg[g]) + v * ramp_part(a.k[g], a.kg[g], b.k[g], b.kg[g]);
+                    out.load_roll_nm[g] = lin(a.kx[g], a.kgx[g])
+                        + v * ramp_part(a.kx[g], a.kgx[g], b.kx[g], b.kgx[g]);
+                }
             }
             out.stiffness_n_per_m = a.k[0] + a.k[1];
         } else {
             // Fast separation: only slices with p ≥ −τ δ̇ push, each with k (δ* − g).
             let ds = d + v;
-            let a = self.below(i, ds);
+            let mut ms = ma;
+            while ms > 0 && self.gaps[start + ms - 1] >= ds {
+                ms -= 1;
+            }
+            let a = self.sums(start, ms, w);
             for g in 0..2 {
                 out.load_n[g] = a.k[g] * ds - a.kg[g];
                 out.load_roll_nm[g] = a.kx[g] * ds - a.kgx[g];
             }
-            out.stiffness_n_per_m = self.below(i, d).k.iter().sum();
+            let full = self.sums(start, ma, w);
+            out.stiffness_n_per_m = full.k[0] + full.k[1];
         }
         out.force_n = out.load_n[0] + out.load_n[1];
         out
@@ -819,7 +873,7 @@ impl GapTable {
         self.force_hinted(theta, d, dd, tau, ramp, &Default::default())
     }
 
-    /// As [`Self::force`], with the active-set counts of the previous call in
+    /// As [`Self::force`], with the active-set count of the previous call in
     /// `hint` (the solver keeps one per simulation; the result is the same).
     #[inline(never)]
     pub fn force_hinted(
@@ -829,7 +883,7 @@ impl GapTable {
         dd: f64,
         tau: f64,
         ramp: f64,
-        hint: &[std::cell::Cell<usize>; 2],
+        hint: &std::cell::Cell<usize>,
     ) -> ContactForce {
         let n = self.rows();
         let x = theta * self.inv_dtheta;
@@ -848,23 +902,7 @@ impl GapTable {
         while i >= n64 {
             i -= n64;
         }
-        let i = i as usize;
-        let a = self.row_force(i, d, dd, tau, ramp, &hint[0]);
-        if w <= 0.0 {
-            return a;
-        }
-        let next = if i + 1 == n { 0 } else { i + 1 };
-        let b = self.row_force(next, d, dd, tau, ramp, &hint[1]);
-        let l = |p: f64, q: f64| p + w * (q - p);
-        ContactForce {
-            force_n: l(a.force_n, b.force_n),
-            stiffness_n_per_m: l(a.stiffness_n_per_m, b.stiffness_n_per_m),
-            load_n: [l(a.load_n[0], b.load_n[0]), l(a.load_n[1], b.load_n[1])],
-            load_roll_nm: [
-                l(a.load_roll_nm[0], b.load_roll_nm[0]),
-                l(a.load_roll_nm[1], b.load_roll_nm[1]),
-            ],
-        }
+        self.interval_force(i as usize, w, d, dd, tau, ramp, hint)
     }
 
     /// Static deflection at `theta` under the transverse force `f` (no damping).
