@@ -438,6 +438,7 @@ struct MeshLaw<'a> {
     per_length: f64,
     ste_mean: f64,
     ste_h: [f64; 4],
+    has_ste_harmonics: bool,
     wm: f64,
     tp: f64,
     tg: f64,
@@ -519,6 +520,9 @@ impl MeshLaw<'_> {
     #[inline(always)]
     fn ste(&self, t: f64) -> [f64; 3] {
         let mut out = [self.ste_mean, 0.0, 0.0];
+        if !self.has_ste_harmonics {
+            return out;
+        }
         for (h, &a) in self.ste_h.iter().enumerate() {
             if a != 0.0 {
                 let w = (h + 1) as f64 * self.wm;
@@ -925,6 +929,7 @@ fn drive<const N: usize, S: Dofs<N>>(
         per_length: 1.0 / (model.base_helix_angle_rad.cos() * model.mean_contact_length_m),
         ste_mean: model.ste_mean_m,
         ste_h: model.ste_harmonics_m,
+        has_ste_harmonics: model.ste_harmonics_m.iter().any(|&a| a != 0.0),
         wm: 2.0 * PI * fm,
         tp: model.pinion_torque_nm,
         tg: 0.0,
@@ -1020,11 +1025,19 @@ fn drive<const N: usize, S: Dofs<N>>(
     let adaptive_rhs = |t: f64, y: &[f64; N]| sys.rhs(&law, t, y, &mesh.at(omega * t));
     let mut step: u64 = 0;
     // Move the state from grid point `step` to `step + 1`.
+    // Position in the excitation table, kept as a wrapping counter (no
+    // integer division per step).
+    let mut phase_step: u64 = 0;
     let mut advance = |y: &mut [f64; N], step: u64| -> Result<(), DynamicsError> {
         let t = step as f64 * dt;
+        if phase_step >= period_steps || step == 0 {
+            phase_step = step % period_steps;
+        }
+        let idx = phase_step as usize;
+        phase_step += 1;
         match &mut stepper {
             Stepper::Rk4 => {
-                let ex = &table[(step % period_steps) as usize];
+                let ex = &table[idx];
                 solver::rk4_step(y, t, dt, ex, |t, y, ex| sys.rhs(&law, t, y, ex));
             }
             Stepper::Adaptive(dp) => *y = dp.state_at(t + dt, &adaptive_rhs)?,
