@@ -381,6 +381,7 @@ pub fn gap_model<'a>(case: &Case, st: &'a StiffnessReport) -> stiffness::loaded:
     let f = case.operating.pinion_torque_nm.abs() / case.pair.gears[0].base_radius_m;
     let limit = case.model.gap_reach_factor * f / st.healthy.mean();
     stiffness::loaded::GapModel::new(&st.model, case.modifications.clone(), limit)
+        .with_coupling(case.model.slice_coupling_length_m)
 }
 
 /// Gap tables of the loaded mesh law, drive and back flanks, healthy (over

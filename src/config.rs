@@ -315,6 +315,11 @@ pub struct RawModel {
     /// of the loaded law's table (they cannot close).
     #[serde(default = "default_gap_reach")]
     pub gap_reach_factor: f64,
+    /// Static loaded contact only: couple the slices of a tooth along the
+    /// face width over this length (a Pasternak shear layer, after Ajmi &
+    /// Velex 2005); 0 = independent slices. The dynamics keep independent slices.
+    #[serde(default)]
+    pub slice_coupling_length_mm: f64,
 }
 fn default_contact() -> String {
     "loaded".into()
@@ -378,6 +383,7 @@ impl Default for RawModel {
             mesh_flank_points: default_flank_points(),
             contact: default_contact(),
             gap_reach_factor: default_gap_reach(),
+            slice_coupling_length_mm: 0.0,
         }
     }
 }
@@ -483,6 +489,8 @@ pub struct ModelOptions {
     pub mesh_flank_points: usize,
     pub contact: ContactLaw,
     pub gap_reach_factor: f64,
+    /// Coupling length of the slices in the static loaded contact, m (0: independent).
+    pub slice_coupling_length_m: f64,
 }
 
 /// Mesh law of the dynamic model.
@@ -1048,6 +1056,13 @@ impl Case {
                 100.0,
                 "",
             )?,
+            slice_coupling_length_m: in_range(
+                "model.slice_coupling_length_mm",
+                md.slice_coupling_length_mm,
+                0.0,
+                1e3 * pair.face_width_m,
+                " mm (at most the face width)",
+            )? * 1e-3,
         };
         let modifications = validate_modifications(&raw, &pair)?;
 

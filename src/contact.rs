@@ -79,7 +79,8 @@ pub fn analyse(case: &Case, st: &StiffnessReport, torques_nm: &[f64]) -> Contact
     let rb1 = case.pair.gears[0].base_radius_m;
     let fmax = torques_nm.iter().map(|t| t.abs()).fold(0.0, f64::max) / rb1;
     let limit = case.model.gap_reach_factor * fmax / st.healthy.mean();
-    let gm = GapModel::new(&st.model, case.modifications.clone(), limit);
+    let gm = GapModel::new(&st.model, case.modifications.clone(), limit)
+        .with_coupling(case.model.slice_coupling_length_m);
     let dtheta = case.model.angle_step_rad;
     let loads = torques_nm
         .iter()

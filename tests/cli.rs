@@ -220,6 +220,11 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             "errors.gear_pitch_errors_um[1]",
         ),
         (
+            "slice coupling longer than the face width",
+            seed_with(|t| t.replace("[model]", "[model]\nslice_coupling_length_mm = 40.0")),
+            "model.slice_coupling_length_mm",
+        ),
+        (
             "negative backlash",
             seed_with(|t| t.replace("[dynamics]", "[dynamics]\nbacklash_um = -1.0")),
             "dynamics.backlash_um",

@@ -622,3 +622,71 @@ fn a_reversed_torque_runs_on_the_back_flanks_with_their_own_gaps() {
     );
     assert!(worst < 1e-6, "worst {worst:e} m");
 }
+
+#[test]
+fn coupled_slices_reduce_to_independent_ones_and_balance_the_load() {
+    use gearscope::stiffness::loaded::solve_coupled;
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    let gm = GapModel::new(&st.model, Modifications::default(), 5e-4);
+    let dz = c.pair.face_width_m / st.model.slices as f64;
+    let f = 17_000.0;
+    let mut buf = Vec::new();
+    for i in 0..40 {
+        let th = i as f64 * 0.47f64.to_radians();
+        for faulty in [false, true] {
+            gm.slices(th, faulty, &mut buf);
+            sort_by_gap(&mut buf);
+            let ind = solve_sorted(&buf, f).unwrap();
+            // λ = 0: the independent solution.
+            let (zero, _) = solve_coupled(&buf, f, dz, 0.0).unwrap();
+            assert!((zero.lte_m - ind.lte_m).abs() < 1e-15, "{i} {faulty}");
+            // λ > 0: the loads balance F, none pulls, no free slice penetrates.
+            let (p, loads) = solve_coupled(&buf, f, dz, 3.175e-3).unwrap();
+            let total: f64 = loads.iter().sum();
+            assert!((total - f).abs() < 1e-6 * f, "{i}: Σ = {total}");
+            assert!(loads.iter().all(|&l| l >= -1e-9 * f));
+            // Coupling can only stiffen the mesh: the slices help each other.
+            assert!(
+                p.lte_m <= ind.lte_m * (1.0 + 1e-12),
+                "{i}: {} vs {}",
+                p.lte_m,
+                ind.lte_m
+            );
+        }
+    }
+}
+
+#[test]
+fn coupling_has_no_effect_on_a_uniformly_loaded_line() {
+    use gearscope::stiffness::loaded::{SliceGap, solve_coupled};
+    // One spur-like pair: 16 equal slices, equal gaps: uniform deflection, no shear.
+    let slices: Vec<SliceGap> = (0..16)
+        .map(|j| SliceGap {
+            pair: 0,
+            slice: j,
+            roll_m: 0.01,
+            gap_m: 0.0,
+            stiffness_n_per_m: 2e7,
+            on_path: true,
+            outside_m: 0.0,
+        })
+        .collect();
+    let (p, loads) = solve_coupled(&slices, 1e4, 1e-3, 5e-3).unwrap();
+    assert!((p.lte_m - 1e4 / 3.2e8).abs() < 1e-15);
+    assert!(loads.iter().all(|l| (l - 625.0).abs() < 1e-6));
+}
+
+#[test]
+fn coupling_narrows_the_broken_tooth_window() {
+    let c = preset("seed");
+    let st = model_and_gaps(&c);
+    let f = 500.0 / c.pair.gears[0].base_radius_m;
+    let run = |lambda: f64| {
+        let gm = GapModel::new(&st.model, Modifications::default(), 5e-4).with_coupling(lambda);
+        static_analysis(&gm, true, 1, 0.2f64.to_radians(), f).max_lte()
+    };
+    let (a, b, d) = (run(0.0), run(3.175e-3), run(6.35e-3));
+    eprintln!("faulty max LTE: independent {a:e}, λ = m_n {b:e}, λ = 2 m_n {d:e}");
+    assert!(d < b && b < a);
+}

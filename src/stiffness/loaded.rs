@@ -284,6 +284,9 @@ pub struct GapModel<'a> {
     /// The back (coast) flanks, as the drive flanks of the pair mirrored
     /// about the line of centres (see [`GapModel::back_flank`]).
     mirror: bool,
+    /// Coupling length λ of the slices along the face width in the static
+    /// analysis (0: independent slices; see [`solve_coupled`]).
+    pub coupling_length_m: f64,
 }
 
 /// Pinion angle (in the stiffness model's convention, θ = 0: tooth 0 enters
@@ -339,7 +342,15 @@ impl<'a> GapModel<'a> {
             recess,
             reach,
             mirror: false,
+            coupling_length_m: 0.0,
         }
+    }
+
+    /// The same gaps with the slices coupled along the face width over the
+    /// length `lambda` in the static analysis.
+    pub fn with_coupling(mut self, lambda_m: f64) -> GapModel<'a> {
+        self.coupling_length_m = lambda_m.max(0.0);
+        self
     }
 
     /// The back flanks. Mirroring the pair about the line of centres maps
@@ -502,6 +513,154 @@ pub fn solve_sorted(slices: &[SliceGap], force: f64) -> Option<StaticPoint> {
                 active_slices: m + 1,
             });
         }
+    }
+    None
+}
+
+/// Static contact with the slices of each tooth coupled along the face width
+/// by a shear layer: a discrete Pasternak foundation, the elastic coupling of
+/// thin slices of Ajmi & Velex, Mech. Mach. Theory 40 (2005) 173–190
+/// (gear-physics.md §9.3, cited from memory there: the coupling length is a
+/// model choice, not a measured property). The load of slice j is
+/// `f_j = k_j w_j + Σ_nb c (w_j − w_nb)` over its neighbours on the same
+/// tooth, `c = λ² √(k_j k_nb) / Δz²` (the continuous `k w − G w'' = p` with
+/// `λ² = G/k`), `w_j` its elastic approach; contact where `w_j = δ − g_j`
+/// with `f_j ≥ 0`, free (`f_j = 0`) where the separation `g_j + w_j − δ ≥ 0`.
+/// `Σ f_j = F`. Solved by an active-set method (start: the independent
+/// solution; drop the most negative load or add the most penetrating slice
+/// until both conditions hold), each set by the Thomas algorithm along each
+/// chain of neighbouring slices (a slice absent from the list, no material or
+/// beyond the gap reach, ends a chain). `λ = 0` is [`solve_sorted`] exactly.
+/// `slices` sorted by gap; returns the solution and each slice's load.
+pub fn solve_coupled(
+    slices: &[SliceGap],
+    force: f64,
+    dz: f64,
+    lambda: f64,
+) -> Option<(StaticPoint, Vec<f64>)> {
+    let indep = solve_sorted(slices, force)?;
+    let n = slices.len();
+    let mut active: Vec<bool> = (0..n).map(|i| i < indep.active_slices).collect();
+    // Chains of neighbouring slices of one pair, in axial order.
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| (slices[i].pair, slices[i].slice));
+    let mut chains: Vec<Vec<usize>> = Vec::new();
+    for &i in &order {
+        match chains.last_mut() {
+            Some(c) => {
+                let last = &slices[*c.last().unwrap_or(&i)];
+                if last.pair == slices[i].pair && last.slice + 1 == slices[i].slice {
+                    c.push(i);
+                } else {
+                    chains.push(vec![i]);
+                }
+            }
+            None => chains.push(vec![i]),
+        }
+    }
+    let k = |i: usize| slices[i].stiffness_n_per_m;
+    let coupling = |a: usize, b: usize| lambda * lambda * (k(a) * k(b)).sqrt() / (dz * dz);
+    // w = α δ + β for every slice.
+    let (mut alpha, mut beta) = (vec![0.0; n], vec![0.0; n]);
+    let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+    for _ in 0..(4 * n + 10) {
+        for c in &chains {
+            let m = c.len();
+            // Thomas algorithm, two right-hand sides.
+            let cl: Vec<f64> = (0..m)
+                .map(|t| if t > 0 { coupling(c[t - 1], c[t]) } else { 0.0 })
+                .collect();
+            let cr: Vec<f64> = (0..m)
+                .map(|t| {
+                    if t + 1 < m {
+                        coupling(c[t], c[t + 1])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let (mut cp, mut ra, mut rb) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+            for t in 0..m {
+                let i = c[t];
+                let (a, b, cc, r1, r2) = if active[i] {
+                    (0.0, 1.0, 0.0, 1.0, -slices[i].gap_m)
+                } else {
+                    (-cl[t], k(i) + cl[t] + cr[t], -cr[t], 0.0, 0.0)
+                };
+                let (prev_c, prev_a, prev_b) = if t > 0 {
+                    (cp[t - 1], ra[t - 1], rb[t - 1])
+                } else {
+                    (0.0, 0.0, 0.0)
+                };
+                let den = b - a * prev_c;
+                cp[t] = cc / den;
+                ra[t] = (r1 - a * prev_a) / den;
+                rb[t] = (r2 - a * prev_b) / den;
+            }
+            for t in (0..m).rev() {
+                let (na, nb) = if t + 1 < m {
+                    (alpha[c[t + 1]], beta[c[t + 1]])
+                } else {
+                    (0.0, 0.0)
+                };
+                alpha[c[t]] = ra[t] - cp[t] * na;
+                beta[c[t]] = rb[t] - cp[t] * nb;
+            }
+            for t in 0..m {
+                let i = c[t];
+                let (mut a, mut b) = (k(i) * alpha[i], k(i) * beta[i]);
+                if t > 0 {
+                    a += cl[t] * (alpha[i] - alpha[c[t - 1]]);
+                    b += cl[t] * (beta[i] - beta[c[t - 1]]);
+                }
+                if t + 1 < m {
+                    a += cr[t] * (alpha[i] - alpha[c[t + 1]]);
+                    b += cr[t] * (beta[i] - beta[c[t + 1]]);
+                }
+                fa[i] = a;
+                fb[i] = b;
+            }
+        }
+        let (sa, sb) = (0..n)
+            .filter(|&i| active[i])
+            .fold((0.0, 0.0), |(a, b), i| (a + fa[i], b + fb[i]));
+        if sa <= 0.0 {
+            return None;
+        }
+        let d = (force - sb) / sa;
+        // The most negative load, else the most penetrating free slice.
+        let worst_load = (0..n)
+            .filter(|&i| active[i])
+            .map(|i| (i, fa[i] * d + fb[i]))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, f)) = worst_load
+            && f < -1e-9 * force.abs()
+            && (0..n).filter(|&j| active[j]).count() > 1
+        {
+            active[i] = false;
+            continue;
+        }
+        let worst_gap = (0..n)
+            .filter(|&i| !active[i])
+            .map(|i| (i, slices[i].gap_m + alpha[i] * d + beta[i] - d))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, sep)) = worst_gap
+            && sep < -1e-15
+        {
+            active[i] = true;
+            continue;
+        }
+        let loads = (0..n)
+            .map(|i| if active[i] { fa[i] * d + fb[i] } else { 0.0 })
+            .collect();
+        return Some((
+            StaticPoint {
+                lte_m: d,
+                tangent_n_per_m: sa,
+                active_slices: active.iter().filter(|a| **a).count(),
+            },
+            loads,
+        ));
     }
     None
 }
@@ -999,6 +1158,7 @@ pub fn static_analysis(
     let n = ((period / dtheta).round() as usize).max(1);
     let dtheta = period / n as f64;
     let p = &gaps.model.pair;
+    let dz = p.face_width_m / gaps.model.slices as f64;
     let slots = (p.contact_ratio_total().ceil() as usize + 2).max(3);
     // Per angle: (δ, K, per-slot loads, extension, unloaded TE, loaded pairs).
     type Row = (f64, f64, Vec<f64>, [f64; 2], f64, Vec<i64>);
@@ -1008,16 +1168,25 @@ pub fn static_analysis(
             gaps.slices(i as f64 * dtheta, faulty, buf);
             sort_by_gap(buf);
             let ute = buf.first().map_or(f64::NAN, |s| s.gap_m);
-            let sp = solve_sorted(buf, f).unwrap_or(StaticPoint {
+            let none = StaticPoint {
                 lte_m: f64::INFINITY,
                 tangent_n_per_m: 0.0,
                 active_slices: 0,
-            });
+            };
+            let (sp, slice_loads) = if gaps.coupling_length_m > 0.0 {
+                solve_coupled(buf, f, dz, gaps.coupling_length_m).unwrap_or((none, Vec::new()))
+            } else {
+                let sp = solve_sorted(buf, f).unwrap_or(none);
+                let l = buf[..sp.active_slices]
+                    .iter()
+                    .map(|s| s.stiffness_n_per_m * (sp.lte_m - s.gap_m))
+                    .collect();
+                (sp, l)
+            };
             let mut loads = vec![0.0; slots];
             let mut ext = [0.0f64; 2];
             let mut pairs = Vec::new();
-            for s in &buf[..sp.active_slices] {
-                let load = s.stiffness_n_per_m * (sp.lte_m - s.gap_m);
+            for (s, &load) in buf.iter().zip(&slice_loads) {
                 if load <= 0.0 {
                     continue;
                 }
