@@ -703,6 +703,9 @@ pub struct GapTable {
     map: Vec<u32>,
     /// Start of each stored interval in `gaps`, `base`, `delta` (one more than stored).
     offsets: Vec<u32>,
+    /// Start and end of each logical interval's breakpoints (`map` and
+    /// `offsets` resolved once, so the hot path does one load).
+    spans: Vec<(u32, u32)>,
     /// The merged gaps, contiguous, for the search.
     gaps: Vec<f64>,
     /// Row i's prefix sums through each merged gap.
@@ -854,12 +857,17 @@ impl GapTable {
             }
             offsets.push(gaps.len() as u32);
         }
+        let spans = map
+            .iter()
+            .map(|&p| (offsets[p as usize], offsets[p as usize + 1]))
+            .collect();
         GapTable {
             dtheta_rad: period / n as f64,
             inv_dtheta: n as f64 / period,
             inv_rows: 1.0 / n as f64,
             period_rad: period,
             map,
+            spans,
             offsets,
             gaps,
             base,
@@ -914,8 +922,8 @@ impl GapTable {
     /// Start and end of interval `i`'s breakpoints.
     #[inline(always)]
     fn span(&self, i: usize) -> (usize, usize) {
-        let p = self.map[i] as usize;
-        (self.offsets[p] as usize, self.offsets[p + 1] as usize)
+        let (a, b) = self.spans[i];
+        (a as usize, b as usize)
     }
 
     /// Number of breakpoints of interval `i` with gaps strictly below `x`,
