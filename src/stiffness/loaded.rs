@@ -796,48 +796,75 @@ impl GapTable {
         let n = per_pitch * z1 * revolutions as usize;
         let dtheta = period / n as f64;
         let pitch = gaps.model.pair.roll_pitch_m;
-        let rows: Vec<Vec<Breakpoint>> = (0..n)
-            .into_par_iter()
-            .map_init(Vec::new, |buf, i| {
-                gaps.slices(i as f64 * dtheta, faulty, buf);
-                sort_by_gap(buf);
-                // Friction arm: the contact stays near the path end in corner contact.
-                row_sums(
-                    buf.iter()
-                        .map(|s| (s.gap_m, s.stiffness_n_per_m, s.roll_m - s.outside_m)),
-                    pitch,
-                )
-            })
-            .collect();
-        GapTable::from_row_sums(&rows, per_pitch, period, gaps.gap_limit_m)
+        let row = |i: usize, buf: &mut Vec<SliceGap>| {
+            gaps.slices(i as f64 * dtheta, faulty, buf);
+            sort_by_gap(buf);
+            // Friction arm: the contact stays near the path end in corner contact.
+            row_sums(
+                buf.iter()
+                    .map(|s| (s.gap_m, s.stiffness_n_per_m, s.roll_m - s.outside_m)),
+                pitch,
+            )
+        };
+        // Rows are computed in parallel chunks and dropped once the merge no
+        // longer needs them (a pitch behind), so a long hunting period costs
+        // the stored intervals only, not every row.
+        let compute = |range: std::ops::Range<usize>| -> Vec<Vec<Breakpoint>> {
+            range
+                .into_par_iter()
+                .map_init(Vec::new, |buf, i| row(i, buf))
+                .collect()
+        };
+        GapTable::from_row_fn(n, per_pitch, period, gaps.gap_limit_m, compute)
     }
 
-    /// Merge each row with the next into the stored intervals.
-    fn from_row_sums(
-        rows: &[Vec<Breakpoint>],
+    /// Merge each row with the next into the stored intervals; `compute`
+    /// gives the rows of an index range.
+    fn from_row_fn(
+        n: usize,
         per_pitch: usize,
         period: f64,
         limit: f64,
+        compute: impl Fn(std::ops::Range<usize>) -> Vec<Vec<Breakpoint>>,
     ) -> GapTable {
-        let n = rows.len().max(1);
+        let n = n.max(1);
         let same = |a: &[Breakpoint], b: &[Breakpoint]| {
             a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.close(q))
         };
+        let chunk = 2048.max(per_pitch);
+        let mut rows: Vec<Option<Vec<Breakpoint>>> = vec![None; n];
+        let mut computed = 0;
         let mut map = Vec::with_capacity(n);
         let mut offsets = vec![0u32];
         let (mut gaps, mut base, mut delta) = (Vec::new(), Vec::new(), Vec::new());
         let zero = Breakpoint::default();
-        for i in 0..rows.len() {
-            let j = (i + 1) % rows.len();
+        let empty: Vec<Breakpoint> = Vec::new();
+        for i in 0..n {
+            while computed < n && computed <= i + 1 {
+                let end = (computed + chunk).min(n);
+                for (k, r) in compute(computed..end).into_iter().enumerate() {
+                    rows[computed + k] = Some(r);
+                }
+                computed = end;
+            }
+            // Drop what the merge no longer needs (row 0 closes the period).
+            if i > per_pitch + 1 {
+                let old = i - per_pitch - 2;
+                if old > 0 {
+                    rows[old] = None;
+                }
+            }
+            let get = |k: usize| rows[k].as_deref().unwrap_or(&empty);
+            let j = (i + 1) % n;
             if i >= per_pitch
-                && same(&rows[i], &rows[i - per_pitch])
-                && same(&rows[j], &rows[(j + rows.len() - per_pitch) % rows.len()])
+                && same(get(i), get(i - per_pitch))
+                && same(get(j), get((j + n - per_pitch) % n))
             {
                 map.push(map[i - per_pitch]);
                 continue;
             }
             map.push((offsets.len() - 1) as u32);
-            let (a, b) = (&rows[i], &rows[j]);
+            let (a, b) = (get(i), get(j));
             let (mut ia, mut ib) = (0, 0);
             while ia < a.len() || ib < b.len() {
                 let ga = a.get(ia).map_or(f64::INFINITY, |p| p.g);
@@ -893,7 +920,8 @@ impl GapTable {
                 row_sums(r.into_iter(), pitch_roll_m)
             })
             .collect();
-        GapTable::from_row_sums(&sums, sums.len().max(1), 2.0 * PI, gap_limit_m)
+        let n = sums.len().max(1);
+        GapTable::from_row_fn(n, n, 2.0 * PI, gap_limit_m, |r| sums[r].to_vec())
     }
 
     /// Angles of the grid over the period.
