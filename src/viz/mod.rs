@@ -739,7 +739,9 @@ fn log_series(
                 .collect();
             let t: Vec<f64> = th.iter().map(|a| a / omega).collect();
             let path = format!("response/dte/{key}_static_lte");
-            series_style(rec, &path, &format!("{name}, static LTE"), color)?;
+            // In a comparison the static curves are run A's (its gears are the 3D ones).
+            let who = if traces.len() > 2 { "A " } else { "" };
+            series_style(rec, &path, &format!("{who}{name}, static LTE"), color)?;
             send_series(rec, &path, &t, (0..th.len()).map(|i| st.lte_m[i % n] * 1e6))?;
             if key == "faulty" || l.faulty.is_none() {
                 for (j, col) in st.pair_load_n.iter().enumerate() {
