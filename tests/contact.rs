@@ -269,6 +269,24 @@ fn loaded_table_with_no_gaps_outside_the_path_is_the_nominal_stiffness() {
     }
 }
 
+/// Simulate with the loaded mesh law on `table` (its nominal curve for the step choice).
+fn simulate_loaded(
+    t: &Drivetrain,
+    nominal: &gearscope::stiffness::StiffnessCurve,
+    table: &GapTable,
+    opts: &SolverOptions,
+) -> dynamics::Response {
+    dynamics::simulate(
+        t,
+        &LoadedMesh {
+            nominal,
+            gaps: table,
+        },
+        opts,
+    )
+    .unwrap()
+}
+
 fn drivetrain(c: &Case) -> Drivetrain {
     Drivetrain::from_case(c, [184e-6, 7500e-6], [0.38, 2.4])
 }
@@ -294,15 +312,7 @@ fn loaded_law_without_gaps_reduces_to_the_nominal_path_law() {
         ..Default::default()
     };
     let nominal = dynamics::simulate(&t, &st.healthy, &opts).unwrap();
-    let loaded = dynamics::simulate(
-        &t,
-        &LoadedMesh {
-            nominal: &st.healthy,
-            gaps: &table,
-        },
-        &opts,
-    )
-    .unwrap();
+    let loaded = simulate_loaded(&t, &st.healthy, &table, &opts);
     assert_eq!(loaded.contact, "loaded");
     assert_eq!(nominal.contact, "nominal-path");
     let scale = nominal.peaks().max_dte_m;
@@ -332,15 +342,7 @@ fn dynamic_dte_at_a_very_low_speed_equals_the_static_lte() {
         steps_per_mesh: Some(4096),
         ..Default::default()
     };
-    let r = dynamics::simulate(
-        &t,
-        &LoadedMesh {
-            nominal: st.faulty.as_ref().unwrap(),
-            gaps: &table,
-        },
-        &opts,
-    )
-    .unwrap();
+    let r = simulate_loaded(&t, st.faulty.as_ref().unwrap(), &table, &opts);
     let f = r.gear_torque_nm / t.base_radius_m[1];
     let gm = gearscope::analysis::gap_model(&c, &st);
     let s = static_analysis(&gm, true, 1, 0.1f64.to_radians(), f);
@@ -380,15 +382,7 @@ fn energy_balance_closes_with_the_loaded_law() {
         steps_per_mesh: Some(512),
         ..Default::default()
     };
-    let r = dynamics::simulate(
-        &t,
-        &LoadedMesh {
-            nominal: &st.healthy,
-            gaps: &table,
-        },
-        &opts,
-    )
-    .unwrap();
+    let r = simulate_loaded(&t, &st.healthy, &table, &opts);
     let n = r.dte_m.len();
     let [v1, v2] = &r.speed_deviation_rad_s;
     let (o1, o2) = (
@@ -598,15 +592,7 @@ fn a_reversed_torque_runs_on_the_back_flanks_with_their_own_gaps() {
         steps_per_mesh: Some(4096),
         ..Default::default()
     };
-    let r = dynamics::simulate(
-        &t,
-        &LoadedMesh {
-            nominal: &st.healthy,
-            gaps: &healthy,
-        },
-        &opts,
-    )
-    .unwrap();
+    let r = simulate_loaded(&t, &st.healthy, &healthy, &opts);
     let back = healthy.back.as_ref().unwrap();
     let f = 500.0 / t.base_radius_m[0];
     let n = r.dte_m.len();
