@@ -580,28 +580,28 @@ impl MeshLaw<'_> {
             return (0.0, 0.0, 0.0);
         }
         let (mut m1, mut m2, mut p) = (0.0, 0.0, 0.0);
+        let npt = self.normal_per_transverse;
+        let constant = matches!(self.friction, FrictionModel::Constant);
         for &[pg, px] in groups {
-            if pg > 0.0 {
-                let (pn, pxn) = (
-                    pg * self.normal_per_transverse,
-                    px * self.normal_per_transverse,
-                );
-                let px2 = self.loa * pn - pxn;
-                // P_n v_s, without dividing by the load.
-                let pvs = w[0] * pxn - w[1] * px2;
-                let mu = match self.friction {
-                    FrictionModel::Constant => self.mu,
-                    FrictionModel::BenedictKelley { .. } => {
-                        let x1 = px / pg;
-                        let x2 = self.loa - x1;
-                        self.mu(pg, w[0] * x1 - w[1] * x2, w[0] * x1 + w[1] * x2)
-                    }
-                };
-                let lam = pvs.signum();
-                m1 += mu * lam * pxn;
-                m2 += mu * lam * px2;
-                p -= mu * pvs.abs();
-            }
+            // An empty group has P = P X1 = 0 and adds nothing: no branch
+            // needed for the constant law.
+            let (pn, pxn) = (pg * npt, px * npt);
+            let px2 = self.loa * pn - pxn;
+            // P_n v_s, without dividing by the load.
+            let pvs = w[0] * pxn - w[1] * px2;
+            let mu = if constant {
+                self.mu
+            } else if pg > 0.0 {
+                let x1 = px / pg;
+                let x2 = self.loa - x1;
+                self.mu(pg, w[0] * x1 - w[1] * x2, w[0] * x1 + w[1] * x2)
+            } else {
+                0.0
+            };
+            let ml = mu * pvs.signum();
+            m1 += ml * pxn;
+            m2 += ml * px2;
+            p -= mu * pvs.abs();
         }
         (m1, m2, p)
     }
