@@ -260,6 +260,17 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         if cause.is::<ConfigError>() || cause.is::<UsageError>() {
             return 2;
         }
+        // A run the inputs make impossible (too stiff, too large) is bad input too.
+        if let Some(d) = cause.downcast_ref::<gearscope::dynamics::DynamicsError>()
+            && matches!(
+                d,
+                gearscope::dynamics::DynamicsError::StepTooCoarse { .. }
+                    | gearscope::dynamics::DynamicsError::TooStiff { .. }
+                    | gearscope::dynamics::DynamicsError::TooManySamples { .. }
+            )
+        {
+            return 2;
+        }
         if let Some(o) = cause.downcast_ref::<OutputError>() {
             return match o {
                 OutputError::NoFolder { .. } => 2,

@@ -598,6 +598,9 @@ pub struct Case {
     pub raw: RawConfig,
 }
 
+/// Largest face width, in normal modules.
+pub const MAX_FACE_WIDTH_MODULES: f64 = 100.0;
+
 fn finite(key: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() {
         Ok(v)
@@ -718,6 +721,18 @@ impl Case {
             }
         };
         let b = positive("pair.face_width_mm", p.face_width_mm, " mm")? * 1e-3;
+        // Wide-faced gears reach about 40 modules; beyond 100 the pair is not
+        // a gear and the slices, meshes and run time grow without use.
+        if b > MAX_FACE_WIDTH_MODULES * mn {
+            return Err(ConfigError::range(
+                "pair.face_width_mm",
+                p.face_width_mm,
+                &format!(
+                    "allowed range is (0, {:.1}] mm: at most {MAX_FACE_WIDTH_MODULES} normal modules (wide-faced gears reach about 40)",
+                    MAX_FACE_WIDTH_MODULES * mn * 1e3
+                ),
+            ));
+        }
         let x1 = in_range(
             "pair.pinion_profile_shift",
             p.pinion_profile_shift,

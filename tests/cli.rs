@@ -220,6 +220,11 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             "errors.gear_pitch_errors_um[1]",
         ),
         (
+            "face width hundreds of modules",
+            seed_with(|t| t.replace("face_width_mm = 16.0", "face_width_mm = 1e6")),
+            "at most 100 normal modules",
+        ),
+        (
             "slice coupling longer than the face width",
             seed_with(|t| t.replace("[model]", "[model]\nslice_coupling_length_mm = 40.0")),
             "model.slice_coupling_length_mm",
@@ -230,6 +235,29 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
             "dynamics.backlash_um",
         ),
     ]
+}
+
+#[test]
+fn an_implausibly_small_inertia_is_refused_before_anything_is_allocated() {
+    // Formally valid (> 0), but the natural frequency needs ~1e9 steps per mesh period.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tiny.toml");
+    let text = seed_with(|t| {
+        t.replace(
+            "pinion_inertia_kg_mm2 = 184.0",
+            "pinion_inertia_kg_mm2 = 1e-12",
+        )
+    });
+    std::fs::write(&cfg, text).unwrap();
+    let o = gearscope()
+        .args(["run", "--no-recording", "--quiet"])
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("dynamics.pinion_inertia_kg_mm2"), "{err}");
 }
 
 #[test]

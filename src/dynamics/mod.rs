@@ -315,6 +315,11 @@ impl Default for SolverOptions {
     }
 }
 
+/// Most RK4 steps per mesh period a run may take.
+pub const MAX_STEPS_PER_MESH: u32 = 1 << 16;
+/// Most recorded samples of one response (about 0.9 GiB of output).
+pub const MAX_SAMPLES: u64 = 12_000_000;
+
 /// Settling criterion: the largest revolution-to-revolution change of the
 /// DTE, relative to its largest magnitude, below which recording starts.
 pub const SETTLE_TOLERANCE: f64 = 1e-6;
@@ -332,6 +337,17 @@ pub enum DynamicsError {
         "dynamics.steps_per_mesh_period = {given}: too coarse for the highest natural frequency {fn_hz:.0} Hz; use at least {needed}"
     )]
     StepTooCoarse { given: u32, needed: u32, fn_hz: f64 },
+    /// The highest natural frequency needs more steps than any run can take
+    /// (an inertia or bearing mass far too small for the mesh stiffness).
+    #[error(
+        "the highest natural frequency {fn_hz:.3e} Hz needs {needed:.3e} RK4 steps per mesh period (at most {MAX_STEPS_PER_MESH}); check dynamics.pinion_inertia_kg_mm2, dynamics.gear_inertia_kg_mm2 and the bearing masses and stiffness: they are physically implausible for this mesh stiffness"
+    )]
+    TooStiff { needed: f64, fn_hz: f64 },
+    /// The recorded response would not fit in memory.
+    #[error(
+        "the response would hold {samples:.3e} samples ({gib:.1} GiB; at most {MAX_SAMPLES} samples): lower dynamics.record_revolutions or dynamics.steps_per_mesh_period"
+    )]
+    TooManySamples { samples: f64, gib: f64 },
     /// The adaptive solver could not meet its tolerance.
     #[error("dynamics.solver = \"dormand-prince\": {0}; hint: loosen dynamics.solver_tolerance")]
     StepUnderflow(#[from] solver::StepUnderflow),
@@ -899,6 +915,15 @@ fn drive<const N: usize, S: Dofs<N>>(
     let freqs = model.natural_frequencies_hz(k_max);
     let fnat = freqs.last().copied().unwrap_or(0.0);
     let fm = model.mesh_frequency_hz();
+    // Checked before anything is allocated: a tiny inertia makes the step
+    // count, and with it the memory, grow without bound.
+    let needed = 20.0 * fnat / fm;
+    if needed.is_nan() || needed > MAX_STEPS_PER_MESH as f64 {
+        return Err(DynamicsError::TooStiff {
+            needed,
+            fn_hz: fnat,
+        });
+    }
     let min_steps = (6.0 * fnat / fm).ceil() as u32;
     let steps = match opts.steps_per_mesh {
         Some(n) if n < min_steps && opts.solver == SolverKind::Rk4 => {
@@ -1094,7 +1119,14 @@ fn drive<const N: usize, S: Dofs<N>>(
         .record_revolutions
         .unwrap_or_else(|| fr.ceil() as u32)
         .max(1);
-    let n = (steps_per_rev * rec_revs as u64) as usize;
+    let samples = steps_per_rev * rec_revs as u64;
+    if samples > MAX_SAMPLES {
+        return Err(DynamicsError::TooManySamples {
+            samples: samples as f64,
+            gib: samples as f64 * 80.0 / (1u64 << 30) as f64,
+        });
+    }
+    let n = samples as usize;
     let mut r = Response {
         model: model.model.name(),
         solver: match opts.solver {
