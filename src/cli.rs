@@ -84,7 +84,7 @@ pub struct RunArgs {
     /// Dashboard layout stored in the recording.
     #[arg(long, value_enum, default_value = "teach")]
     pub layout: LayoutArg,
-    /// Also write CSV files (responses, spectra, Welch PSDs, indicators) into this folder.
+    /// Also write CSV files (responses, spectra, Welch PSDs, indicators) into this folder (created if missing).
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Write the headline figures as JSON.
@@ -121,7 +121,7 @@ pub struct CheckArgs {
 pub struct GeometryArgs {
     #[command(flatten)]
     pub source: Source,
-    /// Folder to write `pinion.stl` and `gear.stl` into (millimetres).
+    /// Folder to write `pinion.stl` and `gear.stl` into (millimetres; created if missing).
     #[arg(long)]
     pub stl: Option<PathBuf>,
     /// Print JSON.
@@ -167,7 +167,7 @@ pub struct ContactArgs {
 pub struct SweepArgs {
     /// Sweep file (TOML): `base` plus `[[axis]]` tables.
     pub file: PathBuf,
-    /// Output folder for sweep.csv, sweep.jsonl and sweep.rrd (shards: sweep-shard-I-of-N.*).
+    /// Output folder for sweep.csv, sweep.jsonl and sweep.rrd (shards: sweep-shard-I-of-N.*); created if missing.
     #[arg(long, default_value = ".")]
     pub out_dir: PathBuf,
     /// Run only shard I of N (1-based): points I-1, I-1+N, I-1+2N, ...
@@ -357,15 +357,31 @@ pub fn resolution(case: &Case) -> MeshResolution {
     r
 }
 
-fn cmd_geometry(a: GeometryArgs) -> Result<()> {
-    let case = load(&a.source)?;
-    if let Some(dir) = &a.stl
-        && !dir.is_dir()
-    {
+/// A folder argument: created (with its parents) when it does not exist, as
+/// users expect of an output folder; a path that is a file is refused.
+fn ensure_folder(flag: &str, dir: &Path) -> Result<()> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    if dir.exists() {
         bail!(UsageError(format!(
-            "--stl: folder `{}` does not exist",
+            "{flag}: `{}` is a file, not a folder",
             dir.display()
         )));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        UsageError(format!(
+            "{flag}: cannot create folder `{}`: {e}",
+            dir.display()
+        ))
+    })?;
+    Ok(())
+}
+
+fn cmd_geometry(a: GeometryArgs) -> Result<()> {
+    let case = load(&a.source)?;
+    if let Some(dir) = &a.stl {
+        ensure_folder("--stl", dir)?;
     }
     let faults = FaultMap::new(&case.faults);
     let res = resolution(&case);
@@ -775,13 +791,8 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     if let Some(p) = &a.summary {
         gearscope::io::check_writable_target(p)?;
     }
-    if let Some(d) = &a.csv
-        && !d.is_dir()
-    {
-        bail!(UsageError(format!(
-            "--csv: folder `{}` does not exist",
-            d.display()
-        )));
+    if let Some(d) = &a.csv {
+        ensure_folder("--csv", d)?;
     }
     let t0 = std::time::Instant::now();
     let result = if a.no_recording {
@@ -1303,12 +1314,7 @@ fn cmd_sweep(a: SweepArgs) -> Result<()> {
     let dir = a.file.parent().unwrap_or(Path::new("."));
     let sweep = gearscope::sweep::Sweep::from_toml(&text, dir)
         .with_context(|| a.file.display().to_string())?;
-    if !a.out_dir.is_dir() {
-        bail!(UsageError(format!(
-            "--out-dir: folder `{}` does not exist",
-            a.out_dir.display()
-        )));
-    }
+    ensure_folder("--out-dir", &a.out_dir)?;
     let (i, n) = match &a.shard {
         Some(s) => parse_shard(s)?,
         None => (1, 1),

@@ -316,6 +316,34 @@ fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
 }
 
 #[test]
+fn folder_arguments_are_created_and_a_file_in_their_place_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("new/csv");
+    let o = gearscope()
+        .args(["run", "--quiet", "--no-recording", "--csv"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(csv.join("response_faulty.csv").is_file());
+    let file = dir.path().join("plain");
+    std::fs::write(&file, "x").unwrap();
+    let o = gearscope()
+        .args(["geometry", "--stl"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is a file, not a folder"), "{err}");
+}
+
+#[test]
 fn output_folder_that_does_not_exist_is_exit_code_2_and_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("missing/sub/g.rrd");
