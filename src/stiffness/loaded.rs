@@ -366,6 +366,30 @@ impl<'a> GapModel<'a> {
         b
     }
 
+    /// Whether a faulty tooth belongs to a pair within reach at pinion angle `theta`.
+    pub fn touches_fault(&self, theta: f64) -> bool {
+        let m = self.model;
+        if m.faults.is_empty() {
+            return false;
+        }
+        let p = &m.pair;
+        let [g1, g2] = &p.gears;
+        let (lo, hi) = (-self.reach[0] * 1.5, m.path + self.reach[1] * 1.5);
+        let s_max = g1.base_radius_m * theta;
+        let s_min = s_max - p.face_width_m * p.base_helix_angle_rad.tan();
+        let j_hi = ((s_max - lo) / p.base_pitch_m).floor() as i64;
+        let j_lo = ((s_min - hi) / p.base_pitch_m).floor() as i64 + 1;
+        (j_lo..=j_hi).any(|pair| {
+            let t = if self.mirror { -pair } else { pair };
+            let (t1, t2) = (
+                t.rem_euclid(g1.teeth as i64) as u32,
+                t.rem_euclid(g2.teeth as i64) as u32,
+            );
+            m.faults.on_tooth(Member::Pinion, t1).next().is_some()
+                || m.faults.on_tooth(Member::Gear, t2).next().is_some()
+        })
+    }
+
     /// Largest roll distance outside the path (approach, recess) within the gap limit.
     pub fn reach_m(&self) -> [f64; 2] {
         self.reach
@@ -796,7 +820,7 @@ impl GapTable {
         let n = per_pitch * z1 * revolutions as usize;
         let dtheta = period / n as f64;
         let pitch = gaps.model.pair.roll_pitch_m;
-        let row = |i: usize, buf: &mut Vec<SliceGap>| {
+        let row_with = |i: usize, faulty: bool, buf: &mut Vec<SliceGap>| {
             gaps.slices(i as f64 * dtheta, faulty, buf);
             sort_by_gap(buf);
             // Friction arm: the contact stays near the path end in corner contact.
@@ -805,6 +829,29 @@ impl GapTable {
                     .map(|s| (s.gap_m, s.stiffness_n_per_m, s.roll_m - s.outside_m)),
                 pitch,
             )
+        };
+        // Without position errors the healthy mesh repeats every base pitch:
+        // compute one pitch of healthy rows and copy it wherever no faulty
+        // tooth is within reach (the whole healthy table, most of a faulty one).
+        let periodic = gaps
+            .mods
+            .pitch_errors_m
+            .iter()
+            .all(|v| v.iter().all(|&e| e == 0.0));
+        let base: Vec<Vec<Breakpoint>> = if periodic {
+            (0..per_pitch)
+                .into_par_iter()
+                .map_init(Vec::new, |buf, i| row_with(i, false, buf))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let row = |i: usize, buf: &mut Vec<SliceGap>| {
+            if periodic && !(faulty && gaps.touches_fault(i as f64 * dtheta)) {
+                base[i % per_pitch].clone()
+            } else {
+                row_with(i, faulty, buf)
+            }
         };
         // Rows are computed in parallel chunks and dropped once the merge no
         // longer needs them (a pitch behind), so a long hunting period costs
