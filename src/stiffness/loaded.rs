@@ -46,7 +46,14 @@
 //! **Static LTCA** (gear-physics.md §9.3, independent slices): for a
 //! transverse force F the common deflection δ solves `Σ k_ij (δ − g_ij)⁺ = F`.
 //! With the gaps sorted and prefix sums `K_m = Σ k`, `G_m = Σ k g` of the m
-//! smallest, `δ = (F + G_m)/K_m` for the first m whose next gap is above δ.
+//! smallest, `δ = (F + G_m)/K_m` for the first m whose next gap is above δ
+//! ([`solve_sorted`]); with the slices of a tooth coupled along the face
+//! width, [`solve_coupled`].
+//!
+//! **Dynamic law** (gear-physics.md §9.4): [`GapTable`] holds the sorted gaps
+//! and prefix sums over a grid of pinion angles, per angle interval so that
+//! one search gives the exact linear interpolation between rows, with the
+//! back flanks' own table ([`GapModel::back_flank`], [`back_phase`]).
 
 use std::f64::consts::PI;
 
