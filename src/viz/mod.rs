@@ -741,7 +741,16 @@ fn log_series(
             let path = format!("response/dte/{key}_static_lte");
             // In a comparison the static curves are run A's (its gears are the 3D ones).
             let who = if traces.len() > 2 { "A " } else { "" };
-            series_style(rec, &path, &format!("{who}{name}, static LTE"), color)?;
+            // Thin and half transparent, so the dynamic curve stays readable over it.
+            rec.log_static(
+                path.as_str(),
+                &rerun::SeriesLines::new()
+                    .with_names([format!("{who}{name}, static LTE")])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(
+                        color[0], color[1], color[2], 140,
+                    )])
+                    .with_widths([1.0]),
+            )?;
             send_series(rec, &path, &t, (0..th.len()).map(|i| st.lte_m[i % n] * 1e6))?;
             if key == "faulty" || l.faulty.is_none() {
                 for (j, col) in st.pair_load_n.iter().enumerate() {
