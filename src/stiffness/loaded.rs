@@ -936,11 +936,15 @@ impl GapTable {
                 base.push(Breakpoint { g, ..sa });
                 delta.push(sb.minus(&sa));
             }
+            // A +∞ sentinel ends every interval: the upward walk needs no bound check.
+            gaps.push(f64::INFINITY);
+            base.push(zero);
+            delta.push(zero);
             offsets.push(gaps.len() as u32);
         }
         let spans = map
             .iter()
-            .map(|&p| (offsets[p as usize], offsets[p as usize + 1]))
+            .map(|&p| (offsets[p as usize], offsets[p as usize + 1] - 1))
             .collect();
         GapTable {
             dtheta_rad: period / n as f64,
@@ -996,9 +1000,9 @@ impl GapTable {
         self.offsets.len() - 1
     }
 
-    /// Merged breakpoints stored (memory: 136 bytes each).
+    /// Merged breakpoints stored (memory: 144 bytes each), sentinels left out.
     pub fn breakpoints(&self) -> usize {
-        self.gaps.len()
+        self.gaps.len() - self.stored_rows()
     }
 
     /// Start and end of interval `i`'s breakpoints.
@@ -1014,16 +1018,14 @@ impl GapTable {
     #[inline(always)]
     fn count_below_from(&self, i: usize, x: f64, hint: &std::cell::Cell<usize>) -> (usize, usize) {
         let (a, b) = self.span(i);
-        let g = &self.gaps[a..b];
-        let mut m = hint.get().min(g.len());
-        if m > 0 && g[m - 1] >= x {
-            while m > 0 && g[m - 1] >= x {
-                m -= 1;
-            }
-        } else {
-            while m < g.len() && g[m] < x {
-                m += 1;
-            }
+        // Includes the interval's +∞ sentinel at index b − a.
+        let g = &self.gaps[a..=b];
+        let mut m = hint.get().min(b - a);
+        while g[m] < x {
+            m += 1;
+        }
+        while m > 0 && g[m - 1] >= x {
+            m -= 1;
         }
         hint.set(m);
         (a, m)
