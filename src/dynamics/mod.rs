@@ -14,9 +14,16 @@
 //! I_p ẍ1 = T_p − r_b1 F − M_1
 //! I_g ẍ2 = r_b2 F − T_g + M_2
 //! δ = r_b1 x1 − r_b2 x2 − e(t)       (dynamic transmission error, transverse)
-//! F = k_t(θ) δ + c_m δ̇               (in contact; 0 when δ < 0, back flank past the backlash)
-//! M_i = μ F A_i(θ)                    (Coulomb friction, signed load-weighted arms)
+//! F = Σ_ij k_ij max(δ − g_ij + τ δ̇ min(1, (δ − g_ij)/ramp), 0) over δ > g_ij   (loaded law, θ actual)
+//! F = (k_t(Ω t) δ + c_m δ̇)⁺                                                   (nominal-path law)
+//! M_i = μ F_n A_i(θ)                  (Coulomb friction on the normal load, signed load-weighted arms)
 //! ```
+//!
+//! The loaded law (default, gear-physics.md §9.4, [`crate::stiffness::loaded`])
+//! takes the no-load gaps `g_ij` of every pair and slice, also outside the
+//! path of contact, with damping `c_ij = τ k_ij` (τ = c_m / k̄) carried by the
+//! slices in contact only, at the actual pinion angle; the back flanks carry
+//! beyond the backlash with their own gaps.
 //!
 //! `k_t` is the stiffness along the transverse line of action from
 //! [`crate::stiffness`]: with `k_n` the normal stiffness, `k_t = k_n cos² β_b`,
