@@ -262,18 +262,19 @@ pub fn run_with_progress(
         solver: case.dynamics.solver,
         ..Default::default()
     };
-    let gaps = (case.model.contact == crate::config::ContactLaw::Loaded).then(|| {
+    // One gap model serves the dynamic tables and the static analysis.
+    let gm = (case.model.contact == crate::config::ContactLaw::Loaded).then(|| {
         progress("gaps and loaded contact");
-        gap_tables(case, &st)
+        gap_model(case, &st)
     });
-    let loaded = gaps.as_ref().map(|(h, _)| {
-        let gm = gap_model(case, &st);
+    let gaps = gm.as_ref().map(|gm| gap_tables_of(gm, case, &st));
+    let loaded = gaps.as_ref().zip(gm.as_ref()).map(|((h, _), gm)| {
         let f = case.operating.pinion_torque_nm / case.pair.gears[0].base_radius_m;
         let dtheta = case.model.angle_step_rad;
         LoadedStatic {
             gap_limit_m: h.gap_limit_m,
             healthy: stiffness::loaded::static_analysis(
-                &gm,
+                gm,
                 false,
                 st.healthy.revolutions,
                 dtheta,
@@ -282,7 +283,7 @@ pub fn run_with_progress(
             faulty: st
                 .faulty
                 .as_ref()
-                .map(|c| stiffness::loaded::static_analysis(&gm, true, c.revolutions, dtheta, f)),
+                .map(|c| stiffness::loaded::static_analysis(gm, true, c.revolutions, dtheta, f)),
         }
     });
     progress("dynamics, healthy");
@@ -394,14 +395,25 @@ pub fn gap_tables(
     stiffness::loaded::GapTable,
     Option<stiffness::loaded::GapTable>,
 ) {
-    let gm = gap_model(case, st);
+    gap_tables_of(&gap_model(case, st), case, st)
+}
+
+/// As [`gap_tables`], from a gap model already built.
+fn gap_tables_of(
+    gm: &stiffness::loaded::GapModel,
+    case: &Case,
+    st: &StiffnessReport,
+) -> (
+    stiffness::loaded::GapTable,
+    Option<stiffness::loaded::GapTable>,
+) {
     let dtheta = case.model.angle_step_rad;
     let healthy =
-        stiffness::loaded::GapTable::build_both(&gm, false, st.healthy.revolutions, dtheta);
+        stiffness::loaded::GapTable::build_both(gm, false, st.healthy.revolutions, dtheta);
     let faulty = st
         .faulty
         .as_ref()
-        .map(|c| stiffness::loaded::GapTable::build_both(&gm, true, c.revolutions, dtheta));
+        .map(|c| stiffness::loaded::GapTable::build_both(gm, true, c.revolutions, dtheta));
     (healthy, faulty)
 }
 
