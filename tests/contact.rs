@@ -2,7 +2,7 @@
 //! loaded dynamic mesh law (gear-physics.md §9). Runs without Rerun.
 
 use gearscope::config::Case;
-use gearscope::dynamics::{self, Drivetrain, DynamicModel, LoadedMesh, SolverOptions};
+use gearscope::dynamics::{self, Drivetrain, LoadedMesh, SolverOptions};
 use gearscope::stiffness::loaded::{
     GapModel, GapTable, Modifications, approach_gap, brute_force_gap, recess_gap, solve_sorted,
     sort_by_gap, static_analysis,
@@ -508,7 +508,6 @@ fn tip_relief_and_crowning_give_an_unloaded_transmission_error() {
         (edge - want_edge).abs() < 1e-12 && centre < 10e-6 / n,
         "{edge} {centre}"
     );
-    let _ = DynamicModel::Torsional;
 }
 
 #[test]
