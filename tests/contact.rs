@@ -487,6 +487,27 @@ fn tip_relief_and_crowning_give_an_unloaded_transmission_error() {
     // so the unloaded TE is 0 there too, but the loaded TE changes: relief
     // takes load off the entering and leaving pairs, so the mean LTE rises.
     assert!(b.mean_lte() > a.mean_lte());
+    // Relief longer than g_α − p_bt (5.4 mm for this pair): at the hand-over
+    // both pairs are relieved, so the flanks touch nowhere without load, and
+    // the unloaded TE (the smallest gap) is positive there, at most C_a.
+    let long = with("seed-spur", |t| {
+        t.push_str(
+            "\n[modifications]\npinion_tip_relief_um = 15.0\npinion_tip_relief_length_mm = 7.0\ngear_tip_relief_um = 15.0\ngear_tip_relief_length_mm = 7.0\n",
+        );
+    });
+    let l = static_analysis(
+        &GapModel::new(&st.model, long.modifications.clone(), 5e-4),
+        false,
+        1,
+        dtheta,
+        f,
+    );
+    let ute_max = l.unloaded_te_m.iter().copied().fold(0.0, f64::max);
+    assert!(
+        ute_max > 1e-7 && ute_max <= 15e-6 + 1e-12,
+        "unloaded TE {ute_max:e}"
+    );
+    assert!(pp(&l.unloaded_te_m) > 1e-7);
     // Crowning: the smallest gap is at the middle slice; with 10 µm the
     // edges are 10 µm away and carry less load.
     let crowned = with("seed-spur", |t| {
