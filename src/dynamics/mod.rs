@@ -873,6 +873,34 @@ impl Dofs<12> for LtaDofs {
     }
 }
 
+/// Refuse, before anything is allocated, a natural frequency that needs more
+/// than [`MAX_STEPS_PER_MESH`] steps (a tiny inertia makes the step count, and
+/// with it the memory, grow without bound). Out of line: the solver loop
+/// beside it stays small.
+#[inline(never)]
+fn check_stiffness(fnat: f64, fm: f64) -> Result<(), DynamicsError> {
+    let needed = 20.0 * fnat / fm;
+    if needed.is_nan() || needed > MAX_STEPS_PER_MESH as f64 {
+        return Err(DynamicsError::TooStiff {
+            needed,
+            fn_hz: fnat,
+        });
+    }
+    Ok(())
+}
+
+/// Refuse a response of more than [`MAX_SAMPLES`] samples before settling starts.
+#[inline(never)]
+fn check_samples(samples: u64) -> Result<(), DynamicsError> {
+    if samples > MAX_SAMPLES {
+        return Err(DynamicsError::TooManySamples {
+            samples: samples as f64,
+            gib: samples as f64 * 80.0 / (1u64 << 30) as f64,
+        });
+    }
+    Ok(())
+}
+
 /// Integrate the model.
 pub fn simulate(
     model: &Drivetrain,
@@ -922,15 +950,7 @@ fn drive<const N: usize, S: Dofs<N>>(
     let freqs = model.natural_frequencies_hz(k_max);
     let fnat = freqs.last().copied().unwrap_or(0.0);
     let fm = model.mesh_frequency_hz();
-    // Checked before anything is allocated: a tiny inertia makes the step
-    // count, and with it the memory, grow without bound.
-    let needed = 20.0 * fnat / fm;
-    if needed.is_nan() || needed > MAX_STEPS_PER_MESH as f64 {
-        return Err(DynamicsError::TooStiff {
-            needed,
-            fn_hz: fnat,
-        });
-    }
+    check_stiffness(fnat, fm)?;
     let min_steps = (6.0 * fnat / fm).ceil() as u32;
     let steps = match opts.steps_per_mesh {
         Some(n) if n < min_steps && opts.solver == SolverKind::Rk4 => {
@@ -945,6 +965,12 @@ fn drive<const N: usize, S: Dofs<N>>(
     };
     let z1 = model.teeth_pinion;
     let steps_per_rev = steps as u64 * z1 as u64;
+    let rec_revs = opts
+        .record_revolutions
+        .unwrap_or_else(|| (model.pinion_speed_rad_s / (2.0 * PI)).ceil() as u32)
+        .max(1);
+    let samples = steps_per_rev * rec_revs as u64;
+    check_samples(samples)?;
     let dt = 1.0 / (fm * steps as f64);
     let omega = model.pinion_speed_rad_s;
     let [rb1, rb2] = model.base_radius_m;
@@ -1121,18 +1147,6 @@ fn drive<const N: usize, S: Dofs<N>>(
         prev_rev = this_rev;
     }
     let settle_time = t;
-    let fr = omega / (2.0 * PI);
-    let rec_revs = opts
-        .record_revolutions
-        .unwrap_or_else(|| fr.ceil() as u32)
-        .max(1);
-    let samples = steps_per_rev * rec_revs as u64;
-    if samples > MAX_SAMPLES {
-        return Err(DynamicsError::TooManySamples {
-            samples: samples as f64,
-            gib: samples as f64 * 80.0 / (1u64 << 30) as f64,
-        });
-    }
     let n = samples as usize;
     let mut r = Response {
         model: model.model.name(),
