@@ -254,10 +254,15 @@ fn an_implausibly_small_inertia_is_refused_before_anything_is_allocated() {
         .arg(&cfg)
         .output()
         .unwrap();
+    assert_one_line_refusal(&o, "dynamics.pinion_inertia_kg_mm2");
+}
+
+/// Exit code 2 and one line on stderr that contains `expect`.
+fn assert_one_line_refusal(o: &std::process::Output, expect: &str) {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("dynamics.pinion_inertia_kg_mm2"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(expect), "`{expect}` not in `{err}`");
 }
 
 #[test]
@@ -290,10 +295,7 @@ fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
         .args(["contact", "--preset", "seed", "--torque-nm", "-3"])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1);
-    assert!(err.contains("--torque-nm"), "{err}");
+    assert_one_line_refusal(&o, "--torque-nm");
 }
 
 #[test]
@@ -338,9 +340,7 @@ fn folder_arguments_are_created_and_a_file_in_their_place_is_refused() {
         .arg(&file)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("is a file, not a folder"), "{err}");
+    assert_one_line_refusal(&o, "is a file, not a folder");
 }
 
 #[test]

@@ -728,14 +728,12 @@ pub struct GapTable {
     /// `1 / rows()`.
     inv_rows: f64,
     pub period_rad: f64,
-    /// Logical interval (angle index) → stored interval: intervals equal to
-    /// the one a base pitch earlier share its storage, so a fault's table
-    /// holds only the intervals the fault changes beside one healthy mesh cycle.
-    map: Vec<u32>,
     /// Start of each stored interval in `gaps`, `base`, `delta` (one more than stored).
     offsets: Vec<u32>,
-    /// Start and end of each logical interval's breakpoints (`map` and
-    /// `offsets` resolved once, so the hot path does one load).
+    /// Start and end of each logical interval's (angle index's) breakpoints:
+    /// intervals equal to the one a base pitch earlier share its storage, so
+    /// a fault's table holds only the intervals the fault changes beside one
+    /// healthy mesh cycle; one load on the hot path.
     spans: Vec<(u32, u32)>,
     /// The merged gaps, contiguous, for the search.
     gaps: Vec<f64>,
@@ -951,7 +949,6 @@ impl GapTable {
             inv_dtheta: n as f64 / period,
             inv_rows: 1.0 / n as f64,
             period_rad: period,
-            map,
             spans,
             offsets,
             gaps,
@@ -984,7 +981,7 @@ impl GapTable {
 
     /// Angles of the grid over the period.
     pub fn rows(&self) -> usize {
-        self.map.len()
+        self.spans.len()
     }
 
     /// Build the drive-flank table and attach the back flanks' one.
