@@ -61,27 +61,26 @@ pub struct Estimate {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BudgetError {
     #[error(
-        "{command} would need about {need} of memory, beyond the budget of {budget} (largest part: {what}, {count:.3e} items, driven by {keys}); reduce those keys or raise the budget with --max-memory-gb"
+        "{} would need about {} of memory, beyond the budget of {} (largest part: {}, {:.3e} items, driven by {}); reduce those keys or raise the budget with --max-memory-gb",
+        .0.command, .0.need, .0.budget, .0.what, .0.count, .0.keys
     )]
-    Memory {
-        command: String,
-        need: String,
-        budget: String,
-        what: &'static str,
-        count: f64,
-        keys: String,
-    },
+    Memory(Overrun),
     #[error(
-        "{command} would take about {need}, beyond the budget of {budget} (largest part: {what}, {count:.3e} items, driven by {keys}); reduce those keys, shard a sweep, or raise the budget with --max-minutes"
+        "{} would take about {}, beyond the budget of {} (largest part: {}, {:.3e} items, driven by {}); reduce those keys, shard a sweep, or raise the budget with --max-minutes",
+        .0.command, .0.need, .0.budget, .0.what, .0.count, .0.keys
     )]
-    Time {
-        command: String,
-        need: String,
-        budget: String,
-        what: &'static str,
-        count: f64,
-        keys: String,
-    },
+    Time(Overrun),
+}
+
+/// What a refused estimate needs, against which budget, and its largest part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overrun {
+    pub command: String,
+    pub need: String,
+    pub budget: String,
+    pub what: &'static str,
+    pub count: f64,
+    pub keys: String,
 }
 
 /// `1.23 GB`, `456 MB`, `12 kB`.
@@ -136,36 +135,31 @@ impl Estimate {
 
     /// Refuse an estimate beyond `budget`; `command` names what is refused.
     pub fn check(&self, command: &str, budget: &Budget) -> Result<(), BudgetError> {
-        let by = |f: fn(&Part) -> f64| {
-            self.parts
-                .iter()
-                .max_by(|a, b| f(a).total_cmp(&f(b)))
-                .cloned()
+        // The estimate `need` of one resource against its `limit`, named by its
+        // largest part by `of`; a NaN estimate is refused too.
+        let over = |need: f64, limit: f64, of: fn(&Part) -> f64, text: fn(f64) -> String| {
+            (need.is_nan() || need > limit).then(|| {
+                let p = self
+                    .parts
+                    .iter()
+                    .max_by(|a, b| of(a).total_cmp(&of(b)))
+                    .cloned()
+                    .unwrap_or_else(empty_part);
+                Overrun {
+                    command: command.to_string(),
+                    need: text(need),
+                    budget: text(limit),
+                    what: p.what,
+                    count: p.count,
+                    keys: p.keys,
+                }
+            })
         };
-        let bytes = self.bytes();
-        // A NaN estimate is refused too.
-        if bytes.is_nan() || bytes > budget.memory_bytes {
-            let p = by(|p| p.bytes).unwrap_or_else(empty_part);
-            return Err(BudgetError::Memory {
-                command: command.to_string(),
-                need: bytes_text(bytes),
-                budget: bytes_text(budget.memory_bytes),
-                what: p.what,
-                count: p.count,
-                keys: p.keys.clone(),
-            });
+        if let Some(o) = over(self.bytes(), budget.memory_bytes, |p| p.bytes, bytes_text) {
+            return Err(BudgetError::Memory(o));
         }
-        let secs = self.seconds();
-        if secs.is_nan() || secs > budget.seconds {
-            let p = by(|p| p.seconds).unwrap_or_else(empty_part);
-            return Err(BudgetError::Time {
-                command: command.to_string(),
-                need: seconds_text(secs),
-                budget: seconds_text(budget.seconds),
-                what: p.what,
-                count: p.count,
-                keys: p.keys.clone(),
-            });
+        if let Some(o) = over(self.seconds(), budget.seconds, |p| p.seconds, seconds_text) {
+            return Err(BudgetError::Time(o));
         }
         Ok(())
     }

@@ -352,16 +352,19 @@ pub const INDICATORS: [IndicatorDef; 13] = {
         };
     }
     [
+        // Statistics of the signal.
         def!(rms, "RMS", "m/s²"),
         def!(peak, "peak", "m/s²"),
         def!(crest_factor, "crest factor", ""),
         def!(kurtosis, "kurtosis", ""),
+        // Of the time-synchronous average and its residual and difference signals.
         def!(fm0, "FM0", ""),
         def!(fm4, "FM4", ""),
         def!(m6a, "M6A", ""),
         def!(m8a, "M8A", ""),
         def!(na4, "NA4", ""),
         def!(nb4, "NB4", ""),
+        // Of the sidebands.
         def!(energy_ratio, "energy ratio", ""),
         def!(sideband_level_factor, "sideband level factor", ""),
         def!(sideband_index, "sideband index", "m/s²"),

@@ -32,14 +32,10 @@ pub struct SweepFile {
 #[serde(deny_unknown_fields)]
 pub struct AxisSpec {
     /// One dotted key, or
-    #[serde(default)]
     pub key: Option<String>,
     /// several keys set to the same value (e.g. both ends of a break line).
-    #[serde(default)]
     pub keys: Option<Vec<String>>,
-    #[serde(default)]
     pub values: Option<Vec<f64>>,
-    #[serde(default)]
     pub range: Option<RangeSpec>,
 }
 

@@ -317,7 +317,6 @@ fn simulate(what: &str, a: &AnalyzeArgs, sig: &Signal) -> Result<Simulated> {
     })
 }
 
-#[cfg(feature = "viz")]
 fn dashboard(
     a: &AnalyzeArgs,
     sig: &Signal,
@@ -326,55 +325,51 @@ fn dashboard(
     sim: Option<&Simulated>,
     sink: &Sink,
 ) -> Result<()> {
-    use gearscope::viz::{MeasuredTrace, Sink as VSink};
-    let sink = match sink {
-        Sink::File(p) => VSink::File(p.clone()),
-        Sink::Spawn => VSink::Spawn,
-        Sink::Connect(u) => VSink::Connect(u.clone()),
-    };
-    let mut traces = vec![MeasuredTrace {
-        key: "measured".into(),
-        label: format!("{} ({})", a.file.display(), sig.name),
-        raw: &sig.x,
-        raw_rate_hz: sig.fs,
-        m,
-    }];
-    let xb;
-    if let (Some(b), Some(bp)) = (base, &a.baseline) {
-        xb = read_signal(bp, a)?;
-        traces.insert(
-            0,
-            MeasuredTrace {
-                key: "baseline".into(),
-                label: format!("{} (baseline)", bp.display()),
-                raw: &xb.x,
-                raw_rate_hz: xb.fs,
-                m: b,
-            },
-        );
+    #[cfg(not(feature = "viz"))]
+    {
+        let _ = (a, sig, m, base, sim, sink);
+        Err(super::no_viz("the dashboard"))
     }
-    if let Some(s) = sim {
-        traces.push(MeasuredTrace {
-            key: "model".into(),
-            label: s.label.clone(),
-            raw: &s.raw,
+    #[cfg(feature = "viz")]
+    {
+        use gearscope::viz::{MeasuredTrace, Sink as VSink};
+        let sink = match sink {
+            Sink::File(p) => VSink::File(p.clone()),
+            Sink::Spawn => VSink::Spawn,
+            Sink::Connect(u) => VSink::Connect(u.clone()),
+        };
+        let mut traces = vec![MeasuredTrace {
+            key: "measured".into(),
+            label: format!("{} ({})", a.file.display(), sig.name),
+            raw: &sig.x,
             raw_rate_hz: sig.fs,
-            m: &s.measured,
-        });
+            m,
+        }];
+        let xb;
+        if let (Some(b), Some(bp)) = (base, &a.baseline) {
+            xb = read_signal(bp, a)?;
+            traces.insert(
+                0,
+                MeasuredTrace {
+                    key: "baseline".into(),
+                    label: format!("{} (baseline)", bp.display()),
+                    raw: &xb.x,
+                    raw_rate_hz: xb.fs,
+                    m: b,
+                },
+            );
+        }
+        if let Some(s) = sim {
+            traces.push(MeasuredTrace {
+                key: "model".into(),
+                label: s.label.clone(),
+                raw: &s.raw,
+                raw_rate_hz: sig.fs,
+                m: &s.measured,
+            });
+        }
+        gearscope::viz::record_measured(&traces, a.teeth as usize, &sink)
     }
-    gearscope::viz::record_measured(&traces, a.teeth as usize, &sink)
-}
-
-#[cfg(not(feature = "viz"))]
-fn dashboard(
-    _a: &AnalyzeArgs,
-    _sig: &Signal,
-    _m: &measured::Measured,
-    _base: Option<&measured::Measured>,
-    _sim: Option<&Simulated>,
-    _sink: &Sink,
-) -> Result<()> {
-    Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write the dashboard".into()).into())
 }
 
 fn print_text(

@@ -5,19 +5,16 @@ use super::*;
 #[derive(Debug, Args)]
 pub(crate) struct CheckArgs {
     #[command(flatten)]
-    pub source: Source,
+    pub report: Report,
     /// Treat warnings as errors (exit code 2).
     #[arg(long)]
     pub strict: bool,
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
 }
 
 pub(crate) fn cmd_check(a: CheckArgs) -> Result<()> {
-    let case = load(&a.source)?;
+    let case = load(&a.report.source)?;
     let report = gearscope::report::consistency(&case);
-    if a.json {
+    if a.report.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{report}");

@@ -84,5 +84,5 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
     // Still validate both inputs, so a bad file is reported as such.
     load_either(&a.a)?;
     load_either(&a.b)?;
-    Err(UsageError("this gearscope was built without the `viz` feature".into()).into())
+    Err(super::no_viz("recordings"))
 }

@@ -6,14 +6,11 @@ use super::*;
 #[derive(Debug, Args)]
 pub(crate) struct ContactArgs {
     #[command(flatten)]
-    pub source: Source,
+    pub report: Report,
     /// Pinion torque(s) in N·m (repeat the option or give a comma list);
     /// default: the run file's torque.
     #[arg(long = "torque-nm", value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
     pub torque_nm: Vec<f64>,
-    /// Print the figures as JSON.
-    #[arg(long)]
-    pub json: bool,
     /// Write the curves over the pinion angle (LTE, tangent stiffness,
     /// unloaded TE, pair loads) for every torque as CSV.
     #[arg(long, value_name = "PATH")]
@@ -21,7 +18,7 @@ pub(crate) struct ContactArgs {
 }
 
 pub(crate) fn cmd_contact(a: ContactArgs) -> Result<()> {
-    let case = load(&a.source)?;
+    let case = load(&a.report.source)?;
     if let Some(p) = &a.csv {
         gearscope::io::check_writable_target(p)?;
     }
@@ -32,14 +29,14 @@ pub(crate) fn cmd_contact(a: ContactArgs) -> Result<()> {
     };
     within_budget("contact", &gearscope::budget::contact(&case, torques.len()))?;
     let r = gearscope::contact::report(&case, &torques);
-    if a.json {
+    if a.report.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         print!("{}", gearscope::contact::markdown(&r));
     }
     if let Some(p) = &a.csv {
         write_contact_csv(p, &r)?;
-        if !a.json {
+        if !a.report.json {
             println!("wrote {}", p.display());
         }
     }

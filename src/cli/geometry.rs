@@ -5,13 +5,10 @@ use super::*;
 #[derive(Debug, Args)]
 pub(crate) struct GeometryArgs {
     #[command(flatten)]
-    pub source: Source,
+    pub report: Report,
     /// Folder to write `pinion.stl` and `gear.stl` into (millimetres; created if missing).
     #[arg(long)]
     pub stl: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
     /// Write only this file and nothing else: the pinion's transverse outline
     /// (tooth 0, repeat it for the body), its bore radius and, at
     /// --profile-positions contact positions along the path of tooth 0, the
@@ -28,7 +25,7 @@ pub(crate) struct GeometryArgs {
 }
 
 pub(crate) fn cmd_geometry(a: GeometryArgs) -> Result<()> {
-    let case = load(&a.source)?;
+    let case = load(&a.report.source)?;
     if let Some(path) = &a.profile_json {
         use gearscope::stiffness::profile_export::{POSITIONS_RANGE, profile_export};
         let (lo, hi) = POSITIONS_RANGE;
@@ -57,7 +54,7 @@ pub(crate) fn cmd_geometry(a: GeometryArgs) -> Result<()> {
         case.dynamics.pinion_inertia_kg_m2,
         case.dynamics.gear_inertia_kg_m2,
     ];
-    if a.json {
+    if a.report.json {
         let v = serde_json::json!({
             "pinion": {"triangles": pm.triangles.len(), "props": props[0], "config_inertia_kg_m2": given[0]},
             "gear": {"triangles": gm.triangles.len(), "props": props[1], "config_inertia_kg_m2": given[1]},
@@ -100,7 +97,7 @@ pub(crate) fn cmd_geometry(a: GeometryArgs) -> Result<()> {
     if let Some(dir) = &a.stl {
         pm.write_stl(&dir.join("pinion.stl"))?;
         gm.write_stl(&dir.join("gear.stl"))?;
-        if !a.json {
+        if !a.report.json {
             println!(
                 "wrote {} and {}",
                 dir.join("pinion.stl").display(),

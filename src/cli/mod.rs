@@ -170,6 +170,17 @@ pub struct Source {
     pub preset: Option<String>,
 }
 
+/// What the report commands (`check`, `stiffness`, `contact`, `geometry`)
+/// read, and how they print their figures.
+#[derive(Debug, Args, Clone, Default)]
+pub struct Report {
+    #[command(flatten)]
+    pub source: Source,
+    /// Print the figures as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
 #[derive(Debug, Clone, Copy, Default, clap::ValueEnum)]
 pub enum LayoutArg {
     /// 3D gears and plane of action first.
@@ -226,6 +237,15 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     1
 }
 
+/// The refusal of a build without the `viz` feature to write `what` (exit code 2).
+#[cfg_attr(feature = "viz", allow(dead_code))]
+pub(crate) fn no_viz(what: &str) -> anyhow::Error {
+    UsageError(format!(
+        "this gearscope was built without the `viz` feature; rebuild with default features to write {what}"
+    ))
+    .into()
+}
+
 pub fn load(source: &Source) -> Result<Case> {
     match (&source.config, &source.preset) {
         (Some(path), _) => {
@@ -240,17 +260,14 @@ pub fn load(source: &Source) -> Result<Case> {
 
 /// The numbers of a parsed command line, checked before any work: budgets,
 /// shards, torques, speeds, tooth counts (one line each, exit code 2).
+#[rustfmt::skip] // a table: one check a line
 pub fn check_numbers(cli: &Cli) -> Result<()> {
-    for (flag, v, hi) in [
-        ("--max-memory-gb", cli.max_memory_gb, 1e6),
-        ("--max-minutes", cli.max_minutes, 1e8),
-    ] {
-        if !(v.is_finite() && v > 0.0 && v <= hi) {
-            bail!(UsageError(format!(
-                "{flag} = {v}: allowed range is (0, {hi}]"
-            )));
-        }
-    }
+    // (flag, value, allowed, the allowed range as the message writes it)
+    let (mem, min) = (cli.max_memory_gb, cli.max_minutes);
+    let mut checks: Vec<(&str, f64, bool, &str)> = vec![
+        ("--max-memory-gb", mem, mem > 0.0 && mem <= 1e6, "(0, 1000000]"),
+        ("--max-minutes", min, min > 0.0 && min <= 1e8, "(0, 100000000]"),
+    ];
     match &cli.command {
         Some(Command::Sweep(a)) => {
             if let Some(s) = &a.shard {
@@ -259,49 +276,27 @@ pub fn check_numbers(cli: &Cli) -> Result<()> {
         }
         Some(Command::Contact(a)) => {
             for &t in &a.torque_nm {
-                if !t.is_finite() || t <= 0.0 || t > 1e6 {
-                    bail!(UsageError(format!(
-                        "--torque-nm = {t}: allowed range is (0, 1e6] N·m"
-                    )));
-                }
+                checks.push(("--torque-nm", t, t > 0.0 && t <= 1e6, "(0, 1e6] N·m"));
             }
         }
         Some(Command::Analyze(a)) => {
-            if !(a.rpm.is_finite() && a.rpm > 0.0 && a.rpm <= 1e5) {
-                bail!(UsageError(format!(
-                    "--rpm = {}: allowed range is (0, 100000] rpm",
-                    a.rpm
-                )));
-            }
-            if !(2..=1000).contains(&a.teeth) {
-                bail!(UsageError(format!(
-                    "--teeth = {}: allowed range is [2, 1000]",
-                    a.teeth
-                )));
-            }
-            if let Some(fs) = a.sample_rate
-                && !(fs.is_finite() && fs > 0.0 && fs <= 1e9)
-            {
-                bail!(UsageError(format!(
-                    "--sample-rate = {fs}: allowed range is (0, 1e9] Hz"
-                )));
-            }
-            if !(a.rpm_search.is_finite() && (0.0..=20.0).contains(&a.rpm_search)) {
-                bail!(UsageError(format!(
-                    "--rpm-search = {}: allowed range is [0, 20] percent",
-                    a.rpm_search
-                )));
-            }
-            if !(1..=10_000).contains(&a.pulses_per_rev) {
-                bail!(UsageError(format!(
-                    "--pulses-per-rev = {}: allowed range is [1, 10000]",
-                    a.pulses_per_rev
-                )));
+            let (rpm, teeth, search, pulses) = (a.rpm, a.teeth, a.rpm_search, a.pulses_per_rev);
+            checks.extend([
+                ("--rpm", rpm, rpm > 0.0 && rpm <= 1e5, "(0, 100000] rpm"),
+                ("--teeth", f64::from(teeth), (2..=1000).contains(&teeth), "[2, 1000]"),
+                ("--rpm-search", search, (0.0..=20.0).contains(&search), "[0, 20] percent"),
+                ("--pulses-per-rev", pulses as f64, (1..=10_000).contains(&pulses), "[1, 10000]"),
+            ]);
+            if let Some(fs) = a.sample_rate {
+                checks.push(("--sample-rate", fs, fs > 0.0 && fs <= 1e9, "(0, 1e9] Hz"));
             }
         }
         _ => {}
     }
-    Ok(())
+    match checks.iter().find(|(_, v, ok, _)| !(v.is_finite() && *ok)) {
+        Some((flag, v, _, range)) => bail!(UsageError(format!("{flag} = {v}: allowed range is {range}"))),
+        None => Ok(()),
+    }
 }
 
 pub fn run(cli: Cli) -> Result<()> {

@@ -270,5 +270,5 @@ pub(crate) fn run_headless(case: &Case, quiet: bool) -> Result<gearscope::analys
 
 #[cfg(not(feature = "viz"))]
 pub(crate) fn run_recording(_case: &Case, _a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
-    Err(UsageError("this gearscope was built without the `viz` feature; rebuild with default features to write recordings".into()).into())
+    Err(super::no_viz("recordings"))
 }

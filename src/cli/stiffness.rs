@@ -6,13 +6,10 @@ use super::*;
 #[derive(Debug, Args)]
 pub(crate) struct StiffnessArgs {
     #[command(flatten)]
-    pub source: Source,
+    pub report: Report,
     /// Write the curves as CSV (pinion angle in degrees, stiffness in N/m).
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
     /// Write the contact lines over one revolution (faulty when there is a
     /// fault) as CSV: their end points on the plane of action, on both flanks
     /// and in the transverse plane, in mm.
@@ -21,13 +18,13 @@ pub(crate) struct StiffnessArgs {
 }
 
 pub(crate) fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
-    let case = load(&a.source)?;
+    let case = load(&a.report.source)?;
     within_budget("stiffness", &gearscope::budget::stiffness(&case))?;
     for p in a.csv.iter().chain(&a.contact_lines) {
         gearscope::io::check_writable_target(p)?;
     }
     let r = gearscope::stiffness::report(&case);
-    if a.json {
+    if a.report.json {
         let v = serde_json::json!({
             "slices": r.slices,
             "quadrature_panels": r.quad_panels,
@@ -54,13 +51,13 @@ pub(crate) fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
                 .unwrap_or_else(|| "stiffness".into())
         ));
         write_terms_csv(&terms, &case, &r)?;
-        if !a.json {
+        if !a.report.json {
             println!("wrote {} and {}", p.display(), terms.display());
         }
     }
     if let Some(p) = &a.contact_lines {
         write_contact_lines_csv(p, &case, &r)?;
-        if !a.json {
+        if !a.report.json {
             println!("wrote {}", p.display());
         }
     }

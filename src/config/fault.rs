@@ -44,13 +44,9 @@ pub struct RawBreakage {
     pub on: Spelling<Member>,
     /// Tooth index, 0-based.
     pub tooth: i64,
-    #[serde(default)]
     pub remaining_height_at_start: Option<f64>,
-    #[serde(default)]
     pub remaining_height_at_end: Option<f64>,
-    #[serde(default)]
     pub break_start_axial: Option<f64>,
-    #[serde(default)]
     pub break_end_axial: Option<f64>,
 }
 
@@ -65,22 +61,28 @@ pub struct RawCrack {
     /// Tooth index, 0-based.
     pub tooth: i64,
     pub crack_depth_mm: f64,
-    #[serde(default)]
-    pub crack_angle_deg: Option<f64>,
-    /// Fraction of the face width the crack spans, from the start face.
-    #[serde(default)]
-    pub crack_width_fraction: Option<f64>,
-    /// "uniform", "linear" or "parabolic" crack front.
-    #[serde(default)]
-    pub crack_front: Option<Spelling<CrackFront>>,
+    /// Angle of the crack path to the tooth centreline; default 45°.
+    #[serde(default = "default_crack_angle")]
+    pub crack_angle_deg: f64,
+    /// Fraction of the face width the crack spans, from the start face; default 1.
+    #[serde(default = "default_crack_width")]
+    pub crack_width_fraction: f64,
+    /// "uniform" (default), "linear" or "parabolic" crack front.
+    #[serde(default = "default_crack_front")]
+    pub crack_front: Spelling<CrackFront>,
     /// "critical_section" (ISO 6336-3 30° tangent, default) or
     /// "involute_start" (Tian 2004: where the involute begins).
-    #[serde(default)]
-    pub crack_start: Option<Spelling<CrackStart>>,
+    #[serde(default = "default_crack_start")]
+    pub crack_start: Spelling<CrackStart>,
 }
 
-fn default_member() -> Spelling<Member> {
-    Spelling::Known(Member::Pinion)
+// serde's `default = "…"` functions, one line each.
+defaults! {
+    default_member: Spelling<Member> = Spelling::Known(Member::Pinion);
+    default_crack_angle: f64 = 45.0;
+    default_crack_width: f64 = 1.0;
+    default_crack_front: Spelling<CrackFront> = Spelling::Known(CrackFront::Uniform);
+    default_crack_start: Spelling<CrackStart> = Spelling::Known(CrackStart::CriticalSection);
 }
 
 /// `fault[i]`: where it is, then what it is.
@@ -146,6 +148,9 @@ fn breakage(b: &RawBreakage, key: &dyn Fn(&str) -> String) -> Result<FaultKind, 
     }))
 }
 
+/// How the message names a fraction of the face width.
+const OF_FACE: &str = " (fraction of the face width)";
+
 /// `kind = "crack"`: a root crack of `gear`, shallower than its tooth centreline.
 fn crack(
     c: &RawCrack,
@@ -153,29 +158,12 @@ fn crack(
     gear: &GearGeom,
 ) -> Result<FaultKind, ConfigError> {
     let depth = positive(&key("crack_depth_mm"), c.crack_depth_mm, " mm")? * 1e-3;
-    let angle = in_range(
-        &key("crack_angle_deg"),
-        c.crack_angle_deg.unwrap_or(45.0),
-        5.0,
-        85.0,
-        " deg",
-    )?
-    .to_radians();
-    let width = in_range(
-        &key("crack_width_fraction"),
-        c.crack_width_fraction.unwrap_or(1.0),
-        0.01,
-        1.0,
-        " (fraction of the face width)",
-    )?;
-    let front = match &c.crack_front {
-        None => CrackFront::Uniform,
-        Some(s) => s.get(&key("crack_front"), Listed::MustBe)?,
-    };
-    let start = match &c.crack_start {
-        None => CrackStart::CriticalSection,
-        Some(s) => s.get(&key("crack_start"), Listed::MustBe)?,
-    };
+    let a = c.crack_angle_deg;
+    let angle = in_range(&key("crack_angle_deg"), a, 5.0, 85.0, " deg")?.to_radians();
+    let w = c.crack_width_fraction;
+    let width = in_range(&key("crack_width_fraction"), w, 0.01, 1.0, OF_FACE)?;
+    let front = c.crack_front.get(&key("crack_front"), Listed::MustBe)?;
+    let start = c.crack_start.get(&key("crack_start"), Listed::MustBe)?;
     // A crack that reaches the other flank is a broken tooth, not a crack.
     let limit = gear.crack_depth_limit_m(angle, start);
     if depth >= limit {

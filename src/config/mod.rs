@@ -9,6 +9,16 @@ use serde::Serialize;
 
 use crate::gear::{FaultSpec, GearPair};
 
+/// `name: Type = value;` → `fn name() -> Type { value }`, for serde's
+/// `#[serde(default = "name")]`: the defaults of a section in one table.
+macro_rules! defaults {
+    ($($name:ident: $t:ty = $v:expr;)*) => {
+        $(fn $name() -> $t {
+            $v
+        })*
+    };
+}
+
 mod fault;
 mod raw;
 mod sections;

@@ -17,7 +17,6 @@ use crate::stiffness::pe::ToothBeam;
 #[serde(deny_unknown_fields)]
 pub struct RawConfig {
     /// Free text shown in reports.
-    #[serde(default)]
     pub title: Option<String>,
     pub pair: RawPair,
     pub material: RawMaterial,
@@ -49,9 +48,7 @@ pub struct RawPair {
     pub normal_module_mm: f64,
     pub normal_pressure_angle_deg: f64,
     /// Give exactly one of `helix_angle_rad` and `helix_angle_deg`.
-    #[serde(default)]
     pub helix_angle_rad: Option<f64>,
-    #[serde(default)]
     pub helix_angle_deg: Option<f64>,
     /// Hand of the pinion helix: "right" or "left" (the gear has the other hand).
     #[serde(default = "default_hand")]
@@ -67,23 +64,34 @@ pub struct RawPair {
     pub tip_clearance_coefficient: f64,
     /// Tip radius of the generating rack over the normal module; default: the
     /// largest that fits, `c*/(1 − sin αn)`, capped at 0.38.
-    #[serde(default)]
     pub cutter_tip_radius_coefficient: Option<f64>,
     /// Operating centre distance; default: the zero-backlash value of the shifts.
-    #[serde(default)]
     pub centre_distance_mm: Option<f64>,
     pub pinion_bore_radius_mm: f64,
     pub gear_bore_radius_mm: f64,
 }
 
-fn default_hand() -> Spelling<Hand> {
-    Spelling::Known(Hand::Right)
-}
-fn default_addendum() -> f64 {
-    1.0
-}
-fn default_clearance() -> f64 {
-    0.25
+// serde's `default = "…"` functions, one line each.
+defaults! {
+    default_hand: Spelling<Hand> = Spelling::Known(Hand::Right);
+    default_addendum: f64 = 1.0;
+    default_clearance: f64 = 0.25;
+    default_density: f64 = 7850.0;
+    default_mesh_damping: f64 = 0.10;
+    default_bearing_damping: f64 = 0.05;
+    default_friction: f64 = 0.05;
+    default_model: Spelling<DynamicModel> = Spelling::Known(DynamicModel::Torsional);
+    default_solver: Spelling<SolverName> = Spelling::Known(SolverName::Rk4);
+    default_tolerance: f64 = 1e-9;
+    default_friction_model: Spelling<FrictionName> = Spelling::Known(FrictionName::Constant);
+    default_viscosity: f64 = 30.0;
+    default_roughness: f64 = 0.5;
+    default_bearing_stiffness: f64 = 6.56e8;
+    default_contact: Spelling<ContactLaw> = Spelling::Known(ContactLaw::Loaded);
+    default_gap_reach: f64 = 5.0;
+    default_beam: Spelling<ToothBeam> = Spelling::Known(ToothBeam::RealProfile);
+    default_angle_step: f64 = 0.1;
+    default_flank_points: u32 = 16;
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -93,9 +101,6 @@ pub struct RawMaterial {
     pub poisson_ratio: f64,
     #[serde(default = "default_density")]
     pub density_kg_m3: f64,
-}
-fn default_density() -> f64 {
-    7850.0
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -111,9 +116,7 @@ pub struct RawOperating {
 #[serde(deny_unknown_fields)]
 pub struct RawDynamics {
     /// Pinion polar moment of inertia; default: from the 3D mesh and density.
-    #[serde(default)]
     pub pinion_inertia_kg_mm2: Option<f64>,
-    #[serde(default)]
     pub gear_inertia_kg_mm2: Option<f64>,
     #[serde(default = "default_mesh_damping")]
     pub mesh_damping_ratio: f64,
@@ -158,14 +161,11 @@ pub struct RawDynamics {
     #[serde(default = "default_bearing_stiffness")]
     pub bearing_axial_stiffness_n_per_m: f64,
     /// Masses carried by the bearings; default: from the 3D mesh and density.
-    #[serde(default)]
     pub pinion_mass_kg: Option<f64>,
-    #[serde(default)]
     pub gear_mass_kg: Option<f64>,
     /// Backlash along the transverse line of action; default: the AGMA
     /// minimum normal backlash `(2/3)(0.06 + 0.0005 a + 0.03 m_n)` mm over
     /// cos β_b, plus what the centre distance gives.
-    #[serde(default)]
     pub backlash_um: Option<f64>,
     /// RK4 steps per mesh period; 0 = choose from the highest natural frequency.
     #[serde(default)]
@@ -173,37 +173,6 @@ pub struct RawDynamics {
     /// Pinion revolutions recorded after the transient; 0 = enough for 1 Hz resolution.
     #[serde(default)]
     pub record_revolutions: u32,
-}
-
-fn default_mesh_damping() -> f64 {
-    0.10
-}
-fn default_bearing_damping() -> f64 {
-    0.05
-}
-fn default_friction() -> f64 {
-    0.05
-}
-fn default_model() -> Spelling<DynamicModel> {
-    Spelling::Known(DynamicModel::Torsional)
-}
-fn default_solver() -> Spelling<SolverName> {
-    Spelling::Known(SolverName::Rk4)
-}
-fn default_tolerance() -> f64 {
-    1e-9
-}
-fn default_friction_model() -> Spelling<FrictionName> {
-    Spelling::Known(FrictionName::Constant)
-}
-fn default_viscosity() -> f64 {
-    30.0
-}
-fn default_roughness() -> f64 {
-    0.5
-}
-fn default_bearing_stiffness() -> f64 {
-    6.56e8
 }
 
 impl Default for RawDynamics {
@@ -271,12 +240,6 @@ pub struct RawModel {
     #[serde(default)]
     pub slice_coupling_length_mm: f64,
 }
-fn default_contact() -> Spelling<ContactLaw> {
-    Spelling::Known(ContactLaw::Loaded)
-}
-fn default_gap_reach() -> f64 {
-    5.0
-}
 
 /// `[modifications]`: tip relief and lead crowning, µm and mm.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -292,7 +255,6 @@ pub struct RawModifications {
     #[serde(default)]
     pub gear_tip_relief_length_mm: f64,
     /// "linear" or "parabolic".
-    #[serde(default)]
     pub tip_relief_shape: Option<Spelling<ReliefShape>>,
     /// Lead crowning: the gap added at each face, `C_β (2z/b − 1)²`.
     #[serde(default)]
@@ -311,15 +273,6 @@ pub struct RawErrors {
 }
 fn yes() -> bool {
     true
-}
-fn default_beam() -> Spelling<ToothBeam> {
-    Spelling::Known(ToothBeam::RealProfile)
-}
-fn default_angle_step() -> f64 {
-    0.1
-}
-fn default_flank_points() -> u32 {
-    16
 }
 
 impl Default for RawModel {

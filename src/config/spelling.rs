@@ -145,20 +145,26 @@ mod tests {
         assert_eq!(spellings::<super::super::RawFault>(), ["breakage", "crack"]);
     }
 
+    /// The message for the unknown spelling `value` of a `T` at `key`.
+    fn refusal<T: DeserializeOwned + Copy + std::fmt::Debug>(
+        value: &str,
+        key: &str,
+        how: Listed,
+    ) -> String {
+        let e = Spelling::<T>::Unknown(value.into())
+            .get(key, how)
+            .unwrap_err();
+        e.to_string()
+    }
+
     #[test]
     fn an_unknown_spelling_names_the_key_the_value_and_every_allowed_one() {
-        let e = Spelling::<CrackFront>::Unknown("wavy".into())
-            .get("fault[0].crack_front", Listed::MustBe)
-            .unwrap_err();
         assert_eq!(
-            e.to_string(),
+            refusal::<CrackFront>("wavy", "fault[0].crack_front", Listed::MustBe),
             "config: `fault[0].crack_front` = \"wavy\": must be \"uniform\", \"linear\" or \"parabolic\""
         );
-        let e = Spelling::<SolverName>::Unknown("euler".into())
-            .get("dynamics.solver", Listed::Allowed)
-            .unwrap_err();
         assert_eq!(
-            e.to_string(),
+            refusal::<SolverName>("euler", "dynamics.solver", Listed::Allowed),
             "config: `dynamics.solver` = \"euler\": allowed: \"rk4\", \"dormand-prince\""
         );
     }

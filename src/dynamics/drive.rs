@@ -5,6 +5,7 @@
 
 use std::f64::consts::PI;
 
+use super::excitation::Excitation;
 use super::mesh_law::MeshLaw;
 use super::models::Dofs;
 use super::{
@@ -137,7 +138,7 @@ fn grid(
 /// The mesh excitation at the three stage times of every step of one
 /// excitation period, tabulated once: the step is an integer fraction of the
 /// mesh period, so step i and step i + period see the same mesh angles.
-fn excitation_table(mesh: &impl MeshExcitation, omega: f64, dt: f64) -> Vec<[[f64; 5]; 3]> {
+fn excitation_table(mesh: &impl MeshExcitation, omega: f64, dt: f64) -> Vec<[Excitation; 3]> {
     let eps = 1e-9 * dt;
     let period_steps = ((mesh.period_rad() / omega / dt).round() as u64).max(1);
     (0..period_steps)
@@ -217,7 +218,7 @@ struct Integrator<'a, const N: usize, S, M> {
     sys: &'a S,
     law: &'a MeshLaw<'a>,
     mesh: &'a M,
-    table: &'a [[[f64; 5]; 3]],
+    table: &'a [[Excitation; 3]],
     stepper: Stepper<N>,
     omega: f64,
     dt: f64,
@@ -249,11 +250,8 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         match &mut self.stepper {
             Stepper::Rk4 => {
                 let ex = &self.table[idx];
-                let f = |t, y: &[f64; N], ex: &[f64; 5]| sys.rhs(law, t, y, ex);
-                match k1 {
-                    Some(k1) => solver::rk4_step_from(y, t, dt, ex, k1, f),
-                    None => solver::rk4_step(y, t, dt, ex, f),
-                }
+                let f = |t, y: &[f64; N], ex: &Excitation| sys.rhs(law, t, y, ex);
+                solver::rk4_step(y, t, dt, ex, k1, f);
             }
             Stepper::Adaptive(dp) => {
                 let adaptive_rhs = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(omega * t));

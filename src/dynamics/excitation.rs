@@ -6,12 +6,15 @@ use std::f64::consts::PI;
 
 use crate::stiffness::loaded::GapTable;
 
+/// The excitation at one pinion angle, as [`MeshExcitation::at`] gives it.
+pub type Excitation = [f64; 5];
+
 /// What the mesh provides at a pinion angle:
 /// `[k (N/m), w_a, X1_a (m), w_r, X1_r (m)]`: the stiffness, then the load
 /// fraction and load-weighted mean distance from T1 of the slices before the
 /// pitch point (approach) and after it (recess).
 pub trait MeshExcitation {
-    fn at(&self, theta: f64) -> [f64; 5];
+    fn at(&self, theta: f64) -> Excitation;
     /// Mean stiffness (for the damping coefficient and the step choice).
     fn mean_stiffness(&self) -> f64;
     fn max_stiffness(&self) -> f64;
@@ -36,7 +39,7 @@ pub struct LoadedMesh<'a> {
 }
 
 impl MeshExcitation for LoadedMesh<'_> {
-    fn at(&self, theta: f64) -> [f64; 5] {
+    fn at(&self, theta: f64) -> Excitation {
         self.nominal.at(theta)
     }
     fn mean_stiffness(&self) -> f64 {
@@ -54,7 +57,7 @@ impl MeshExcitation for LoadedMesh<'_> {
 }
 
 impl MeshExcitation for crate::stiffness::StiffnessCurve {
-    fn at(&self, theta: f64) -> [f64; 5] {
+    fn at(&self, theta: f64) -> Excitation {
         crate::stiffness::StiffnessCurve::at(self, theta)
     }
     fn mean_stiffness(&self) -> f64 {
@@ -69,14 +72,14 @@ impl MeshExcitation for crate::stiffness::StiffnessCurve {
 }
 
 /// A constant or analytic excitation (tests, what-if studies).
-pub struct FnExcitation<F: Fn(f64) -> [f64; 5]> {
+pub struct FnExcitation<F: Fn(f64) -> Excitation> {
     pub f: F,
     pub mean: f64,
     pub max: f64,
 }
 
-impl<F: Fn(f64) -> [f64; 5]> MeshExcitation for FnExcitation<F> {
-    fn at(&self, theta: f64) -> [f64; 5] {
+impl<F: Fn(f64) -> Excitation> MeshExcitation for FnExcitation<F> {
+    fn at(&self, theta: f64) -> Excitation {
         (self.f)(theta)
     }
     fn mean_stiffness(&self) -> f64 {

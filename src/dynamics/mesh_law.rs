@@ -5,6 +5,7 @@
 use std::f64::consts::PI;
 
 use super::Drivetrain;
+use super::excitation::Excitation;
 use crate::stiffness::loaded::GapTable;
 
 /// Flank friction coefficient law.
@@ -70,9 +71,12 @@ pub(crate) struct MeshLaw<'a> {
 /// carries and `P X1`, its load times the load-weighted distance from T1.
 pub(crate) type Groups = [[f64; 2]; 2];
 
+/// The mesh force (N), its tangent stiffness (N/m) and the friction groups.
+pub(crate) type MeshForce = (f64, f64, Groups);
+
 /// The friction groups of the nominal-path excitation `ex` for a force `f`.
 #[inline(always)]
-pub(crate) fn groups_of(f: f64, ex: &[f64; 5]) -> Groups {
+pub(crate) fn groups_of(f: f64, ex: &Excitation) -> Groups {
     let f = f.abs();
     [
         [f * ex[1], f * ex[1] * ex[2]],
@@ -130,7 +134,7 @@ impl<'a> MeshLaw<'a> {
     /// nominal speed (a speed-controlled drive): `F̄ r_b1 + M̄1(F̄) = T_p` and
     /// `T_g = r_b2 F̄ + M̄2(F̄)`, solved by fixed point (M̄ is linear in F̄ for
     /// constant μ: one pass suffices).
-    pub(crate) fn balance_load(&mut self, table: &[[[f64; 5]; 3]], pinion_torque_nm: f64) {
+    pub(crate) fn balance_load(&mut self, table: &[[Excitation; 3]], pinion_torque_nm: f64) {
         let [rb1, rb2] = self.rb;
         let law = &*self;
         let mean_friction = |f: f64| {
@@ -174,8 +178,8 @@ impl MeshLaw<'_> {
         x1: f64,
         d: f64,
         dd: f64,
-        ex: &[f64; 5],
-    ) -> (f64, f64, Groups) {
+        ex: &Excitation,
+    ) -> MeshForce {
         let Some(g) = self.gaps else {
             let f = self.force(d, dd, ex[0]);
             return (f, ex[0], groups_of(f, ex));

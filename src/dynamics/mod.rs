@@ -77,7 +77,7 @@ mod models;
 use std::f64::consts::PI;
 
 pub use drive::{auto_steps, auto_steps_f64};
-pub use excitation::{FnExcitation, LoadedMesh, MeshExcitation};
+pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation};
 pub use mesh_law::{FrictionModel, FrictionName, benedict_kelley};
 pub use models::DynamicModel;
 

@@ -14,32 +14,23 @@
 //!   135–150, in the form of Hairer et al.'s DOPRI5 (`CONTD5`).
 
 /// One classical RK4 step of `y' = f(t, y, ex)` from `t` to `t + h`, with the
-/// excitation `ex[0]` at the start, `ex[1]` at the middle and `ex[2]` at the end.
+/// excitation `ex[0]` at the start, `ex[1]` at the middle and `ex[2]` at the
+/// end. `k1`: the first stage `f(t, y, ex[0])` when the caller already has it
+/// (it evaluated the right-hand side at the grid point to record it): three
+/// evaluations instead of four, the same result.
 #[inline(always)]
 pub fn rk4_step<const N: usize, E>(
     y: &mut [f64; N],
     t: f64,
     h: f64,
     ex: &[E; 3],
+    k1: Option<&[f64; N]>,
     f: impl Fn(f64, &[f64; N], &E) -> [f64; N],
 ) {
-    let k1 = f(t, y, &ex[0]);
-    rk4_step_from(y, t, h, ex, &k1, f);
-}
-
-/// [`rk4_step`] with the first stage `k1 = f(t, y, ex[0])` already known
-/// (the caller evaluated the right-hand side at the grid point to record it):
-/// three evaluations instead of four, the same result.
-#[inline(always)]
-pub fn rk4_step_from<const N: usize, E>(
-    y: &mut [f64; N],
-    t: f64,
-    h: f64,
-    ex: &[E; 3],
-    k1: &[f64; N],
-    f: impl Fn(f64, &[f64; N], &E) -> [f64; N],
-) {
-    let k1 = *k1;
+    let k1 = match k1 {
+        Some(k1) => *k1,
+        None => f(t, y, &ex[0]),
+    };
     let k2 = f(t + 0.5 * h, &axpy(y, &k1, 0.5 * h), &ex[1]);
     let k3 = f(t + 0.5 * h, &axpy(y, &k2, 0.5 * h), &ex[1]);
     let k4 = f(t + h, &axpy(y, &k3, h), &ex[2]);
@@ -320,9 +311,9 @@ mod tests {
         let (mut a, mut b) = ([0.3, -0.2], [0.3, -0.2]);
         for i in 0..50 {
             let t = i as f64 * 0.05;
-            rk4_step(&mut a, t, 0.05, &ex, f);
+            rk4_step(&mut a, t, 0.05, &ex, None, f);
             let k1 = f(t, &b, &ex[0]);
-            rk4_step_from(&mut b, t, 0.05, &ex, &k1, f);
+            rk4_step(&mut b, t, 0.05, &ex, Some(&k1), f);
         }
         assert_eq!(a, b);
         assert!(a[0] != 0.3, "the state moved");
@@ -335,7 +326,7 @@ mod tests {
             let h = 1.0 / n as f64;
             let mut y = [1.0];
             for i in 0..n {
-                rk4_step(&mut y, i as f64 * h, h, &[(); 3], |_, y, _| [y[0]]);
+                rk4_step(&mut y, i as f64 * h, h, &[(); 3], None, |_, y, _| [y[0]]);
             }
             (y[0] - 1f64.exp()).abs()
         };

@@ -10,6 +10,8 @@
 
 use std::f64::consts::PI;
 
+use nalgebra::Vector3;
+
 use crate::gear::{GearPair, Member, fault::FaultMap};
 
 /// A triangle mesh with per-vertex normals and the tooth each vertex belongs to.
@@ -226,37 +228,40 @@ pub fn build(pair: &GearPair, member: Member, faults: &FaultMap, res: MeshResolu
     mesh
 }
 
+/// Vertex `i` of `pos`, in f64.
+fn vertex(pos: &[[f32; 3]], i: u32) -> Vector3<f64> {
+    Vector3::from(pos[i as usize]).cast::<f64>()
+}
+
+/// `(b − a) × (c − a)` of triangle `t`: its normal (right-hand winding), as
+/// long as twice its area.
+fn area_normal(pos: &[[f32; 3]], t: &[u32; 3]) -> Vector3<f64> {
+    let [a, b, c] = t.map(|i| vertex(pos, i));
+    (b - a).cross(&(c - a))
+}
+
+/// `n` scaled to unit length (zero stays zero), in f32.
+fn unit_f32(n: Vector3<f64>) -> [f32; 3] {
+    let u = n / n.norm().max(1e-300);
+    [u.x as f32, u.y as f32, u.z as f32]
+}
+
 /// Area-weighted vertex normals; end-face vertices (index ≥ `side_count`) get the axial normal.
 fn vertex_normals(pos: &[[f32; 3]], tris: &[[u32; 3]], side_count: usize) -> Vec<[f32; 3]> {
-    let mut acc = vec![[0f64; 3]; pos.len()];
+    let mut acc = vec![Vector3::zeros(); pos.len()];
     for t in tris {
-        let p = |i: u32| {
-            let v = pos[i as usize];
-            [v[0] as f64, v[1] as f64, v[2] as f64]
-        };
-        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let n = area_normal(pos, t);
         for &i in t {
-            for k in 0..3 {
-                acc[i as usize][k] += n[k];
-            }
+            acc[i as usize] += n;
         }
     }
     acc.iter()
         .enumerate()
         .map(|(i, n)| {
             if i >= side_count {
-                let s = n[2].signum() as f32;
-                return [0.0, 0.0, s];
+                return [0.0, 0.0, n.z.signum() as f32];
             }
-            let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-300);
-            [(n[0] / l) as f32, (n[1] / l) as f32, (n[2] / l) as f32]
+            unit_f32(*n)
         })
         .collect()
 }
@@ -267,42 +272,25 @@ impl GearMesh {
         let tris: Vec<stl_io::Triangle> = self
             .triangles
             .iter()
-            .map(|t| {
-                let v = |i: u32| {
+            .map(|t| stl_io::Triangle {
+                normal: stl_io::Vector::new(unit_f32(area_normal(&self.positions, t))),
+                vertices: t.map(|i| {
                     let p = self.positions[i as usize];
                     stl_io::Vector::new([p[0] * 1e3, p[1] * 1e3, p[2] * 1e3])
-                };
-                let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
-                let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-                let n = [
-                    u[1] * w[2] - u[2] * w[1],
-                    u[2] * w[0] - u[0] * w[2],
-                    u[0] * w[1] - u[1] * w[0],
-                ];
-                let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-30);
-                stl_io::Triangle {
-                    normal: stl_io::Vector::new([n[0] / l, n[1] / l, n[2] / l]),
-                    vertices: [a, b, c],
-                }
+                }),
             })
             .collect();
         crate::io::write_atomic(path, |w| stl_io::write_stl(w, tris.iter()))
     }
 
-    /// Signed volume by the divergence theorem (positive when outward-wound).
+    /// Signed volume by the divergence theorem (positive when outward-wound):
+    /// the sum of `a · (b × c) / 6` over the triangles.
     pub fn volume_m3(&self) -> f64 {
         self.triangles
             .iter()
             .map(|t| {
-                let p = |i: u32| {
-                    let v = self.positions[i as usize];
-                    [v[0] as f64, v[1] as f64, v[2] as f64]
-                };
-                let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
-                (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-                    + a[2] * (b[0] * c[1] - b[1] * c[0]))
-                    / 6.0
+                let [a, b, c] = t.map(|i| vertex(&self.positions, i));
+                a.dot(&b.cross(&c)) / 6.0
             })
             .sum()
     }

@@ -294,10 +294,7 @@ pub fn parse_csv<R: BufRead>(mut r: R, opts: &ReadOptions) -> Result<Recording, 
         }
         fs
     } else {
-        match opts.sample_rate {
-            Some(fs) if fs.is_finite() && fs > 0.0 => fs,
-            other => return Err(InputError::SampleRate(other)),
-        }
+        given_rate(opts.sample_rate)?
     };
     Ok(Recording {
         format: Format::Csv,
@@ -512,10 +509,7 @@ pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, Inp
     if shortest < MIN_SAMPLES {
         return Err(InputError::TooShort(shortest));
     }
-    let sample_rate_hz = match rate.or(opts.sample_rate) {
-        Some(fs) if fs.is_finite() && fs > 0.0 => fs,
-        other => return Err(InputError::SampleRate(other)),
-    };
+    let sample_rate_hz = given_rate(rate.or(opts.sample_rate))?;
     Ok(Recording {
         format: Format::Mat,
         channels,
@@ -543,6 +537,14 @@ fn mat_real(d: &matfile::NumericData) -> Option<Vec<f64>> {
         N::UInt64 { real, imag: None } => real.iter().map(|x| *x as f64).collect(),
         _ => return None,
     })
+}
+
+/// A sample rate the file or `--sample-rate` gives: finite and positive.
+fn given_rate(fs: Option<f64>) -> Result<f64, InputError> {
+    match fs {
+        Some(fs) if fs.is_finite() && fs > 0.0 => Ok(fs),
+        other => Err(InputError::SampleRate(other)),
+    }
 }
 
 impl Recording {

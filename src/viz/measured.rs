@@ -17,7 +17,8 @@
 
 use anyhow::Result;
 use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial2DView, Tabs, TextDocumentView, TimeSeriesView, Vertical,
+    Blueprint, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TimeSeriesView,
+    Vertical,
 };
 
 use super::Sink;
@@ -79,11 +80,6 @@ fn color(key: &str) -> [u8; 3] {
 /// Levels shown: this far below each trace's strongest line.
 const DB_RANGE: f64 = 80.0;
 
-/// `20 log10(a / top)` (top: the strongest cell) above `−DB_RANGE`, from 0 to `DB_RANGE` (the spectrogram's colour scale).
-fn db(a: f64, top: f64) -> f64 {
-    (20.0 * (a / top).max(1e-300).log10() + DB_RANGE).max(0.0)
-}
-
 /// Points of the raw-signal plot at most; longer signals are min/max pooled.
 const MAX_POINTS: usize = 20_000;
 
@@ -125,96 +121,65 @@ fn shown<'a, 'b>(traces: &'a [MeasuredTrace<'b>]) -> Vec<&'a MeasuredTrace<'b>> 
     v
 }
 
+/// The stacked views of the dashboard, by tab group: (tab, entity kind, view
+/// title with `{}` for the trace's label and `{db}` for the level scale, a
+/// time series or a spectrum).
+#[rustfmt::skip]
+const STACKS: [&[(&str, &str, &str, bool)]; 4] = [
+    &[
+        ("Signal as read", "signal/raw", "{} [time s]", true),
+        ("Time-synchronous average", "signal/tsa", "TSA, {} (one revolution)", true),
+        ("Residual", "signal/residual", "Residual, {} (TSA without shaft orders 0–2 and mesh harmonics)", true),
+        ("Difference", "signal/difference", "Difference, {} (residual without the first sidebands)", true),
+    ],
+    &[
+        ("Order spectra", "spectrum/order", "Order spectrum, {} [shaft-1 orders; {db}] white: mesh harmonics, yellow: sidebands, cyan: stages", false),
+        ("Spectra", "spectrum/frequency", "Spectrum, {} [Hz; {db}] white: mesh harmonics, yellow: sidebands, cyan: stages", false),
+    ],
+    &[
+        ("Envelope spectra", "spectrum/envelope", "Envelope spectrum of the mesh band, {} [Hz] cyan: shaft rates", false),
+        ("Cepstra", "spectrum/cepstrum", "Cepstrum, {} [quefrency ms]", false),
+    ],
+    &[
+        ("NA4", "indicators/na4", "NA4 per revolution, {} (running baseline)", true),
+        ("Kurtosis", "indicators/kurtosis", "Kurtosis per revolution, {}", true),
+        ("RMS", "indicators/rms", "RMS per revolution, {}", true),
+    ],
+];
+
 fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
     let traces = shown(all);
-    let board = std::cell::RefCell::new(Board::new());
+    let mut board = Board::new();
     let dbn = format!("dB re its strongest line, {DB_RANGE:.0} dB shown");
     // One view per trace and kind (units differ: a measurement in its own
     // units, the model in m/s²), stacked so that their abscissae line up.
-    let stack = |name: &str, kind: &str, title: &dyn Fn(&MeasuredTrace) -> String, series: bool| {
-        let views: Vec<rerun::blueprint::ContainerLike> = traces
+    let mut stack = |&(name, kind, title, series): &(&str, &str, &str, bool)| {
+        let views: Vec<ContainerLike> = traces
             .iter()
             .map(|t| {
+                let title = title.replace("{}", &t.label).replace("{db}", &dbn);
                 let origin = format!("/{kind}/{}", t.key);
                 if series {
-                    TimeSeriesView::new(title(t)).with_origin(origin).into()
+                    TimeSeriesView::new(title).with_origin(origin).into()
                 } else {
                     // A spectrum: a line plot with its axes (the same as a
                     // simulation's spectra), its bounds stored in the blueprint.
                     let props = Spec::of(kind)
                         .map(|sp| vec![prop(&sp.axes(t).bounds())])
                         .unwrap_or_default();
-                    board.borrow_mut().view(
-                        &title(t),
-                        Spatial2DView::new(title(t)).with_origin(origin),
+                    board.view(
+                        &title,
+                        Spatial2DView::new(title.clone()).with_origin(origin),
                         props,
                     )
                 }
             })
             .collect();
-        rerun::blueprint::ContainerLike::from(Vertical::new(views).with_name(name))
+        ContainerLike::from(Vertical::new(views).with_name(name))
     };
-    let signals = Tabs::new([
-        stack(
-            "Signal as read",
-            "signal/raw",
-            &|t| format!("{} [time s]", t.label),
-            true,
-        ),
-        stack(
-            "Time-synchronous average",
-            "signal/tsa",
-            &|t| format!("TSA, {} (one revolution)", t.label),
-            true,
-        ),
-        stack(
-            "Residual",
-            "signal/residual",
-            &|t| {
-                format!(
-                    "Residual, {} (TSA without shaft orders 0–2 and mesh harmonics)",
-                    t.label
-                )
-            },
-            true,
-        ),
-        stack(
-            "Difference",
-            "signal/difference",
-            &|t| {
-                format!(
-                    "Difference, {} (residual without the first sidebands)",
-                    t.label
-                )
-            },
-            true,
-        ),
-    ]);
-    let spectra = Tabs::new([
-        stack(
-            "Order spectra",
-            "spectrum/order",
-            &|t| {
-                format!(
-                    "Order spectrum, {} [shaft-1 orders; {dbn}] white: mesh harmonics, yellow: sidebands, cyan: stages",
-                    t.label
-                )
-            },
-            false,
-        ),
-        stack(
-            "Spectra",
-            "spectrum/frequency",
-            &|t| {
-                format!(
-                    "Spectrum, {} [Hz; {dbn}] white: mesh harmonics, yellow: sidebands, cyan: stages",
-                    t.label
-                )
-            },
-            false,
-        ),
-    ]);
-    let spectrograms: Vec<rerun::blueprint::ContainerLike> = traces
+    let [signals, spectra, other, indicators] =
+        STACKS.map(|group| group.iter().map(&mut stack).collect::<Vec<_>>());
+    let spectrograms: Vec<ContainerLike> = traces
         .iter()
         .map(|t| {
             Spatial2DView::new(format!(
@@ -225,46 +190,10 @@ fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
             .into()
         })
         .collect();
-    let other = Tabs::new([
-        stack(
-            "Envelope spectra",
-            "spectrum/envelope",
-            &|t| {
-                format!(
-                    "Envelope spectrum of the mesh band, {} [Hz] cyan: shaft rates",
-                    t.label
-                )
-            },
-            false,
-        ),
-        stack(
-            "Cepstra",
-            "spectrum/cepstrum",
-            &|t| format!("Cepstrum, {} [quefrency ms]", t.label),
-            false,
-        ),
-        Vertical::new(spectrograms).with_name("Spectrograms").into(),
-    ]);
-    let indicators = Tabs::new([
-        stack(
-            "NA4",
-            "indicators/na4",
-            &|t| format!("NA4 per revolution, {} (running baseline)", t.label),
-            true,
-        ),
-        stack(
-            "Kurtosis",
-            "indicators/kurtosis",
-            &|t| format!("Kurtosis per revolution, {}", t.label),
-            true,
-        ),
-        stack(
-            "RMS",
-            "indicators/rms",
-            &|t| format!("RMS per revolution, {}", t.label),
-            true,
-        ),
-    ]);
+    let mut other = other;
+    other.push(Vertical::new(spectrograms).with_name("Spectrograms").into());
+    let [signals, spectra, other, indicators] =
+        [signals, spectra, other, indicators].map(Tabs::new);
     let bp = dashboard_blueprint(
         Vertical::new([
             Horizontal::new([signals.into(), other.into()]).into(),
@@ -278,7 +207,7 @@ fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
         ])
         .with_row_shares([0.36, 0.34, 0.3]),
     );
-    (bp, board.into_inner())
+    (bp, board)
 }
 
 /// Record the dashboard of `traces` (the gear of interest has `teeth` teeth) to `sink`.
@@ -630,9 +559,9 @@ fn level(a: f64, top: f64) -> f64 {
 /// Rows of the spectrogram image at most (frequency bins are max-pooled).
 const MAX_ROWS: usize = 300;
 
-/// The short-time spectra as an RGB image: one column per spectrum (time to
-/// the right), frequency up to `fmax` upwards, the level in dB over
-/// [`DB_RANGE`] below the strongest cell on a dark-to-bright colour ramp.
+/// The short-time spectra as an image: one column per spectrum (time to the
+/// right), frequency up to `fmax` upwards, the level in dB over [`DB_RANGE`]
+/// below the strongest cell, coloured as the simulation's spectrogram.
 fn log_spectrogram(
     rec: &rerun::RecordingStream,
     path: &str,
@@ -640,42 +569,18 @@ fn log_spectrogram(
     fmax: f64,
 ) -> Result<()> {
     let cols: Vec<Vec<f64>> = m.short_time.iter().map(|(_, s)| crop(s, fmax).1).collect();
-    let rows = cols.iter().map(Vec::len).min().unwrap_or(0).min(MAX_ROWS);
-    if rows == 0 {
-        return Ok(());
-    }
-    let top = cols.iter().flatten().fold(1e-300f64, |a, b| a.max(*b));
-    let (w, h) = (cols.len(), rows);
-    let mut rgb = vec![0u8; w * h * 3];
-    for (x, col) in cols.iter().enumerate() {
-        for (r, a) in col.iter().take(rows).enumerate() {
-            let level = (db(*a, top) / DB_RANGE).clamp(0.0, 1.0);
-            let y = h - 1 - r;
-            let px = &mut rgb[(y * w + x) * 3..(y * w + x) * 3 + 3];
-            px.copy_from_slice(&ramp(level));
-        }
-    }
-    rec.log_static(path, &rerun::Image::from_rgb24(rgb, [w as u32, h as u32]))?;
-    Ok(())
-}
-
-/// A dark-blue → magenta → yellow ramp (after the "inferno"/"magma" maps' ends).
-fn ramp(v: f64) -> [u8; 3] {
-    const STOPS: [[f64; 3]; 5] = [
-        [0.0, 0.0, 4.0],
-        [40.0, 11.0, 84.0],
-        [180.0, 54.0, 122.0],
-        [251.0, 135.0, 97.0],
-        [252.0, 253.0, 191.0],
-    ];
-    let p = v * (STOPS.len() - 1) as f64;
-    let i = (p.floor() as usize).min(STOPS.len() - 2);
-    let w = p - i as f64;
-    let mut out = [0u8; 3];
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = (STOPS[i][k] * (1.0 - w) + STOPS[i + 1][k] * w).round() as u8;
-    }
-    out
+    let rows = cols.iter().map(Vec::len).min().unwrap_or(0);
+    let group = rows.div_ceil(MAX_ROWS).max(1);
+    let levels: Vec<Vec<f32>> = cols
+        .iter()
+        .map(|col| {
+            col[..rows]
+                .chunks(group)
+                .map(|g| (20.0 * g.iter().fold(1e-300f64, |a, b| a.max(*b)).log10()) as f32)
+                .collect()
+        })
+        .collect();
+    super::views::spectrogram::log_levels(rec, path, &levels, DB_RANGE as f32, [1.0, 1.0])
 }
 
 fn notes(traces: &[MeasuredTrace], teeth: usize) -> String {

@@ -15,6 +15,18 @@ use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
 pub const WIDTH: f64 = 160.0;
 pub const HEIGHT: f64 = 80.0;
 
+/// Distinct colours for up to eight curves (the sweep's lines, the load share's tooth pairs) (Okabe & Ito 2008, colour-blind safe).
+pub const CATEGORICAL: [[u8; 3]; 8] = [
+    [86, 180, 233],
+    [230, 159, 0],
+    [0, 158, 115],
+    [240, 228, 66],
+    [204, 121, 167],
+    [213, 94, 0],
+    [0, 114, 178],
+    [200, 200, 200],
+];
+
 const FRAME: [u8; 3] = [170, 170, 170];
 const GRID: [u8; 3] = [70, 70, 70];
 
@@ -95,18 +107,18 @@ impl Axes {
         let yt = nice_ticks(self.y.0, self.y.1, if w > 4.0 * h { 3 } else { 5 });
         let mut grid: Vec<Vec<[f32; 2]>> = Vec::new();
         let mut pos: Vec<[f32; 2]> = Vec::new();
-        let mut labels: Vec<String> = Vec::new();
+        let mut text: Vec<String> = Vec::new();
         for &t in &xt {
             let [x, _] = self.map(t, self.y.0);
             grid.push(vec![[x, 0.0], [x, h]]);
             pos.push([x, h + 0.045 * h]);
-            labels.push(tick_label(t, &xt));
+            text.push(tick_label(t, &xt));
         }
         for &t in &yt {
             let [_, y] = self.map(self.x.0, t);
             grid.push(vec![[0.0, y], [w, y]]);
             pos.push([-0.045 * w, y]);
-            labels.push(tick_label(t, &yt));
+            text.push(tick_label(t, &yt));
         }
         rec.log_static(
             format!("{path}/grid"),
@@ -115,24 +127,31 @@ impl Axes {
                 .with_radii([rerun::Radius::new_ui_points(0.5)])
                 .with_draw_order(0.5),
         )?;
-        rec.log_static(
-            format!("{path}/ticks"),
-            &rerun::Points2D::new(pos)
-                .with_labels(labels)
-                .with_show_labels(true)
-                .with_radii([rerun::Radius::new_ui_points(0.0)])
-                .with_colors([rgb(FRAME)]),
-        )?;
-        rec.log_static(
-            format!("{path}/titles"),
-            &rerun::Points2D::new([[0.5 * w, 1.12 * h], [0.0, -0.03 * h]])
-                .with_labels([self.x_title.clone(), self.y_title.clone()])
-                .with_show_labels(true)
-                .with_radii([rerun::Radius::new_ui_points(0.0)])
-                .with_colors([rgb(FRAME)]),
-        )?;
+        labels(rec, format!("{path}/ticks"), pos, text, FRAME)?;
+        let at = vec![[0.5 * w, 1.12 * h], [0.0, -0.03 * h]];
+        let titles = vec![self.x_title.clone(), self.y_title.clone()];
+        labels(rec, format!("{path}/titles"), at, titles, FRAME)?;
         Ok(())
     }
+}
+
+/// Text `text` at the points `at` (no dot: the label alone), in `color`.
+pub fn labels(
+    rec: &rerun::RecordingStream,
+    path: String,
+    at: Vec<[f32; 2]>,
+    text: Vec<String>,
+    color: [u8; 3],
+) -> Result<()> {
+    rec.log_static(
+        path,
+        &rerun::Points2D::new(at)
+            .with_labels(text)
+            .with_show_labels(true)
+            .with_radii([rerun::Radius::new_ui_points(0.0)])
+            .with_colors([rgb(color)]),
+    )?;
+    Ok(())
 }
 
 /// A Rerun colour from RGB bytes.

@@ -6,7 +6,8 @@ use std::f64::consts::PI;
 
 use super::Dofs;
 use crate::dynamics::Drivetrain;
-use crate::dynamics::mesh_law::{Groups, MeshLaw};
+use crate::dynamics::excitation::Excitation;
+use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
 
 /// `[x1, x2, y1, y2, z1, z2]` and their rates.
 pub(super) struct LtaDofs {
@@ -49,8 +50,8 @@ impl Dofs<12> for LtaDofs {
         law: &MeshLaw,
         t: f64,
         y: &[f64; 12],
-        ex: &[f64; 5],
-    ) -> ([f64; 12], (f64, f64, Groups)) {
+        ex: &Excitation,
+    ) -> ([f64; 12], MeshForce) {
         let [rb1, rb2] = law.rb;
         let (d, dd) = self.deflection(law, t, y);
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);

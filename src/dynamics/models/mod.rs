@@ -6,7 +6,8 @@
 use std::f64::consts::PI;
 
 use super::drive::drive;
-use super::mesh_law::{Groups, MeshLaw};
+use super::excitation::Excitation;
+use super::mesh_law::{MeshForce, MeshLaw};
 use super::{Drivetrain, DynamicsError, MeshExcitation, Response, SolverOptions};
 
 mod lateral_torsional_axial;
@@ -43,7 +44,7 @@ impl DynamicModel {
 /// A model's equations over an `N`-component state.
 pub(crate) trait Dofs<const N: usize> {
     #[inline(always)]
-    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &[f64; 5]) -> [f64; N] {
+    fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &Excitation) -> [f64; N] {
         self.rhs_full(law, t, y, ex).0
     }
     /// The state derivative and the mesh force, stiffness and friction groups it used.
@@ -52,8 +53,8 @@ pub(crate) trait Dofs<const N: usize> {
         law: &MeshLaw,
         t: f64,
         y: &[f64; N],
-        ex: &[f64; 5],
-    ) -> ([f64; N], (f64, f64, Groups));
+        ex: &Excitation,
+    ) -> ([f64; N], MeshForce);
     /// Deflection δ (net of the STE) and its rate.
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> (f64, f64);
     /// δ̈ from the state derivative `dy`.

@@ -1,7 +1,8 @@
 //! The single-dof model: the relative mesh coordinate only, friction-free.
 
 use super::Dofs;
-use crate::dynamics::mesh_law::{Groups, MeshLaw};
+use crate::dynamics::excitation::Excitation;
+use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
 
 /// The relative coordinate `u = r_b1 x1 − r_b2 x2`: `m_e ü = F̄ − F(u − e)`.
 pub(super) struct SingleDof;
@@ -13,8 +14,8 @@ impl Dofs<2> for SingleDof {
         law: &MeshLaw,
         t: f64,
         y: &[f64; 2],
-        ex: &[f64; 5],
-    ) -> ([f64; 2], (f64, f64, Groups)) {
+        ex: &Excitation,
+    ) -> ([f64; 2], MeshForce) {
         let [e, de, _] = law.ste(t);
         let m = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
         ([y[1], (law.f_mean - m.0) * law.inv_i[2]], m)

@@ -1,7 +1,8 @@
 //! The torsional model: pinion and gear rotations (the seed paper's).
 
 use super::Dofs;
-use crate::dynamics::mesh_law::{Groups, MeshLaw};
+use crate::dynamics::excitation::Excitation;
+use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
 
 /// `[x1, x2, ẋ1, ẋ2]`: the seed paper's model.
 pub(super) struct TorsionalDofs;
@@ -13,8 +14,8 @@ impl Dofs<4> for TorsionalDofs {
         law: &MeshLaw,
         t: f64,
         y: &[f64; 4],
-        ex: &[f64; 5],
-    ) -> ([f64; 4], (f64, f64, Groups)) {
+        ex: &Excitation,
+    ) -> ([f64; 4], MeshForce) {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
         let (f, k, groups) = law.mesh_force(

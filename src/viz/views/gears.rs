@@ -154,24 +154,21 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let axis = rerun::datatypes::Vec3D::new(0.0, 0.0, 1.0);
     let rot = |a: f64| rerun::RotationAxisAngle::new(axis, rerun::Angle::from_radians(a as f32));
     let time_col = || rerun::TimeColumn::new_duration_secs("time", times.iter().copied());
-    rec.send_columns(
-        paths::PINION,
-        [time_col()],
-        rerun::Transform3D::update_fields()
-            .with_many_rotation_axis_angle(fr.poses.iter().map(|p| rot(p.0)))
-            .columns_of_unit_batches()?,
-    )?;
     rec.log_static(
         paths::GEAR_AXIS,
         &rerun::Transform3D::from_translation([a, 0.0, 0.0]),
     )?;
-    rec.send_columns(
-        paths::GEAR,
-        [time_col()],
-        rerun::Transform3D::update_fields()
-            .with_many_rotation_axis_angle(fr.poses.iter().map(|p| rot(p.1)))
-            .columns_of_unit_batches()?,
-    )?;
+    // Each member's rotation about its own axis, one row per frame.
+    for (path, member) in [(paths::PINION, 0), (paths::GEAR, 1)] {
+        let angle = |p: &(f64, f64)| if member == 0 { p.0 } else { p.1 };
+        rec.send_columns(
+            path,
+            [time_col()],
+            rerun::Transform3D::update_fields()
+                .with_many_rotation_axis_angle(fr.poses.iter().map(|p| rot(angle(p))))
+                .columns_of_unit_batches()?,
+        )?;
+    }
     let max_load = super::plane::max_load(fr);
     let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
     let (s, co) = pair.working_pressure_angle_rad.sin_cos();

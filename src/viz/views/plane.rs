@@ -12,7 +12,7 @@ use super::gears::{BROKEN, EXTENDED, load_color};
 use crate::viz::Ctx;
 use crate::viz::board::{Board, prop};
 use crate::viz::paths;
-use crate::viz::plot::{nice_ticks, rgb};
+use crate::viz::plot::{self, nice_ticks, rgb};
 
 const ZONE: [u8; 3] = [150, 150, 150];
 const PITCH: [u8; 3] = [110, 110, 230];
@@ -54,24 +54,6 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     )
 }
 
-fn labels(
-    rec: &rerun::RecordingStream,
-    path: String,
-    at: Vec<[f32; 2]>,
-    text: Vec<String>,
-    color: [u8; 3],
-) -> Result<()> {
-    rec.log_static(
-        path,
-        &rerun::Points2D::new(at)
-            .with_labels(text)
-            .with_show_labels(true)
-            .with_radii([rerun::Radius::new_ui_points(0.0)])
-            .with_colors([rgb(color)]),
-    )?;
-    Ok(())
-}
-
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let run = ctx.main();
     let pair = &run.case.pair;
@@ -95,7 +77,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             .with_colors([rgb(PITCH)])
             .with_radii([rerun::Radius::new_ui_points(1.0)]),
     )?;
-    labels(
+    plot::labels(
         rec,
         p("zone_labels"),
         vec![[s, -2.6], [e, -2.6], [pitch, -2.6]],
@@ -123,8 +105,8 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             .with_colors([rgb(TEXT)])
             .with_radii([rerun::Radius::new_ui_points(0.7)]),
     )?;
-    labels(rec, p("tick_labels"), at, text, TEXT)?;
-    labels(
+    plot::labels(rec, p("tick_labels"), at, text, TEXT)?;
+    plot::labels(
         rec,
         p("axis_titles"),
         vec![[(0.5 * (lo + hi)) as f32, w + 2.6], [lo as f32 - 2.2, -2.6]],
@@ -170,7 +152,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             .with_colors(colors)
             .with_radii([rerun::Radius::new_scene_units(0.35)]),
     )?;
-    labels(rec, p("legend/labels"), at, text, TEXT)?;
+    plot::labels(rec, p("legend/labels"), at, text, TEXT)?;
     for (i, contacts) in fr.contacts.iter().enumerate() {
         rec.set_duration_secs("time", fr.time_s[i]);
         let mut strips: Vec<[[f32; 2]; 2]> = Vec::with_capacity(contacts.len());

@@ -267,18 +267,14 @@ fn axes(ctx: &Ctx, kind: Kind) -> Axes {
         .filter_map(|c| c.0.first().copied())
         .fold(f64::INFINITY, f64::min)
         .min(x_hi);
-    let y_hi = curves
+    let (y_lo, y_hi) = curves
         .iter()
         .flat_map(|c| c.1.iter())
         .copied()
         .filter(|v| v.is_finite())
-        .fold(f64::NEG_INFINITY, f64::max);
-    let y_lo = curves
-        .iter()
-        .flat_map(|c| c.1.iter())
-        .copied()
-        .filter(|v| v.is_finite())
-        .fold(f64::INFINITY, f64::min);
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     let (lo, hi) = if kind.in_db() {
         let top = (y_hi / 10.0).ceil() * 10.0;
         (top - DB_RANGE, top + 5.0)

@@ -75,39 +75,19 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     }
     let ax = axes(sg);
     ax.log(rec, &paths::join(paths::SPECTROGRAM, "axes"))?;
-    let level = |a: f64| (20.0 * (a / 1e-6).max(1e-12).log10()) as f32;
-    let top = sg
+    let level = |a: &f64| (20.0 * (a / 1e-6).max(1e-12).log10()) as f32;
+    let levels: Vec<Vec<f32>> = sg
         .amplitude
         .iter()
-        .flatten()
-        .map(|a| level(*a))
-        .fold(f32::NEG_INFINITY, f32::max);
-    // Row 0 is the highest frequency (y points down in a 2D view).
-    let mut bytes = Vec::with_capacity(cols * rows * 4);
-    for r in (0..rows).rev() {
-        for col in &sg.amplitude {
-            bytes.extend_from_slice(&level(col[r]).max(top - RANGE_DB as f32).to_le_bytes());
-        }
-    }
-    let img = paths::join(paths::SPECTROGRAM, "image");
-    rec.log_static(
-        img.as_str(),
-        &rerun::Transform3D::from_scale([
-            (WIDTH / cols as f64) as f32,
-            (HEIGHT / rows as f64) as f32,
-            1.0,
-        ]),
-    )?;
-    rec.log_static(
-        img.as_str(),
-        &rerun::DepthImage::from_data_type_and_bytes(
-            bytes,
-            [cols as u32, rows as u32],
-            rerun::ChannelDatatype::F32,
-        )
-        .with_colormap(rerun::components::Colormap::Viridis)
-        .with_depth_range([f64::from(top - RANGE_DB as f32), f64::from(top)])
-        .with_draw_order(-1.0),
+        .map(|c| c.iter().map(level).collect())
+        .collect();
+    let cell = [(WIDTH / cols as f64) as f32, (HEIGHT / rows as f64) as f32];
+    log_levels(
+        rec,
+        &paths::join(paths::SPECTROGRAM, "image"),
+        &levels,
+        RANGE_DB as f32,
+        cell,
     )?;
     // The cursor: a vertical line at each window's centre time.
     let cursor = paths::join(paths::SPECTROGRAM, "cursor");
@@ -123,6 +103,52 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         )?;
     }
     rec.reset_time();
+    Ok(())
+}
+
+/// Levels in dB, `levels[column][row]` (time to the right, row 0 the lowest
+/// frequency), as a `DepthImage` with the viridis colormap (`Image` has none
+/// in 0.36, rerun-notes §4) spanning `range_db` below the highest level, each
+/// cell `cell` view units wide and high. The simulation's and the measured
+/// dashboard's spectrograms both use it. Nothing is logged for no cells.
+pub(crate) fn log_levels(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    levels: &[Vec<f32>],
+    range_db: f32,
+    cell: [f32; 2],
+) -> Result<()> {
+    let cols = levels.len();
+    let rows = levels.iter().map(Vec::len).min().unwrap_or(0);
+    if cols == 0 || rows == 0 {
+        return Ok(());
+    }
+    let top = levels
+        .iter()
+        .flatten()
+        .fold(f32::NEG_INFINITY, |a, b| a.max(*b));
+    // Row 0 of the image is the highest frequency (y points down in a 2D view).
+    let mut bytes = Vec::with_capacity(cols * rows * 4);
+    for r in (0..rows).rev() {
+        for col in levels {
+            bytes.extend_from_slice(&col[r].max(top - range_db).to_le_bytes());
+        }
+    }
+    rec.log_static(
+        path,
+        &rerun::Transform3D::from_scale([cell[0], cell[1], 1.0]),
+    )?;
+    rec.log_static(
+        path,
+        &rerun::DepthImage::from_data_type_and_bytes(
+            bytes,
+            [cols as u32, rows as u32],
+            rerun::ChannelDatatype::F32,
+        )
+        .with_colormap(rerun::components::Colormap::Viridis)
+        .with_depth_range([f64::from(top - range_db), f64::from(top)])
+        .with_draw_order(-1.0),
+    )?;
     Ok(())
 }
 

@@ -9,15 +9,7 @@ use super::{send_series, series_props, series_style, shown_samples, static_times
 use crate::viz::Ctx;
 use crate::viz::board::Board;
 use crate::viz::paths;
-
-/// Colours of the tooth-pair series of the load share.
-const PAIR_COLORS: [[u8; 3]; 5] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [148, 103, 189],
-    [23, 190, 207],
-];
+use crate::viz::plot::CATEGORICAL;
 
 pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     let z = Some(zoom_window(ctx));
@@ -64,7 +56,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 rec,
                 &path,
                 &format!("pairs J = {j} mod {}", st.pair_load_n.len()),
-                PAIR_COLORS[j % PAIR_COLORS.len()],
+                CATEGORICAL[j % CATEGORICAL.len()],
                 1.5,
             )?;
             send_series(

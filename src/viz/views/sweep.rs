@@ -14,7 +14,7 @@ use rerun::external::re_sdk_types::blueprint::archetypes::DataframeQuery;
 use crate::sweep::Row;
 use crate::viz::board::{self, Board, Sink, prop};
 use crate::viz::paths;
-use crate::viz::plot::{Axes, rgb};
+use crate::viz::plot::{Axes, CATEGORICAL, rgb};
 
 /// The figures plotted (ids of `Row::fields`).
 const SHOWN: [&str; 8] = [
@@ -26,18 +26,6 @@ const SHOWN: [&str; 8] = [
     "max_dte_m",
     "max_acceleration_m_s2",
     "mean_stiffness_n_per_m",
-];
-
-/// Distinct colours for up to eight curves (Okabe & Ito 2008, colour-blind safe).
-const CATEGORICAL: [[u8; 3]; 8] = [
-    [86, 180, 233],
-    [230, 159, 0],
-    [0, 158, 115],
-    [240, 228, 66],
-    [204, 121, 167],
-    [213, 94, 0],
-    [0, 114, 178],
-    [200, 200, 200],
 ];
 
 /// The colour of curve `i` of `n`: categorical up to eight, else a ramp
