@@ -108,6 +108,18 @@ fn recording_holds_the_dashboard() {
         "{}",
         whole.temporal_rows
     );
+    // Its style stores min–max aggregation, so the viewer keeps every
+    // impulse's peak where a pixel covers several points (not a viewer default
+    // that may average them away).
+    let style = has(&format!("{}/dte/faulty", paths::WHOLE), "SeriesLines");
+    assert!(
+        style
+            .components
+            .iter()
+            .any(|c| c.contains("aggregation_policy")),
+        "{:?}",
+        style.components
+    );
     // The difference is on the healthy run's grid over the shown revolutions.
     let diff = format!("{}/dte/faulty_minus_healthy", paths::DIFFERENCE);
     assert_eq!(has(&diff, "Scalars").temporal_rows, samples);
@@ -257,4 +269,47 @@ fn a_run_without_a_fault_records_its_healthy_dashboard() {
             .any(|n| n.contains("difference") || n.contains("fault impulse")),
         "{names:?}"
     );
+}
+
+/// B − A is sent only where both records have samples: a B recorded for
+/// fewer revolutions than A shows gives a shorter difference, not a tail of
+/// NaN (and the same length gives the full one).
+#[test]
+fn a_shorter_b_gives_its_difference_only_where_both_records_have_samples() {
+    let (case, pa) = seed();
+    let mut short = case.clone();
+    short.dynamics.record_revolutions = Some(3);
+    let pb = viz::prepare(&short, &|_| {}).unwrap();
+    let rows = |b: &viz::Prepared, b_case: &Case| {
+        fn run<'a>(
+            case: &'a Case,
+            p: &'a viz::Prepared,
+            key: &'static str,
+            name: &str,
+        ) -> viz::Run<'a> {
+            viz::Run {
+                case,
+                result: &p.result,
+                key,
+                name: name.to_string(),
+                report: p.report.clone(),
+            }
+        }
+        let runs = vec![run(&case, &pa, "a", "A"), run(b_case, b, "b", "B")];
+        let look = viz::Look::new(viz::Layout::Teach);
+        let ctx = viz::Ctx::new(runs, look, [&pa.pinion, &pa.gear]);
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(viz::board::APP)
+            .memory()
+            .unwrap();
+        viz::log_all(&rec, &ctx).unwrap();
+        rec.flush_blocking().unwrap();
+        let ents = entities(storage.take());
+        let n = |p: &str| ents.get(&(false, p.to_string())).map(|e| e.temporal_rows);
+        (n("/difference/dte/faulty"), n("/response/dte/a/faulty"))
+    };
+    let (same, a) = rows(&pa, &case);
+    assert_eq!(same, a, "the same record: B − A at every shown sample of A");
+    let (shorter, a) = rows(&pb, &short);
+    let (shorter, a) = (shorter.unwrap(), a.unwrap());
+    assert!(shorter > 0 && shorter < a, "{shorter} of {a}");
 }

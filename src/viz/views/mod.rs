@@ -190,7 +190,11 @@ pub fn padded_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Style of a series: legend name, colour, width.
+/// Style of a series: legend name, colour, width, and min–max aggregation
+/// stored with it: where a pixel covers several samples the viewer draws their
+/// range, so every impulse keeps its peak at any zoom (an averaging policy,
+/// which a viewer may default to or a user pick, halves a broken tooth's
+/// impulse in the whole-record view).
 pub fn series_style(
     rec: &rerun::RecordingStream,
     path: &str,
@@ -203,7 +207,8 @@ pub fn series_style(
         &rerun::SeriesLines::new()
             .with_names([name])
             .with_colors([super::plot::rgb(color)])
-            .with_widths([width]),
+            .with_widths([width])
+            .with_aggregation_policy(rerun::components::AggregationPolicy::MinMax),
     )?;
     Ok(())
 }

@@ -18,36 +18,42 @@ use crate::viz::{Ctx, DIFFERENCE_COLOR};
 /// Bins of the whole-record views (each gives a minimum and a maximum).
 const WHOLE_BINS: usize = 3000;
 
-/// A response quantity: its series group, difference/whole key, view title, scale from SI.
+/// A response quantity: its series group (whose last part also keys its
+/// difference and whole-record series), view title, scale from SI, samples.
 struct Quantity {
     group: &'static str,
-    key: &'static str,
     title: &'static str,
     scale: f64,
     get: fn(&crate::dynamics::Response) -> &[f64],
 }
 
-const DTE: Quantity = Quantity {
-    group: paths::DTE,
-    key: "dte",
-    title: "Dynamic transmission error [µm]",
-    scale: 1e6,
-    get: |r| &r.dte_m,
-};
-const ACC: Quantity = Quantity {
-    group: paths::ACCELERATION,
-    key: "acceleration",
-    title: "Vibration acceleration [m/s²]",
-    scale: 1.0,
-    get: |r| &r.acceleration_m_s2,
-};
-const VEL: Quantity = Quantity {
-    group: paths::VELOCITY,
-    key: "velocity",
-    title: "Vibration velocity [mm/s]",
-    scale: 1e3,
-    get: |r| &r.velocity_m_s,
-};
+impl Quantity {
+    const fn new(
+        group: &'static str,
+        title: &'static str,
+        scale: f64,
+        get: fn(&crate::dynamics::Response) -> &[f64],
+    ) -> Self {
+        Quantity {
+            group,
+            title,
+            scale,
+            get,
+        }
+    }
+
+    /// `dte`, `acceleration`, `velocity`: the key under `difference/` and `whole/`.
+    fn key(&self) -> &'static str {
+        self.group.rsplit('/').next().unwrap_or(self.group)
+    }
+}
+
+#[rustfmt::skip]
+const DTE: Quantity = Quantity::new(paths::DTE, "Dynamic transmission error [µm]", 1e6, |r| &r.dte_m);
+#[rustfmt::skip]
+const ACC: Quantity = Quantity::new(paths::ACCELERATION, "Vibration acceleration [m/s²]", 1.0, |r| &r.acceleration_m_s2);
+#[rustfmt::skip]
+const VEL: Quantity = Quantity::new(paths::VELOCITY, "Vibration velocity [mm/s]", 1e3, |r| &r.velocity_m_s);
 
 fn origin(p: &str) -> String {
     format!("/{p}")
@@ -80,7 +86,11 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
     let whole_name = format!("{}, whole record", q.title);
     let whole = b.view(
         &whole_name,
-        TimeSeriesView::new(whole_name.clone()).with_origin(format!("/{}/{}", paths::WHOLE, q.key)),
+        TimeSeriesView::new(whole_name.clone()).with_origin(format!(
+            "/{}/{}",
+            paths::WHOLE,
+            q.key()
+        )),
         series_props(None, Some(range)),
     );
     // Side by side: each condition (single run) or each run (comparison) on
@@ -117,7 +127,7 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
             TimeSeriesView::new(diff_name.clone()).with_origin(format!(
                 "/{}/{}",
                 paths::DIFFERENCE,
-                q.key
+                q.key()
             )),
             series_props(z, None),
         ));
@@ -194,7 +204,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             send_series(rec, &path, t, (q.get)(r)[..n].iter().map(|v| v * q.scale))?;
         }
         for q in [&DTE, &ACC] {
-            let path = format!("{}/{}/{}", paths::WHOLE, q.key, tr.key);
+            let path = format!("{}/{}/{}", paths::WHOLE, q.key(), tr.key);
             let scaled: Vec<f64> = (q.get)(r).iter().map(|v| v * q.scale).collect();
             let (tw, vw) = min_max(&r.time_s, &scaled, WHOLE_BINS);
             series_style(rec, &path, &tr.name, tr.color, 1.0)?;
@@ -286,7 +296,7 @@ fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             let path = if key.ends_with("faulty_minus_healthy") && ctx.comparing() {
                 format!("{}/{}", q.group, key)
             } else {
-                format!("{}/{}/{}", paths::DIFFERENCE, q.key, key)
+                format!("{}/{}/{}", paths::DIFFERENCE, q.key(), key)
             };
             let color = if key == "healthy" {
                 [150, 200, 255]
@@ -294,12 +304,14 @@ fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 DIFFERENCE_COLOR
             };
             series_style(rec, &path, &name, color, 1.2)?;
-            send_series(
-                rec,
-                &path,
-                t,
-                (0..n).map(|i| (bv[i] - (q.get)(a)[i]) * q.scale),
-            )?;
+            // Only where both records have samples (a shorter B gives no NaN tail).
+            let (tt, dv): (Vec<f64>, Vec<f64>) = t
+                .iter()
+                .zip(bv.iter().zip((q.get)(a)))
+                .filter(|(_, (b, _))| b.is_finite())
+                .map(|(t, (b, a))| (*t, (b - a) * q.scale))
+                .unzip();
+            send_series(rec, &path, &tt, dv.into_iter())?;
         }
     }
     Ok(())
@@ -338,7 +350,8 @@ fn log_static_lte(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 .with_colors([rerun::Color::from_unmultiplied_rgba(
                     color[0], color[1], color[2], 140,
                 )])
-                .with_widths([1.0]),
+                .with_widths([1.0])
+                .with_aggregation_policy(rerun::components::AggregationPolicy::MinMax),
         )?;
         send_series(rec, &path, &t, (0..t.len()).map(|i| st.lte_m[i % n] * 1e6))?;
     }
