@@ -1088,24 +1088,56 @@ impl GapTable {
         self.sums(a, m, 0.0)
     }
 
-    /// The loaded mesh law in interval `i` at weight `w` for deflection `d`,
-    /// rate `dd` and damping time `tau` (c_ij = τ k_ij), with each slice's
-    /// damping ramped in over its first `ramp` of penetration (Hunt &
-    /// Crossley, J. Appl. Mech. 42 (1975) 440–445: contact damping grows with
-    /// the indentation, so the force is continuous when a slice enters
-    /// contact): `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
+    /// [`Self::force_hinted`] without a hint: the loaded mesh law at pinion angle `theta`.
+    #[inline]
+    pub fn force(&self, theta: f64, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
+        self.force_hinted(theta, d, dd, tau, ramp, &Default::default())
+    }
+
+    /// The row below pinion angle `theta` (modulo the period) and the
+    /// weight of the next one.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn interval_force(
+    fn row_of(&self, theta: f64) -> (usize, f64) {
+        let n = self.rows();
+        let x = theta * self.inv_dtheta;
+        // floor, the row index modulo the period: no libm call, no
+        // floating-point remainder, no integer division (hot path).
+        let mut xi = x as i64;
+        if (xi as f64) > x {
+            xi -= 1;
+        }
+        let w = x - xi as f64;
+        let n64 = n as i64;
+        let mut i = xi - ((x * self.inv_rows) as i64) * n64;
+        while i < 0 {
+            i += n64;
+        }
+        while i >= n64 {
+            i -= n64;
+        }
+        (i as usize, w)
+    }
+
+    /// The loaded mesh law at pinion angle `theta` (rows interpolated
+    /// linearly) for deflection `d`, rate `dd` and damping time `tau`
+    /// (c_ij = τ k_ij), with each slice's damping ramped in over its first
+    /// `ramp` of penetration (Hunt & Crossley, J. Appl. Mech. 42 (1975)
+    /// 440–445: contact damping grows with the indentation, so the force is
+    /// continuous when a slice enters contact):
+    /// `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
+    /// `hint` holds the active-set count of the previous call (the solver
+    /// keeps one per simulation; the result is the same without it).
+    #[inline(never)]
+    pub fn force_hinted(
         &self,
-        i: usize,
-        w: f64,
+        theta: f64,
         d: f64,
         dd: f64,
         tau: f64,
         ramp: f64,
         hint: &std::cell::Cell<usize>,
     ) -> ContactForce {
+        let (i, w) = self.row_of(theta);
         let v = tau * dd;
         let mut out = ContactForce::default();
         let (start, ma) = self.count_below_from(i, d, hint);
@@ -1155,44 +1187,6 @@ impl GapTable {
         }
         out.force_n = out.load_n[0] + out.load_n[1];
         out
-    }
-
-    /// The loaded mesh law at pinion angle `theta`, interpolated linearly between rows.
-    #[inline]
-    pub fn force(&self, theta: f64, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
-        self.force_hinted(theta, d, dd, tau, ramp, &Default::default())
-    }
-
-    /// As [`Self::force`], with the active-set count of the previous call in
-    /// `hint` (the solver keeps one per simulation; the result is the same).
-    #[inline(never)]
-    pub fn force_hinted(
-        &self,
-        theta: f64,
-        d: f64,
-        dd: f64,
-        tau: f64,
-        ramp: f64,
-        hint: &std::cell::Cell<usize>,
-    ) -> ContactForce {
-        let n = self.rows();
-        let x = theta * self.inv_dtheta;
-        // floor, the row index modulo the period: no libm call, no
-        // floating-point remainder, no integer division (hot path).
-        let mut xi = x as i64;
-        if (xi as f64) > x {
-            xi -= 1;
-        }
-        let w = x - xi as f64;
-        let n64 = n as i64;
-        let mut i = xi - ((x * self.inv_rows) as i64) * n64;
-        while i < 0 {
-            i += n64;
-        }
-        while i >= n64 {
-            i -= n64;
-        }
-        self.interval_force(i as usize, w, d, dd, tau, ramp, hint)
     }
 
     /// Static deflection at `theta` under the transverse force `f` (no damping).
