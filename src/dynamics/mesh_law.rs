@@ -74,6 +74,9 @@ pub(crate) type Groups = [[f64; 2]; 2];
 /// The mesh force (N), its tangent stiffness (N/m) and the friction groups.
 pub(crate) type MeshForce = (f64, f64, Groups);
 
+/// A model's state derivative and the mesh force it used.
+pub(crate) type Rhs<const N: usize> = ([f64; N], MeshForce);
+
 /// The friction groups of the nominal-path excitation `ex` for a force `f`.
 #[inline(always)]
 pub(crate) fn groups_of(f: f64, ex: &Excitation) -> Groups {

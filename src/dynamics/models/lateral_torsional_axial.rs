@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use super::Dofs;
 use crate::dynamics::Drivetrain;
 use crate::dynamics::excitation::Excitation;
-use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
+use crate::dynamics::mesh_law::{MeshLaw, Rhs};
 
 /// `[x1, x2, y1, y2, z1, z2]` and their rates.
 pub(super) struct LtaDofs {
@@ -45,13 +45,7 @@ impl LtaDofs {
 
 impl Dofs<12> for LtaDofs {
     #[inline(always)]
-    fn rhs_full(
-        &self,
-        law: &MeshLaw,
-        t: f64,
-        y: &[f64; 12],
-        ex: &Excitation,
-    ) -> ([f64; 12], MeshForce) {
+    fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; 12], ex: &Excitation) -> Rhs<12> {
         let [rb1, rb2] = law.rb;
         let (d, dd) = self.deflection(law, t, y);
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);

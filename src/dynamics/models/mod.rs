@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use super::drive::drive;
 use super::excitation::Excitation;
-use super::mesh_law::{MeshForce, MeshLaw};
+use super::mesh_law::{MeshLaw, Rhs};
 use super::{Drivetrain, DynamicsError, MeshExcitation, Response, SolverOptions};
 
 mod lateral_torsional_axial;
@@ -48,13 +48,7 @@ pub(crate) trait Dofs<const N: usize> {
         self.rhs_full(law, t, y, ex).0
     }
     /// The state derivative and the mesh force, stiffness and friction groups it used.
-    fn rhs_full(
-        &self,
-        law: &MeshLaw,
-        t: f64,
-        y: &[f64; N],
-        ex: &Excitation,
-    ) -> ([f64; N], MeshForce);
+    fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &Excitation) -> Rhs<N>;
     /// Deflection δ (net of the STE) and its rate.
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> (f64, f64);
     /// δ̈ from the state derivative `dy`.

@@ -2,20 +2,14 @@
 
 use super::Dofs;
 use crate::dynamics::excitation::Excitation;
-use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
+use crate::dynamics::mesh_law::{MeshLaw, Rhs};
 
 /// The relative coordinate `u = r_b1 x1 − r_b2 x2`: `m_e ü = F̄ − F(u − e)`.
 pub(super) struct SingleDof;
 
 impl Dofs<2> for SingleDof {
     #[inline(always)]
-    fn rhs_full(
-        &self,
-        law: &MeshLaw,
-        t: f64,
-        y: &[f64; 2],
-        ex: &Excitation,
-    ) -> ([f64; 2], MeshForce) {
+    fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; 2], ex: &Excitation) -> Rhs<2> {
         let [e, de, _] = law.ste(t);
         let m = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
         ([y[1], (law.f_mean - m.0) * law.inv_i[2]], m)

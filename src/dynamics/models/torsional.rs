@@ -2,20 +2,14 @@
 
 use super::Dofs;
 use crate::dynamics::excitation::Excitation;
-use crate::dynamics::mesh_law::{MeshForce, MeshLaw};
+use crate::dynamics::mesh_law::{MeshLaw, Rhs};
 
 /// `[x1, x2, ẋ1, ẋ2]`: the seed paper's model.
 pub(super) struct TorsionalDofs;
 
 impl Dofs<4> for TorsionalDofs {
     #[inline(always)]
-    fn rhs_full(
-        &self,
-        law: &MeshLaw,
-        t: f64,
-        y: &[f64; 4],
-        ex: &Excitation,
-    ) -> ([f64; 4], MeshForce) {
+    fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &Excitation) -> Rhs<4> {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
         let (f, k, groups) = law.mesh_force(
