@@ -1,22 +1,15 @@
 //! Loaded tooth contact: gaps outside the path, the static LTCA and the
 //! loaded dynamic mesh law (gear-physics.md §9). Runs without Rerun.
 
+mod common;
+
+use common::{max_abs_diff, preset, with};
 use gearscope::config::Case;
 use gearscope::dynamics::{self, Drivetrain, LoadedMesh, SolverOptions};
 use gearscope::stiffness::loaded::{
     GapModel, GapTable, Modifications, approach_gap, brute_force_gap, recess_gap, solve_sorted,
     sort_by_gap, static_analysis,
 };
-
-fn preset(name: &str) -> Case {
-    Case::from_preset(name).expect("preset parses")
-}
-
-fn with(name: &str, edit: impl Fn(&mut String)) -> Case {
-    let mut t = gearscope::presets::get(name).expect("preset").to_string();
-    edit(&mut t);
-    Case::from_toml(&t).expect("edited preset parses")
-}
 
 fn tips(c: &Case) -> [f64; 2] {
     [c.pair.gears[0].tip_radius_m, c.pair.gears[1].tip_radius_m]
@@ -287,6 +280,27 @@ fn simulate_loaded(
     .unwrap()
 }
 
+/// Options for one recorded revolution after at most `settle` settling
+/// ones, `steps` per mesh period.
+fn one_revolution(settle: u32, steps: u32) -> SolverOptions {
+    SolverOptions {
+        record_revolutions: Some(1),
+        max_settle_revolutions: settle,
+        steps_per_mesh: Some(steps),
+        ..Default::default()
+    }
+}
+
+/// The seed case at 60 rpm, friction-free, with 30 % mesh damping: it runs
+/// quasi-statically.
+fn slow_seed() -> Case {
+    with("seed", |t| {
+        *t = t.replace("speed_rpm = 3785.0", "speed_rpm = 60.0");
+        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
+        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.3");
+    })
+}
+
 fn drivetrain(c: &Case) -> Drivetrain {
     Drivetrain::from_case(c, [184e-6, 7500e-6], [0.38, 2.4])
 }
@@ -305,43 +319,24 @@ fn loaded_law_without_gaps_reduces_to_the_nominal_path_law() {
     let gm = GapModel::new(&st.model, Modifications::default(), 0.0);
     let table = GapTable::build(&gm, false, 1, c.model.angle_step_rad);
     let t = drivetrain(&c);
-    let opts = SolverOptions {
-        record_revolutions: Some(1),
-        max_settle_revolutions: 2,
-        steps_per_mesh: Some(128),
-        ..Default::default()
-    };
+    let opts = one_revolution(2, 128);
     let nominal = dynamics::simulate(&t, &st.healthy, &opts).unwrap();
     let loaded = simulate_loaded(&t, &st.healthy, &table, &opts);
     assert_eq!(loaded.contact, "loaded");
     assert_eq!(nominal.contact, "nominal-path");
     let scale = nominal.peaks().max_dte_m;
-    let diff = nominal
-        .dte_m
-        .iter()
-        .zip(&loaded.dte_m)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let diff = max_abs_diff(&nominal.dte_m, &loaded.dte_m);
     assert!(diff < 2e-3 * scale, "difference {:e} of {scale:e}", diff);
 }
 
 #[test]
 fn dynamic_dte_at_a_very_low_speed_equals_the_static_lte() {
-    let c = with("seed", |t| {
-        *t = t.replace("speed_rpm = 3785.0", "speed_rpm = 60.0");
-        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
-        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.3");
-    });
+    let c = slow_seed();
     let st = model_and_gaps(&c);
     let (_, faulty) = gearscope::analysis::gap_tables(&c, &st);
     let table = faulty.unwrap();
     let t = drivetrain(&c);
-    let opts = SolverOptions {
-        record_revolutions: Some(1),
-        max_settle_revolutions: 1,
-        steps_per_mesh: Some(4096),
-        ..Default::default()
-    };
+    let opts = one_revolution(1, 4096);
     let r = simulate_loaded(&t, st.faulty.as_ref().unwrap(), &table, &opts);
     let f = r.gear_torque_nm / t.base_radius_m[1];
     let gm = gearscope::analysis::gap_model(&c, &st);
@@ -376,12 +371,7 @@ fn energy_balance_closes_with_the_loaded_law() {
     let mut t = drivetrain(&c);
     t.pinion_torque_nm = 250.0;
     t.friction_coefficient = 0.05;
-    let opts = SolverOptions {
-        record_revolutions: Some(1),
-        max_settle_revolutions: 0,
-        steps_per_mesh: Some(512),
-        ..Default::default()
-    };
+    let opts = one_revolution(0, 512);
     let r = simulate_loaded(&t, &st.healthy, &table, &opts);
     let n = r.dte_m.len();
     let [v1, v2] = &r.speed_deviation_rad_s;
@@ -596,22 +586,13 @@ fn a_position_error_opens_the_drive_flank_and_closes_the_back_flank() {
 #[test]
 fn a_reversed_torque_runs_on_the_back_flanks_with_their_own_gaps() {
     // Slow, friction-free: the DTE settles on −(backlash + static back-flank LTE).
-    let c = with("seed", |t| {
-        *t = t.replace("speed_rpm = 3785.0", "speed_rpm = 60.0");
-        *t = t.replace("friction_coefficient = 0.05", "friction_coefficient = 0.0");
-        *t = t.replace("mesh_damping_ratio = 0.10", "mesh_damping_ratio = 0.3");
-    });
+    let c = slow_seed();
     let st = model_and_gaps(&c);
     let (healthy, _) = gearscope::analysis::gap_tables(&c, &st);
     let mut t = drivetrain(&c);
     t.pinion_torque_nm = -500.0;
     t.backlash_m = 100e-6;
-    let opts = SolverOptions {
-        record_revolutions: Some(1),
-        max_settle_revolutions: 1,
-        steps_per_mesh: Some(4096),
-        ..Default::default()
-    };
+    let opts = one_revolution(1, 4096);
     let r = simulate_loaded(&t, &st.healthy, &healthy, &opts);
     let back = healthy.back.as_ref().unwrap();
     let f = 500.0 / t.base_radius_m[0];

@@ -1,6 +1,9 @@
 //! Physics tests against analytic limits, published values and invariants.
 //! Runs without Rerun: `cargo test --no-default-features`.
 
+mod common;
+
+use common::{preset, with};
 use gearscope::config::Case;
 use gearscope::dynamics::{
     self, Drivetrain, DynamicModel, FnExcitation, SolverKind, SolverOptions,
@@ -9,16 +12,6 @@ use gearscope::gear::fault::FaultMap;
 use gearscope::gear::{Member, mass, mesh};
 use gearscope::signal::{self, Window};
 use gearscope::stiffness::{MeshModel, pe};
-
-fn preset(name: &str) -> Case {
-    Case::from_preset(name).expect("preset parses")
-}
-
-fn with(name: &str, edit: impl Fn(&mut String)) -> Case {
-    let mut t = gearscope::presets::get(name).expect("preset").to_string();
-    edit(&mut t);
-    Case::from_toml(&t).expect("edited preset parses")
-}
 
 // ---------- geometry ----------
 
@@ -201,23 +194,17 @@ fn ring_mass_properties_match_the_formula() {
     }
     let idx = |ring: u32, layer: u32, i: u32| ring * 2 * n as u32 + layer * n as u32 + i % n as u32;
     for i in 0..n as u32 {
-        // outer side, inner side, bottom, top
-        m.triangles
-            .push([idx(0, 0, i), idx(0, 0, i + 1), idx(0, 1, i + 1)]);
-        m.triangles
-            .push([idx(0, 0, i), idx(0, 1, i + 1), idx(0, 1, i)]);
-        m.triangles
-            .push([idx(1, 0, i), idx(1, 1, i + 1), idx(1, 0, i + 1)]);
-        m.triangles
-            .push([idx(1, 0, i), idx(1, 1, i), idx(1, 1, i + 1)]);
-        m.triangles
-            .push([idx(0, 0, i), idx(1, 0, i), idx(1, 0, i + 1)]);
-        m.triangles
-            .push([idx(0, 0, i), idx(1, 0, i + 1), idx(0, 0, i + 1)]);
-        m.triangles
-            .push([idx(0, 1, i), idx(1, 1, i + 1), idx(1, 1, i)]);
-        m.triangles
-            .push([idx(0, 1, i), idx(0, 1, i + 1), idx(1, 1, i + 1)]);
+        // Each face a quad [a, b, c, d] (corners by ring, layer and step
+        // from i), cut along a–c into [a, b, c] and [a, c, d].
+        let v = |ring: u32, layer: u32, step: u32| idx(ring, layer, i + step);
+        for [a, b, c, d] in [
+            [v(0, 0, 0), v(0, 0, 1), v(0, 1, 1), v(0, 1, 0)], // outer side
+            [v(1, 0, 0), v(1, 1, 0), v(1, 1, 1), v(1, 0, 1)], // inner side
+            [v(0, 0, 0), v(1, 0, 0), v(1, 0, 1), v(0, 0, 1)], // bottom
+            [v(0, 1, 0), v(0, 1, 1), v(1, 1, 1), v(1, 1, 0)], // top
+        ] {
+            m.triangles.extend([[a, b, c], [a, c, d]]);
+        }
     }
     let props = mass::body_props(&m, rho);
     let exact = mass::disc_inertia_kg_m2(ro, ri, b, rho);

@@ -3,6 +3,9 @@
 //! to it), each with an analytic or independent answer, and the pinned solver
 //! statistics of the `seed` case. Runs without Rerun.
 
+mod common;
+
+use common::max_abs_diff;
 use gearscope::config::Case;
 use gearscope::dynamics::{
     self, Drivetrain, DynamicModel, FnExcitation, MeshExcitation, Response, SolverKind,
@@ -258,12 +261,7 @@ fn single_dof_equals_torsional(m: DynamicModel, s: SolverKind) -> Option<Outcome
     let one = solve(&drivetrain(DynamicModel::SingleDof), &ex, s, 128, 1, 3);
     let two = solve(&drivetrain(DynamicModel::Torsional), &ex, s, 128, 1, 3);
     let scale = two.peaks().max_dte_m;
-    let worst = one
-        .dte_m
-        .iter()
-        .zip(&two.dte_m)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let worst = max_abs_diff(&one.dte_m, &two.dte_m);
     Some(if worst < 1e-7 * scale {
         Ok(format!("max |Δδ| = {worst:.1e} m of {scale:.1e}"))
     } else {

@@ -1,0 +1,25 @@
+//! Helpers shared by the test crates (`mod common;` in each). A crate that
+//! uses only some of them would otherwise warn that the rest is dead code.
+#![allow(dead_code)]
+
+use gearscope::config::Case;
+
+/// The validated case of preset `name`.
+pub fn preset(name: &str) -> Case {
+    Case::from_preset(name).expect("preset parses")
+}
+
+/// Preset `name` with its TOML text changed by `edit` first.
+pub fn with(name: &str, edit: impl Fn(&mut String)) -> Case {
+    let mut t = gearscope::presets::get(name).expect("preset").to_string();
+    edit(&mut t);
+    Case::from_toml(&t).expect("edited preset parses")
+}
+
+/// The largest |a − b| over the pairs of `a` and `b`.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
