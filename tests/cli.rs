@@ -2,19 +2,80 @@
 //! runs leave no file, the consistency report finds the paper's inconsistencies.
 
 use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn gearscope() -> Command {
     Command::cargo_bin("gearscope").expect("binary built")
 }
 
-/// The command succeeded (exit code 0); its stderr otherwise.
-fn assert_success(o: &std::process::Output) {
+/// The output of `gearscope` run with these arguments, each anything
+/// `Command::arg` takes (`&str`, a path, a `String`).
+/// After a `;`, a list of further arguments (`Command::args`).
+macro_rules! gs {
+    ($($arg:expr),* $(,)?) => {
+        gs!($($arg),*; std::iter::empty::<&str>())
+    };
+    ($($arg:expr),*; $rest:expr) => {{
+        let mut cmd = gearscope();
+        $(cmd.arg($arg);)*
+        cmd.args($rest);
+        cmd.output().expect("gearscope runs")
+    }};
+}
+
+/// `gs!` that also asserts the command succeeded.
+macro_rules! gs_ok {
+    ($($args:tt)*) => {{
+        let o = gs!($($args)*);
+        assert_success(&o);
+        o
+    }};
+}
+
+/// `dir/name`, written with `contents`.
+fn written(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, contents).unwrap();
+    p
+}
+
+/// The command ended with exit code `code`; its stderr otherwise.
+fn assert_exit(o: &Output, code: i32) {
     assert_eq!(
         o.status.code(),
-        Some(0),
+        Some(code),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// The command succeeded (exit code 0); its stderr otherwise.
+fn assert_success(o: &Output) {
+    assert_exit(o, 0);
+}
+
+/// The command was refused (exit code 2); its stderr otherwise.
+fn assert_refused(o: &Output) {
+    assert_exit(o, 2);
+}
+
+/// Exit code 2 and one line on stderr that contains `expect`.
+fn assert_one_line_refusal(o: &Output, expect: &str) {
+    assert_one_line_refusal_of("", o, expect);
+}
+
+/// As `assert_one_line_refusal`, each failure message led by `case` (which
+/// input was refused).
+fn assert_one_line_refusal_of(case: &str, o: &Output, expect: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{case}{err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{case}not one line: {err}"
+    );
+    assert!(err.contains(expect), "{case}`{expect}` not in `{err}`");
 }
 
 fn seed_with(edit: impl Fn(String) -> String) -> String {
@@ -271,44 +332,27 @@ fn bad_inputs() -> Vec<(&'static str, String, &'static str)> {
 fn an_implausibly_small_inertia_is_refused_before_anything_is_allocated() {
     // Formally valid (> 0), but the natural frequency needs ~1e9 steps per mesh period.
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("tiny.toml");
     let text = seed_with(|t| {
         t.replace(
             "pinion_inertia_kg_mm2 = 184.0",
             "pinion_inertia_kg_mm2 = 1e-12",
         )
     });
-    std::fs::write(&cfg, text).unwrap();
-    let o = gearscope()
-        .args(["run", "--no-recording", "--quiet"])
-        .arg(&cfg)
-        .output()
-        .unwrap();
+    let cfg = written(dir.path(), "tiny.toml", text);
+    let o = gs!("run", "--no-recording", "--quiet", &cfg);
     assert_one_line_refusal(&o, "dynamics.pinion_inertia_kg_mm2");
-}
-
-/// Exit code 2 and one line on stderr that contains `expect`.
-fn assert_one_line_refusal(o: &std::process::Output, expect: &str) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.contains(expect), "`{expect}` not in `{err}`");
 }
 
 #[test]
 fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
-    let o = gearscope()
-        .args([
-            "contact",
-            "--preset",
-            "seed",
-            "--torque-nm",
-            "125,500",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert_success(&o);
+    let o = gs_ok!(
+        "contact",
+        "--preset",
+        "seed",
+        "--torque-nm",
+        "125,500",
+        "--json"
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let loads = v["loads"].as_array().unwrap();
     assert_eq!(loads.len(), 2);
@@ -316,10 +360,7 @@ fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
     // Heavier load, larger LTE; the broken tooth deflects more than the healthy mesh.
     assert!(lte(1, "healthy") > lte(0, "healthy"));
     assert!(lte(1, "faulty") > 1.5 * lte(1, "healthy"));
-    let o = gearscope()
-        .args(["contact", "--preset", "seed", "--torque-nm", "-3"])
-        .output()
-        .unwrap();
+    let o = gs!("contact", "--preset", "seed", "--torque-nm", "-3");
     assert_one_line_refusal(&o, "--torque-nm");
 }
 
@@ -327,17 +368,10 @@ fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
 fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     for (what, text, expect) in bad_inputs() {
-        let cfg = dir.path().join("bad.toml");
-        std::fs::write(&cfg, &text).unwrap();
-        let o = gearscope().args(["check"]).arg(&cfg).output().unwrap();
+        let cfg = written(dir.path(), "bad.toml", &text);
+        let o = gs!("check", &cfg);
+        assert_one_line_refusal_of(&format!("{what}: "), &o, expect);
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
-        assert_eq!(
-            err.trim_end().lines().count(),
-            1,
-            "{what}: not one line: {err}"
-        );
-        assert!(err.contains(expect), "{what}: `{expect}` not in `{err}`");
         assert!(!err.contains("panicked"), "{what}");
     }
 }
@@ -346,20 +380,10 @@ fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
 fn folder_arguments_are_created_and_a_file_in_their_place_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("new/csv");
-    let o = gearscope()
-        .args(["run", "--quiet", "--no-recording", "--csv"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert_success(&o);
+    gs_ok!("run", "--quiet", "--no-recording", "--csv", &csv);
     assert!(csv.join("response_faulty.csv").is_file());
-    let file = dir.path().join("plain");
-    std::fs::write(&file, "x").unwrap();
-    let o = gearscope()
-        .args(["geometry", "--stl"])
-        .arg(&file)
-        .output()
-        .unwrap();
+    let file = written(dir.path(), "plain", "x");
+    let o = gs!("geometry", "--stl", &file);
     assert_one_line_refusal(&o, "is a file, not a folder");
 }
 
@@ -367,31 +391,19 @@ fn folder_arguments_are_created_and_a_file_in_their_place_is_refused() {
 fn output_folder_that_does_not_exist_is_exit_code_2_and_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("missing/sub/g.rrd");
-    let o = gearscope()
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+    let o = gs!("run", "--quiet", "--out", &out);
+    assert_one_line_refusal(&o, "does not exist");
     assert!(!out.exists());
 }
 
 #[test]
 fn failed_run_leaves_no_file_and_keeps_a_good_one() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("g.rrd");
-    std::fs::write(&out, b"good").unwrap();
-    let cfg = dir.path().join("bad.toml");
-    std::fs::write(&cfg, seed_with(|t| t.replace("tooth = 0", "tooth = 99"))).unwrap();
-    let o = gearscope()
-        .arg("run")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    let out = written(dir.path(), "g.rrd", b"good");
+    let bad = seed_with(|t| t.replace("tooth = 0", "tooth = 99"));
+    let cfg = written(dir.path(), "bad.toml", bad);
+    let o = gs!("run", &cfg, "--out", &out);
+    assert_refused(&o);
     assert_eq!(std::fs::read(&out).unwrap(), b"good");
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -403,8 +415,7 @@ fn failed_run_leaves_no_file_and_keeps_a_good_one() {
 
 #[test]
 fn check_explains_the_papers_inconsistencies() {
-    let o = gearscope().args(["check", "--json"]).output().unwrap();
-    assert!(o.status.success());
+    let o = gs_ok!("check", "--json");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let text = v["findings"].to_string();
     assert!(
@@ -417,19 +428,13 @@ fn check_explains_the_papers_inconsistencies() {
         "shift sum for the stated centre distance"
     );
     assert!(text.contains("tip clearance coefficient c*"));
-    let strict = gearscope().args(["check", "--strict"]).output().unwrap();
-    assert_eq!(strict.status.code(), Some(2));
+    assert_refused(&gs!("check", "--strict"));
 }
 
 #[test]
 fn geometry_writes_watertight_stl() {
     let dir = tempfile::tempdir().unwrap();
-    let o = gearscope()
-        .args(["geometry", "--stl"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    gs_ok!("geometry", "--stl", dir.path());
     for name in ["pinion.stl", "gear.stl"] {
         let mut f = std::fs::File::open(dir.path().join(name)).unwrap();
         stl_io::read_stl(&mut f).unwrap().validate().unwrap();
@@ -438,14 +443,11 @@ fn geometry_writes_watertight_stl() {
 
 #[test]
 fn presets_and_config_round_trip() {
-    let o = gearscope().arg("presets").output().unwrap();
+    let o = gs!("presets");
     let list = String::from_utf8_lossy(&o.stdout).to_string();
     for name in gearscope::presets::names() {
         assert!(list.contains(name));
-        let c = gearscope()
-            .args(["config", "--preset", name])
-            .output()
-            .unwrap();
+        let c = gs!("config", "--preset", name);
         let text = String::from_utf8_lossy(&c.stdout);
         // The printed run file is the preset: the same validated case, to the bit
         // (Debug prints every f64 in its shortest round-trip form).
@@ -467,11 +469,7 @@ fn presets_and_config_round_trip() {
         };
         assert_eq!(figures(&printed), figures(&preset), "{name}");
     }
-    let bad = gearscope()
-        .args(["config", "--preset", "nope"])
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
+    assert_refused(&gs!("config", "--preset", "nope"));
 }
 
 /// The stiffness CSV, read back by its header, holds the curves the JSON
@@ -481,12 +479,7 @@ fn presets_and_config_round_trip() {
 fn stiffness_csv_has_the_curves() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("k.csv");
-    let o = gearscope()
-        .args(["stiffness", "--json", "--csv"])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let o = gs_ok!("stiffness", "--json", "--csv", &p);
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let mut reader = csv::Reader::from_path(&p).unwrap();
     let header = reader.headers().unwrap().clone();
@@ -536,7 +529,7 @@ fn stiffness_csv_has_the_curves() {
 
 /// (blueprint store?, entity path) of every chunk in an `.rrd` file.
 #[cfg(feature = "viz")]
-fn rrd_entities(path: &std::path::Path) -> std::collections::BTreeSet<(bool, String)> {
+fn rrd_entities(path: &Path) -> std::collections::BTreeSet<(bool, String)> {
     let bytes = std::fs::read(path).unwrap();
     rerun::external::re_log_encoding::DecoderApp::decode_lazy(bytes.as_slice())
         .filter_map(|m| match m.unwrap() {
@@ -566,7 +559,7 @@ fn default_run_writes_a_recording_with_the_dashboard() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_success(&o);
     // The file decodes and holds every entity CI requires, with a blueprint;
     // it stays under the 15 MB the recording is allowed.
     let ents = rrd_entities(&out);
@@ -585,7 +578,7 @@ fn default_run_writes_a_recording_with_the_dashboard() {
 }
 
 /// An amplitude-modulated mesh tone (z = 19 at 3785 rpm) written as CSV.
-fn am_signal_csv(dir: &std::path::Path, fs: f64, with_time: bool) -> std::path::PathBuf {
+fn am_signal_csv(dir: &Path, fs: f64, with_time: bool) -> PathBuf {
     let fr = 3785.0 / 60.0;
     let fm = 19.0 * fr;
     let n = (fs / fr * 40.0) as usize;
@@ -604,9 +597,7 @@ fn am_signal_csv(dir: &std::path::Path, fs: f64, with_time: bool) -> std::path::
             text += &format!("{v:.9}\n");
         }
     }
-    let p = dir.join(if with_time { "tv.csv" } else { "v.csv" });
-    std::fs::write(&p, text).unwrap();
-    p
+    written(dir, if with_time { "tv.csv" } else { "v.csv" }, text)
 }
 
 #[test]
@@ -620,14 +611,7 @@ fn analyze_finds_the_sideband_spacing_of_a_measured_signal() {
             vec!["--sample-rate", "20000"],
         ),
     ] {
-        let o = gearscope()
-            .arg("analyze")
-            .arg(&file)
-            .args(["--rpm", "3785", "--teeth", "19", "--json"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = gs_ok!("analyze", &file, "--rpm", "3785", "--teeth", "19", "--json"; extra);
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let spacing = v["diagnosis"]["sidebands"]["measured_spacing_hz"]
             .as_f64()
@@ -657,19 +641,21 @@ fn analyze_with_a_baseline_and_welch() {
     let dir = tempfile::tempdir().unwrap();
     let file = am_signal_csv(dir.path(), 20000.0, true);
     let csv = dir.path().join("spectrum.csv");
-    let o = gearscope()
-        .arg("analyze")
-        .arg(&file)
-        .args([
-            "--rpm", "3785", "--teeth", "19", "--json", "--welch", "2048",
-        ])
-        .arg("--baseline")
-        .arg(&file)
-        .arg("--spectrum-csv")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = gs_ok!(
+        "analyze",
+        &file,
+        "--rpm",
+        "3785",
+        "--teeth",
+        "19",
+        "--json",
+        "--welch",
+        "2048",
+        "--baseline",
+        &file,
+        "--spectrum-csv",
+        &csv,
+    );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     // The same signal as its own baseline: NA4* equals the record's own NA4
     // against that ensemble, and the running trend stays near it.
@@ -697,58 +683,25 @@ fn analyze_with_a_baseline_and_welch() {
 fn analyze_rejects_bad_input_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let one = am_signal_csv(dir.path(), 20000.0, false);
-    let cases: Vec<(Vec<String>, &str)> = vec![
-        (
-            vec![
-                one.display().to_string(),
-                "--rpm".into(),
-                "3785".into(),
-                "--teeth".into(),
-                "19".into(),
-            ],
-            "--sample-rate",
-        ),
-        (
-            vec![
-                one.display().to_string(),
-                "--rpm".into(),
-                "0".into(),
-                "--teeth".into(),
-                "19".into(),
-            ],
-            "--rpm",
-        ),
-        (
-            vec![
-                one.display().to_string(),
-                "--rpm".into(),
-                "3785".into(),
-                "--teeth".into(),
-                "19".into(),
-                "--sample-rate".into(),
-                "2000".into(),
-            ],
-            "below 2.5",
-        ),
-        (
-            vec![
-                dir.path().join("none.csv").display().to_string(),
-                "--rpm".into(),
-                "3785".into(),
-                "--teeth".into(),
-                "19".into(),
-            ],
-            "none.csv",
-        ),
+    let none = dir.path().join("none.csv");
+    // (signal file, --rpm, further arguments, expected fragment of the one-line error)
+    let cases: [(&Path, &str, &[&str], &str); 4] = [
+        (&one, "3785", &[], "--sample-rate"),
+        (&one, "0", &[], "--rpm"),
+        (&one, "3785", &["--sample-rate", "2000"], "below 2.5"),
+        (&none, "3785", &[], "none.csv"),
     ];
-    for (args, expect) in cases {
-        let o = gearscope().arg("analyze").args(&args).output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains(expect) && err.trim_end().lines().count() == 1,
-            "{args:?}: {err}"
-        );
+    for (file, rpm, extra, expect) in cases {
+        let mut args = vec![
+            file.display().to_string(),
+            "--rpm".into(),
+            rpm.into(),
+            "--teeth".into(),
+            "19".into(),
+        ];
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let o = gs!("analyze"; &args);
+        assert_one_line_refusal_of(&format!("{args:?}: "), &o, expect);
     }
 }
 
@@ -757,12 +710,7 @@ fn analyze_rejects_bad_input_with_exit_code_2() {
 fn compare_writes_one_recording_of_two_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("c.rrd");
-    let o = gearscope()
-        .args(["compare", "seed", "seed-crack", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    gs_ok!("compare", "seed", "seed-crack", "--quiet", "--out", &out);
     // Both runs side by side (A's and B's conditions, each run's faulty −
     // healthy), their difference B − A, and spectra of all four conditions.
     let ents = rrd_entities(&out);
@@ -779,48 +727,46 @@ fn compare_writes_one_recording_of_two_runs() {
     ] {
         assert!(ents.contains(&(false, path.to_string())), "{path} missing");
     }
-    let bad = gearscope()
-        .args(["compare", "seed", "no-such-run"])
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
+    assert_refused(&gs!("compare", "seed", "no-such-run"));
+}
+
+/// A temporary folder holding the sweep file `name` over the `seed` case,
+/// with one `[[axis]]` table for each of `axes`.
+fn seed_sweep(name: &str, axes: &[&str]) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("base = \"seed\"\n");
+    for axis in axes {
+        text += "[[axis]]\n";
+        text += axis;
+    }
+    let path = written(dir.path(), name, text);
+    (dir, path)
 }
 
 #[test]
 fn sweep_shards_merge_to_the_full_table_and_bad_points_do_not_crash() {
-    let dir = tempfile::tempdir().unwrap();
-    let sw = dir.path().join("sw.toml");
     // The third value breaks the pinion tooth beyond the allowed range: that point must fail alone.
-    std::fs::write(
-        &sw,
-        "base = \"seed\"\n[[axis]]\nkeys = [\"fault[0].remaining_height_at_start\", \"fault[0].remaining_height_at_end\"]\nvalues = [0.0, 1.0, 1.5]\n[[axis]]\nkey = \"operating.speed_rpm\"\nvalues = [3785.0]\n",
-    )
-    .unwrap();
+    let (dir, sw) = seed_sweep(
+        "sw.toml",
+        &[
+            "keys = [\"fault[0].remaining_height_at_start\", \"fault[0].remaining_height_at_end\"]\nvalues = [0.0, 1.0, 1.5]\n",
+            "key = \"operating.speed_rpm\"\nvalues = [3785.0]\n",
+        ],
+    );
     let run = |extra: &[&str]| {
-        let o = gearscope()
-            .arg("sweep")
-            .arg(&sw)
-            .arg("--out-dir")
-            .arg(dir.path())
-            .args(["--quiet", "--no-recording"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        gs_ok!("sweep", &sw, "--out-dir", dir.path(), "--quiet", "--no-recording"; extra);
     };
     run(&[]);
     run(&["--shard", "1/2"]);
     run(&["--shard", "2/2"]);
     let merged = dir.path().join("merged");
-    let o = gearscope()
-        .arg("merge")
-        .arg(dir.path().join("sweep-shard-1-of-2.jsonl"))
-        .arg(dir.path().join("sweep-shard-2-of-2.jsonl"))
-        .arg("--out")
-        .arg(&merged)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    gs_ok!(
+        "merge",
+        dir.path().join("sweep-shard-1-of-2.jsonl"),
+        dir.path().join("sweep-shard-2-of-2.jsonl"),
+        "--out",
+        &merged,
+    );
     let full = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
     assert_eq!(
         std::fs::read_to_string(dir.path().join("merged.csv")).unwrap(),
@@ -839,17 +785,11 @@ fn sweep_shards_merge_to_the_full_table_and_bad_points_do_not_crash() {
     let fm4 = |l: &str| l.split(',').nth(col).unwrap().parse::<f64>().unwrap();
     assert!(fm4(lines[1]) > 2.0 * fm4(lines[2]));
     // A shard out of range is refused.
-    let bad = gearscope()
-        .arg("sweep")
-        .arg(&sw)
-        .args(["--shard", "3/2"])
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
+    assert_refused(&gs!("sweep", &sw, "--shard", "3/2"));
 }
 
 /// Files in `dir` (names), sorted.
-fn listing(dir: &std::path::Path) -> Vec<String> {
+fn listing(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -863,16 +803,14 @@ fn full_disk_is_one_line_exit_code_2_and_keeps_the_old_file() {
     // The io layer's testing hook fails every output after 1000 bytes with
     // "No space left on device", as a full disk does.
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("stiffness.csv");
-    std::fs::write(&out, "good\n").unwrap();
+    let out = written(dir.path(), "stiffness.csv", "good\n");
     let mut cases = vec![vec![
         "stiffness".to_string(),
         "--csv".into(),
         out.display().to_string(),
     ]];
     if cfg!(feature = "viz") {
-        let rrd = dir.path().join("gearscope.rrd");
-        std::fs::write(&rrd, "good\n").unwrap();
+        let rrd = written(dir.path(), "gearscope.rrd", "good\n");
         cases.push(vec![
             "run".into(),
             "--quiet".into(),
@@ -887,10 +825,7 @@ fn full_disk_is_one_line_exit_code_2_and_keeps_the_old_file() {
             .env("GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES", "1000")
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(err.contains("No space left on device"), "{err}");
+        assert_one_line_refusal_of(&format!("{args:?}: "), &o, "No space left on device");
         assert_eq!(listing(dir.path()), before, "{args:?}");
         for f in &before {
             assert_eq!(
@@ -907,13 +842,10 @@ fn ctrl_c_leaves_no_half_file() {
     // Interrupt a sweep (several seconds of work that ends in table writes) at
     // several moments: exit code 130 and no temporary file, and the old
     // tables untouched, or (if it finished first) the complete new ones.
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = dir.path().join("s.toml");
-    std::fs::write(
-        &sweep,
-        "base = \"seed\"\n[[axis]]\nkey = \"operating.speed_rpm\"\nrange = { start = 2000.0, stop = 6000.0, count = 24 }\n",
-    )
-    .unwrap();
+    let (dir, sweep) = seed_sweep(
+        "s.toml",
+        &["key = \"operating.speed_rpm\"\nrange = { start = 2000.0, stop = 6000.0, count = 24 }\n"],
+    );
     let bin = assert_cmd::cargo::cargo_bin("gearscope");
     for delay_ms in [50u64, 300, 1000] {
         let out = dir.path().join(format!("out{delay_ms}"));
@@ -955,9 +887,8 @@ fn ctrl_c_leaves_no_half_file() {
 #[test]
 fn work_beyond_the_budget_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("big.toml");
     let refused = |edit: &dyn Fn(&str) -> String, args: &[&str], expect: &str| {
-        std::fs::write(&cfg, seed_with(|t| edit(&t))).unwrap();
+        let cfg = written(dir.path(), "big.toml", seed_with(|t| edit(&t)));
         let o = gearscope().args(args).arg(&cfg).output().unwrap();
         assert_one_line_refusal(&o, expect);
     };
@@ -996,27 +927,17 @@ fn work_beyond_the_budget_is_refused_up_front() {
         "model.mesh_axial_layers = 2000",
     );
     // A time budget: the default run estimate (about a second) against 0.001 min.
-    let o = gearscope()
-        .args(["--max-minutes", "0.001", "run", "--no-recording", "--quiet"])
-        .output()
-        .unwrap();
+    let o = gs!("--max-minutes", "0.001", "run", "--no-recording", "--quiet");
     assert_one_line_refusal(&o, "beyond the budget of 0.1 s");
     // The same estimate passes a larger budget and is printed with --estimate.
-    let o = gearscope()
-        .args(["--estimate", "stiffness", "--preset", "seed"])
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let o = gs_ok!("--estimate", "stiffness", "--preset", "seed");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("work estimate of stiffness") && err.contains("total"),
         "{err}"
     );
     for bad in ["0", "-1", "nan", "1e9"] {
-        let o = gearscope()
-            .args(["--max-memory-gb", bad, "check"])
-            .output()
-            .unwrap();
+        let o = gs!("--max-memory-gb", bad, "check");
         assert_one_line_refusal(&o, "--max-memory-gb");
     }
 }
@@ -1029,12 +950,7 @@ fn work_beyond_the_budget_is_refused_up_front() {
 fn issue_16_profile_json_is_consistent_geometry_and_refuses_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("profile.json");
-    let o = gearscope()
-        .args(["geometry", "--preset", "seed-spur", "--profile-json"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_success(&o);
+    gs_ok!("geometry", "--preset", "seed-spur", "--profile-json", &out);
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
     let rb = f(&v["base_radius_m"]);
@@ -1081,29 +997,25 @@ fn issue_16_profile_json_is_consistent_geometry_and_refuses_bad_input() {
         // The seed-spur break is at the root: no contact on the stump.
         assert!(p["broken"].is_null());
     }
-    let o = gearscope()
-        .args([
-            "geometry",
-            "--preset",
-            "seed-spur",
-            "--profile-positions",
-            "1",
-            "--profile-json",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = gs!(
+        "geometry",
+        "--preset",
+        "seed-spur",
+        "--profile-positions",
+        "1",
+        "--profile-json",
+        &out,
+    );
     assert_one_line_refusal(
         &o,
         "--profile-positions: 1 is outside the allowed range [3, 101]",
     );
-    let cfg = dir.path().join("bad.toml");
     let text = gearscope::presets::get("seed-crack").unwrap().replace(
         "crack_start = \"critical_section\"",
         "crack_start = \"tip\"",
     );
-    std::fs::write(&cfg, text).unwrap();
-    let o = gearscope().arg("check").arg(&cfg).output().unwrap();
+    let cfg = written(dir.path(), "bad.toml", text);
+    let o = gs!("check", &cfg);
     assert_one_line_refusal(
         &o,
         "`fault[0].crack_start` = \"tip\": must be \"critical_section\" or \"involute_start\"",
@@ -1115,11 +1027,8 @@ fn issue_16_profile_json_is_consistent_geometry_and_refuses_bad_input() {
 /// our own messages too (`--shard` with a newline).
 #[test]
 fn an_argument_with_a_newline_still_gives_one_line() {
-    let o = gearscope().args(["run", "-\r"]).output().unwrap();
+    let o = gs!("run", "-\r");
     assert_one_line_refusal(&o, "unexpected argument '-\\r'");
-    let o = gearscope()
-        .args(["sweep", "x.toml", "--shard", "1\n2"])
-        .output()
-        .unwrap();
+    let o = gs!("sweep", "x.toml", "--shard", "1\n2");
     assert_one_line_refusal(&o, "--shard 1\\n2");
 }
