@@ -34,6 +34,7 @@ use gearscope::config::{Case, ToothBeam};
 use gearscope::gear::fault::{Crack, CrackStart};
 use gearscope::stiffness::pe::ToothModel;
 use serde_json::Value;
+use std::sync::LazyLock;
 
 const HEALTHY_BAND: f64 = 0.12;
 const FOUNDATION_BAND: f64 = 0.12;
@@ -58,18 +59,35 @@ fn floats(v: &Value) -> Vec<f64> {
         .collect()
 }
 
-fn seed_spur() -> Case {
-    Case::from_preset("seed-spur").expect("preset")
+/// The seed-spur case, parsed once: the tooth models borrow it.
+static SEED_SPUR: LazyLock<Case> =
+    LazyLock::new(|| Case::from_preset("seed-spur").expect("preset"));
+
+fn seed_spur() -> &'static Case {
+    &SEED_SPUR
 }
 
-fn model(case: &Case) -> ToothModel<'_> {
-    ToothModel::new(
+/// The FE reference and the PE tooth model of the pinion it is for.
+fn reference_and_model() -> (Value, ToothModel<'static>) {
+    let case = seed_spur();
+    let model = ToothModel::new(
         case.pair.pinion(),
         &case.material,
         ToothBeam::RealProfile,
         true,
     )
-    .with_panels(64)
+    .with_panels(64);
+    (reference(), model)
+}
+
+/// `ratio` (`what` at contact radius `rc`) within `band` of 1; `at` names
+/// the radius in the message.
+fn assert_beside(ratio: f64, band: f64, at: &str, rc: f64, what: &str) {
+    assert!(
+        (ratio - 1.0).abs() < band,
+        "{at} = {:.3} mm: {what} = {ratio:.3}",
+        rc * 1e3
+    );
 }
 
 #[test]
@@ -90,36 +108,23 @@ fn fe_reference_is_for_the_seed_spur_pinion() {
 
 #[test]
 fn healthy_tooth_and_foundation_beside_fe_along_the_path() {
-    let r = reference();
-    let c = seed_spur();
-    let m = model(&c);
+    let (r, m) = reference_and_model();
     let fe = floats(&r["fe_healthy"]);
     let fe_found = floats(&r["fe_foundation_rigid_tooth"]);
     for (i, rc) in floats(&r["contact_radius_m"]).into_iter().enumerate() {
         let t = m.terms(rc, None);
-        let ratio = t.total() / fe[i];
-        assert!(
-            (ratio - 1.0).abs() < HEALTHY_BAND,
-            "r_c = {:.3} mm: PE/FE = {ratio:.3}",
-            rc * 1e3
-        );
-        let ratio_f = t.fillet / fe_found[i];
-        assert!(
-            (ratio_f - 1.0).abs() < FOUNDATION_BAND,
-            "r_c = {:.3} mm: Sainsot foundation / FE rigid-tooth = {ratio_f:.3}",
-            rc * 1e3
-        );
+        assert_beside(t.total() / fe[i], HEALTHY_BAND, "r_c", rc, "PE/FE");
+        let what = "Sainsot foundation / FE rigid-tooth";
+        assert_beside(t.fillet / fe_found[i], FOUNDATION_BAND, "r_c", rc, what);
     }
 }
 
 #[test]
 fn broken_stump_beside_fe() {
-    let r = reference();
-    let c = seed_spur();
-    let m = model(&c);
+    let (r, m) = reference_and_model();
     let b = &r["fe_broken"];
     let r_break = b["break_radius_m"].as_f64().expect("break radius");
-    let g = c.pair.pinion();
+    let g = seed_spur().pair.pinion();
     // Half the tooth height remains (the break line of the FE case).
     let expect = g.root_radius_m + 0.5 * (g.tip_radius_m - g.root_radius_m);
     assert!((r_break - expect).abs() < 1e-12);
@@ -130,19 +135,13 @@ fn broken_stump_beside_fe() {
         assert!(rc < r_break);
         // The PE beam ends at the contact point: the stump's terms are the healthy ones.
         let ratio = m.terms(rc, None).total() / fe;
-        assert!(
-            (ratio - 1.0).abs() < BROKEN_BAND,
-            "stump r_c = {:.3} mm: PE/FE = {ratio:.3}",
-            rc * 1e3
-        );
+        assert_beside(ratio, BROKEN_BAND, "stump r_c", rc, "PE/FE");
     }
 }
 
 #[test]
 fn crack_loss_beside_fe_for_both_starts() {
-    let r = reference();
-    let c = seed_spur();
-    let m = model(&c);
+    let (r, m) = reference_and_model();
     let fe_h = floats(&r["fe_healthy"]);
     let radii = floats(&r["contact_radius_m"]);
     let angle = r["crack_angle_deg"].as_f64().expect("angle").to_radians();
