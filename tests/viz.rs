@@ -313,3 +313,28 @@ fn a_shorter_b_gives_its_difference_only_where_both_records_have_samples() {
     let (shorter, a) = (shorter.unwrap(), a.unwrap());
     assert!(shorter > 0 && shorter < a, "{shorter} of {a}");
 }
+
+/// The zoom window opens a fifth of a revolution before the fault impulse,
+/// so the impulse of each revolution in it lies left of the legend in the
+/// top-right quarter (opened half a revolution before, the legend hid the
+/// second impulse's top: 165 µm drawn as 119 µm).
+#[test]
+fn the_zoom_window_keeps_both_impulses_left_of_the_legend_corner() {
+    let (case, p) = seed();
+    let ctx = viz::single(&case, &p, viz::Look::new(viz::Layout::Teach));
+    let (a, b) = viz::zoom_window(&ctx);
+    let r = &p.result.faulty.as_ref().unwrap().response;
+    let mid = 0.5 * (a + b);
+    for (lo, hi) in [(a, mid), (mid, b)] {
+        let (t_peak, _) = r
+            .time_s
+            .iter()
+            .zip(&r.dte_m)
+            .filter(|(t, _)| (lo..hi).contains(*t))
+            .fold((f64::NAN, f64::NEG_INFINITY), |m, (t, d)| {
+                if *d > m.1 { (*t, *d) } else { m }
+            });
+        let at = (t_peak - a) / (b - a);
+        assert!(at > 0.02 && at < 0.7, "impulse at {at:.3} of the window");
+    }
+}

@@ -28,6 +28,7 @@ use crate::gear::mesh::GearMesh;
 pub use board::Sink;
 pub use measured::{MeasuredTrace, log_measured, record_measured};
 pub use views::sweep::record_sweep;
+pub use views::zoom_window;
 
 /// Named layouts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

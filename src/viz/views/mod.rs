@@ -115,8 +115,14 @@ pub fn shown_samples(ctx: &Ctx, run: usize, r: &crate::dynamics::Response) -> us
     ((SHOWN_REVOLUTIONS * z1 * r.steps_per_mesh) as usize).min(r.time_s.len())
 }
 
+/// How far the zoom window starts before the fault impulse, pinion
+/// revolutions: the two impulses in it sit at 0.1 and 0.6 of its width, clear
+/// of the legend in the top-right corner (at half a revolution the legend
+/// covered the second impulse's top: the viewer drew 165 µm as 119 µm).
+const ZOOM_LEAD_REV: f64 = 0.2;
+
 /// The zoom window of the time views, s: two pinion revolutions starting
-/// half a revolution before the largest faulty acceleration of the first
+/// [`ZOOM_LEAD_REV`] before the largest faulty acceleration of the first
 /// run (its fault impulse), inside the shown revolutions.
 pub fn zoom_window(ctx: &Ctx) -> (f64, f64) {
     let run = ctx.main();
@@ -135,7 +141,7 @@ pub fn zoom_window(ctx: &Ctx) -> (f64, f64) {
         )
         .0;
     let tp = r.time_s.get(peak).copied().unwrap_or(t0);
-    let start = (tp - 0.5 * rev).clamp(t0, (t_end - 2.0 * rev).max(t0));
+    let start = (tp - ZOOM_LEAD_REV * rev).clamp(t0, (t_end - 2.0 * rev).max(t0));
     (start, (start + 2.0 * rev).min(t_end))
 }
 
@@ -175,7 +181,9 @@ pub fn static_times(st: &crate::stiffness::loaded::StaticAnalysis, omega: f64) -
         .collect()
 }
 
-/// The range of `values` widened by 5 % (a value axis shared by views).
+/// The range of `values` widened by 5 % below and 25 % above (a value axis
+/// shared by views): the top fifth is room for the legend in the top-right
+/// corner, which otherwise hides the tops of the impulses under it.
 pub fn padded_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
     let (lo, hi) = values
         .flat_map(|v| v.iter())
@@ -186,8 +194,8 @@ pub fn padded_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
-    let pad = 0.05 * (hi - lo).max(1e-12);
-    (lo - pad, hi + pad)
+    let span = (hi - lo).max(1e-12);
+    (lo - 0.05 * span, hi + 0.25 * span)
 }
 
 /// Style of a series: legend name, colour, width, and min–max aggregation

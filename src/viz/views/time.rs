@@ -146,13 +146,13 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
     b.tabs(tabs)
 }
 
-/// What the zoomed views show: two revolutions around the fault impulse,
-/// or (no fault) around the largest acceleration.
+/// What the zoomed views show: two revolutions from just before the fault impulse,
+/// or (no fault) from just before the largest acceleration.
 fn zoom_label(ctx: &Ctx) -> &'static str {
     if ctx.main().result.faulty.is_some() {
-        "2 revolutions around the fault impulse"
+        "2 revolutions from the fault impulse"
     } else {
-        "2 revolutions around the largest acceleration"
+        "2 revolutions from the largest acceleration"
     }
 }
 
@@ -364,7 +364,7 @@ pub fn guide(ctx: &Ctx) -> String {
     let rev = 1.0 / run.result.rotation_frequency_hz;
     let (a, b) = zoom_window(ctx);
     let mut g = format!(
-        "**Responses** (DTE in µm, acceleration in m/s², velocity in mm/s): the views open on two revolutions ({:.1}–{:.1} ms) around the largest impulse. A broken tooth gives one impulse per pinion revolution ({:.2} ms apart): the mesh loses a pair, the pinion runs ahead, then the next pair takes the load with an impact and the response rings down. The tab *whole record* shows all recorded revolutions (every impulse should look alike once the run has settled); the tab *side by side and difference* puts the conditions on one value range beside {}.",
+        "**Responses** (DTE in µm, acceleration in m/s², velocity in mm/s): the views open on two revolutions ({:.1}–{:.1} ms) from just before the largest impulse. A broken tooth gives one impulse per pinion revolution ({:.2} ms apart): the mesh loses a pair, the pinion runs ahead, then the next pair takes the load with an impact and the response rings down. The tab *whole record* shows all recorded revolutions (every impulse should look alike once the run has settled); the tab *side by side and difference* puts the conditions on one value range beside {}.",
         a * 1e3,
         b * 1e3,
         rev * 1e3,
