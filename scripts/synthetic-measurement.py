@@ -4,13 +4,16 @@ mesh tone at a shaft speed 0.8 % below 3785 rpm, its first harmonic, amplitude
 modulation at the shaft rate, and (unless --healthy) an impulse once per
 revolution, plus noise; CSV with a time column and two channels (accel, tach).
 Usage: synthetic-measurement.py OUT.csv [--healthy] [--seconds S]"""
+import argparse
 import math
 import random
-import sys
 
-out = sys.argv[1]
-healthy = "--healthy" in sys.argv
-seconds = float(sys.argv[sys.argv.index("--seconds") + 1]) if "--seconds" in sys.argv else 2.0
+p = argparse.ArgumentParser(description=__doc__.split("Usage:")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+p.add_argument("out", help="the CSV to write")
+p.add_argument("--healthy", action="store_true", help="no impulse, weaker modulation")
+p.add_argument("--seconds", type=float, default=2.0, help="record length (default 2 s)")
+a = p.parse_args()
+out, healthy, seconds = a.out, a.healthy, a.seconds
 fs, z = 20000.0, 19
 fr = 3785 / 60 * (1 - 0.008)
 random.seed(2 if healthy else 1)
