@@ -210,11 +210,22 @@ pub fn series_style(
     color: [u8; 3],
     width: f32,
 ) -> Result<()> {
+    series_style_color(rec, path, name, super::plot::rgb(color), width)
+}
+
+/// [`series_style`] with any colour (a translucent one, say).
+pub fn series_style_color(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    name: &str,
+    color: rerun::Color,
+    width: f32,
+) -> Result<()> {
     rec.log_static(
         path,
         &rerun::SeriesLines::new()
             .with_names([name])
-            .with_colors([super::plot::rgb(color)])
+            .with_colors([color])
             .with_widths([width])
             .with_aggregation_policy(rerun::components::AggregationPolicy::MinMax),
     )?;

@@ -343,16 +343,10 @@ fn log_static_lte(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let n = st.angle_rad.len();
         let path = format!("{}/{prefix}static_lte_{key}", paths::DTE);
         // Thin and half transparent, so the dynamic curve stays readable over it.
-        rec.log_static(
-            path.as_str(),
-            &rerun::SeriesLines::new()
-                .with_names([format!("{who}{key}, static LTE")])
-                .with_colors([rerun::Color::from_unmultiplied_rgba(
-                    color[0], color[1], color[2], 140,
-                )])
-                .with_widths([1.0])
-                .with_aggregation_policy(rerun::components::AggregationPolicy::MinMax),
-        )?;
+        let [r, g, b] = color;
+        let translucent = rerun::Color::from_unmultiplied_rgba(r, g, b, 140);
+        let name = format!("{who}{key}, static LTE");
+        super::series_style_color(rec, &path, &name, translucent, 1.0)?;
         send_series(rec, &path, &t, (0..t.len()).map(|i| st.lte_m[i % n] * 1e6))?;
     }
     Ok(())
