@@ -769,14 +769,18 @@ pub struct Markdown {
     pub indicators: String,
 }
 
-/// The headline table (healthy, faulty, paper) as markdown rows; with the
-/// pinion-bearing columns when the model has bearings.
+pub use crate::report::sig4;
+
+/// The headline table (healthy, faulty, paper) as markdown rows in the
+/// units every view uses (DTE µm, velocity mm/s, acceleration m/s²); with
+/// the pinion-bearing columns when the model has bearings.
 pub fn headline_table(case: &Case, r: &RunResult) -> String {
     use std::fmt::Write;
     let bearing = r.healthy.peaks.max_bearing_velocity_m_s.is_some();
-    let mut s = String::from("| | max DTE (mm) | max velocity (mm/s) | max acceleration (mm/s²) |");
+    let mut s = String::from("| | max DTE (µm) | max velocity (mm/s) | max acceleration (m/s²) |");
     if bearing {
-        s += " bearing velocity (mm/s) | bearing acceleration (mm/s²) |\n|---|---|---|---|---|---|\n";
+        s +=
+            " bearing velocity (mm/s) | bearing acceleration (m/s²) |\n|---|---|---|---|---|---|\n";
     } else {
         s += "\n|---|---|---|---|\n";
     }
@@ -784,28 +788,36 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
         let p = c.peaks;
         let _ = write!(
             s,
-            "| {} (model) | {:.4} | {:.1} | {:.4e} |",
+            "| {} (model) | {} | {} | {} |",
             c.label,
-            p.max_dte_m * 1e3,
-            p.max_velocity_m_s * 1e3,
-            p.max_acceleration_m_s2 * 1e3
+            sig4(p.max_dte_m * 1e6),
+            sig4(p.max_velocity_m_s * 1e3),
+            sig4(p.max_acceleration_m_s2)
         );
         if let (Some(v), Some(a)) = (p.max_bearing_velocity_m_s, p.max_bearing_acceleration_m_s2) {
-            let _ = write!(s, " {:.2} | {:.4e} |", v * 1e3, a * 1e3);
+            let _ = write!(s, " {} | {} |", sig4(v * 1e3), sig4(a));
         }
         s.push('\n');
     }
     let pad = if bearing { " | |" } else { "" };
+    // The paper's table is in mm, mm/s and mm/s².
     if let Some((d, v, a)) = paper_row(case) {
-        let _ = writeln!(s, "| faulty (paper) | {d} | {v} | {a} |{pad}");
+        let (d, a) = (d * 1e3, a * 1e-3);
+        let _ = writeln!(
+            s,
+            "| faulty (paper) | {} | {} | {} |{pad}",
+            sig4(d),
+            sig4(v),
+            sig4(a)
+        );
         if let Some(f) = &r.faulty {
             let p = f.peaks;
             let _ = writeln!(
                 s,
-                "| model / paper | {:.2} | {:.3e} | {:.3e} |{pad}",
-                p.max_dte_m * 1e3 / d,
-                p.max_velocity_m_s * 1e3 / v,
-                p.max_acceleration_m_s2 * 1e3 / a
+                "| model / paper | {} | {} | {} |{pad}",
+                sig4(p.max_dte_m * 1e6 / d),
+                sig4(p.max_velocity_m_s * 1e3 / v),
+                sig4(p.max_acceleration_m_s2 / a)
             );
         }
     }
@@ -842,23 +854,36 @@ pub fn indicator_csv(r: &RunResult) -> String {
 pub fn indicator_table(r: &RunResult) -> String {
     use std::fmt::Write;
     let h = &r.healthy.indicators;
+    // Narrow enough for the notes panel: the signal is said above the table.
     let mut s = String::from(
-        "| indicator (acceleration, TSA over pinion revolutions) | healthy | faulty | faulty/healthy |\n|---|---|---|---|\n",
+        "Of the acceleration (TSA over pinion revolutions):\n\n| indicator | healthy | faulty | ratio |\n|---|---|---|---|\n",
     );
     for d in &signal::INDICATORS {
         let (name, f) = (d.label_with_unit(), d.get);
         match &r.faulty {
             Some(c) => {
                 let (a, b) = (f(h), f(&c.indicators));
-                let _ = writeln!(s, "| {name} | {a:.4} | {b:.4} | {:.2} |", b / a);
+                let _ = writeln!(
+                    s,
+                    "| {name} | {} | {} | {} |",
+                    sig4(a),
+                    sig4(b),
+                    sig4(b / a)
+                );
             }
             None => {
-                let _ = writeln!(s, "| {name} | {:.4} | – | – |", f(h));
+                let _ = writeln!(s, "| {name} | {} | – | – |", sig4(f(h)));
             }
         }
     }
     for (name, a, b) in na4_rows(r) {
-        let _ = writeln!(s, "| {name} | {a:.4} | {b:.4} | {:.2} |", b / a);
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {} |",
+            sig4(a),
+            sig4(b),
+            sig4(b / a)
+        );
     }
     s
 }
@@ -871,12 +896,8 @@ fn na4_rows(r: &RunResult) -> Vec<(&'static str, f64, f64)> {
     };
     let last = |c: &Condition| c.na4_trend.last().copied().unwrap_or(f64::NAN);
     vec![
-        (
-            "NA4, running baseline healthy → faulty",
-            last(&r.healthy),
-            last(f),
-        ),
-        ("NA4* (healthy baseline)", r.healthy.na4_star, f.na4_star),
+        ("NA4, baseline carried", last(&r.healthy), last(f)),
+        ("NA4*", r.healthy.na4_star, f.na4_star),
     ]
 }
 
@@ -887,12 +908,12 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let _ = writeln!(g, "# {}\n", case.title);
     let _ = writeln!(
         g,
-        "z {}/{}, m_n {:.3} mm, α_n {:.1}°, β {:.4} rad, b {:.1} mm, a {:.4} mm; ε_α {:.3}, ε_β {:.3}. {:.0} rpm, {:.0} N·m. Mesh frequency **{:.1} Hz**, pinion rotation **{:.2} Hz**.\n",
+        "z {}/{}, m_n {:.3} mm, α_n {:.1}°, β {:.2}°, b {:.1} mm, a {:.4} mm; ε_α {:.3}, ε_β {:.3}. {:.0} rpm, {:.0} N·m. Mesh frequency **{:.1} Hz**, pinion rotation **{:.2} Hz**.\n",
         p.gears[0].teeth,
         p.gears[1].teeth,
         p.normal_module_m * 1e3,
         p.normal_pressure_angle_rad.to_degrees(),
-        p.helix_angle_rad,
+        p.helix_angle_rad.to_degrees(),
         p.face_width_m * 1e3,
         p.centre_distance_m * 1e3,
         p.contact_ratio_transverse,
@@ -1005,22 +1026,21 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let mut ind = String::from("# Condition indicators\n\n");
     ind += &indicator_table(r);
     if let Some(f) = &r.faulty {
+        let ratios = |c: &Condition| {
+            c.sidebands
+                .sideband_ratio
+                .iter()
+                .map(|v| sig4(*v))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let _ = writeln!(
             ind,
-            "\nMeasured sideband spacing: **{:.2} Hz** (pinion rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {:?}, faulty {:?}.",
+            "\n*NA4, baseline carried*: NA4 with the running baseline carried from the healthy run into the faulty one; *NA4\\**: against the healthy baseline.\n\nMeasured sideband spacing: **{:.2} Hz** (pinion rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {}; faulty {}.",
             f.sidebands.measured_spacing_hz,
             r.rotation_frequency_hz,
-            r.healthy
-                .sidebands
-                .sideband_ratio
-                .iter()
-                .map(|v| (v * 1000.0).round() / 1000.0)
-                .collect::<Vec<_>>(),
-            f.sidebands
-                .sideband_ratio
-                .iter()
-                .map(|v| (v * 1000.0).round() / 1000.0)
-                .collect::<Vec<_>>()
+            ratios(&r.healthy),
+            ratios(f),
         );
     }
     Markdown {

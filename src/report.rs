@@ -41,6 +41,43 @@ pub struct ConsistencyReport {
 }
 
 impl ConsistencyReport {
+    /// The report as markdown (a table that wraps its cells rather than a
+    /// fixed-width block that a narrow panel breaks into lines): the
+    /// recording's *Consistency report* tab.
+    pub fn to_markdown(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "**{}**\n\n| quantity | pinion | gear | unit |\n|---|---|---|---|",
+            self.title
+        );
+        for r in &self.rows {
+            let v = sig4;
+            let _ = match (r.pinion, r.gear, r.pair) {
+                (Some(a), Some(b), _) => {
+                    writeln!(s, "| {} | {} | {} | {} |", r.quantity, v(a), v(b), r.unit)
+                }
+                (_, _, Some(x)) => {
+                    writeln!(s, "| {} | {} (pair) | | {} |", r.quantity, v(x), r.unit)
+                }
+                _ => Ok(()),
+            };
+        }
+        s.push('\n');
+        if self.findings.is_empty() {
+            s += "No inconsistencies found.\n";
+        }
+        for x in &self.findings {
+            let tag = match x.severity {
+                Severity::Info => "note",
+                Severity::Warning => "**warning**",
+            };
+            let _ = writeln!(s, "- {tag}, {}: {}", x.topic, x.message);
+        }
+        s
+    }
+
     pub fn warnings(&self) -> usize {
         self.findings
             .iter()
@@ -65,6 +102,27 @@ fn both(q: &str, v: f64, unit: &str) -> Row {
         gear: None,
         pair: Some(v),
         unit: unit.into(),
+    }
+}
+
+/// `v` with four significant digits, without an exponent between 10⁻³ and
+/// 10⁵ (`165.3`, `0.5843`, `1.142e7`): what every table a person reads shows.
+pub fn sig4(v: f64) -> String {
+    if !v.is_finite() {
+        return if v.is_nan() {
+            "–".into()
+        } else {
+            format!("{v}")
+        };
+    }
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
     }
 }
 
@@ -124,9 +182,9 @@ pub fn consistency(case: &Case) -> ConsistencyReport {
         ),
         per(
             "root half angle θ_f",
-            g1.profile.root_half_angle(),
-            g2.profile.root_half_angle(),
-            "rad",
+            g1.profile.root_half_angle().to_degrees(),
+            g2.profile.root_half_angle().to_degrees(),
+            "deg",
         ),
         per(
             "tip normal thickness s_an",
