@@ -30,12 +30,15 @@ done <<'LIST'
 Mesh zone|mesh-zone
 Load share|load-share
 Order spectrum [dB re 1 µm/s² vs pinion order], faulty|order-spectrum
-Envelope spectrum [m/s² vs Hz], faulty|envelope
+Envelope spectrum of the band f_m ± 3.5 f_r [m/s² vs Hz], faulty|envelope
+Sidebands of 1f_m|sidebands
 Cepstrum [vs quefrency ms; rahmonics k/f_r], faulty|cepstrum
 Dynamic transmission error [µm], whole record|dte-whole-record
 LIST
 "$gs" compare seed seed-crack --quiet --out "$tmp/compare.rrd"
 shot "$g/compare.png" "$tmp/compare.rrd"
+"$gs" compare seed seed-crack --quiet --show "transmission error [µm] faulty − healthy" --out "$tmp/compare-effect.rrd"
+shot "$g/compare-effect.png" "$tmp/compare-effect.rrd"
 "$gs" sweep assets/sweeps/break-depth.toml --quiet --out-dir "$tmp/sweep"
 shot "$g/sweep.png" "$tmp/sweep/sweep.rrd"
 # The measured-signal dashboard: a synthetic slipping record, its baseline and the model.

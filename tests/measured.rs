@@ -664,6 +664,7 @@ fn the_dashboard_holds_the_measurement_its_baseline_and_the_model() {
         .map(|k| gearscope::viz::MeasuredTrace {
             key: k.to_string(),
             label: k.to_string(),
+            unit: "m/s²".into(),
             raw: &x,
             raw_rate_hz: FS,
             m: &m,

@@ -338,3 +338,213 @@ fn the_zoom_window_keeps_both_impulses_left_of_the_legend_corner() {
         assert!(at > 0.02 && at < 0.7, "impulse at {at:.3} of the window");
     }
 }
+
+/// What the 2D views of a recording draw as text, read back from the logged
+/// geometry: each view's stored bounds, and every shown label (static,
+/// `show_labels` on) under its origin.
+struct Drawn {
+    /// (view name, origin, bounds `[x0, y0, x1, y1]`).
+    views: Vec<(String, String, [f64; 4])>,
+    /// (entity path, anchor, text).
+    labels: Vec<(String, [f32; 2], String)>,
+    /// View names of the time-series views that store a value range.
+    ranged: BTreeSet<String>,
+    /// Names of every time-series view.
+    series: BTreeSet<String>,
+}
+
+fn drawn(ctx: &viz::Ctx) -> Drawn {
+    use rerun::external::re_sdk_types::blueprint::components::{ViewOrigin, VisualBounds2D};
+    let (rec, storage) = rerun::RecordingStreamBuilder::new(viz::board::APP)
+        .memory()
+        .unwrap();
+    viz::send_blueprint(&rec, ctx).unwrap();
+    viz::log_all(&rec, ctx).unwrap();
+    rec.flush_blocking().unwrap();
+    let mut origin: BTreeMap<String, String> = BTreeMap::new();
+    let mut name: BTreeMap<String, String> = BTreeMap::new();
+    let mut class: BTreeMap<String, String> = BTreeMap::new();
+    let mut bounds: BTreeMap<String, [f64; 4]> = BTreeMap::new();
+    let mut ranged_uuid: BTreeSet<String> = BTreeSet::new();
+    let mut labels = Vec::new();
+    for msg in storage.take() {
+        let rerun::log::LogMsg::ArrowMsg(id, m) = msg else {
+            continue;
+        };
+        let c = rerun::log::Chunk::from_arrow_msg(&m).unwrap();
+        let path = c.entity_path().to_string();
+        let find = |suffix: &str| {
+            c.component_descriptors()
+                .find(|d| d.component.as_str().ends_with(suffix))
+                .map(|d| d.component)
+        };
+        if id.kind() == rerun::StoreKind::Blueprint {
+            let parts: Vec<&str> = path.trim_start_matches('/').split('/').collect();
+            if parts.first() != Some(&"view") {
+                continue;
+            }
+            let uuid = parts.get(1).copied().unwrap_or("").to_string();
+            if parts.len() == 2 {
+                if let Some(k) = find("space_origin") {
+                    let o = c.component_batch::<ViewOrigin>(k, 0).unwrap().unwrap();
+                    origin.insert(uuid.clone(), o[0].0.to_string());
+                }
+                if let Some(k) = find("display_name") {
+                    let n = c
+                        .component_batch::<rerun::components::Name>(k, 0)
+                        .unwrap()
+                        .unwrap();
+                    name.insert(uuid.clone(), n[0].as_str().to_string());
+                }
+                if let Some(k) = find("class_identifier") {
+                    let n = c
+                        .component_batch::<rerun::blueprint::components::ViewClass>(k, 0)
+                        .unwrap()
+                        .unwrap();
+                    class.insert(uuid.clone(), n[0].as_str().to_string());
+                }
+            } else if parts.get(2) == Some(&"VisualBounds2D") {
+                if let Some(k) = find("range") {
+                    let b = c.component_batch::<VisualBounds2D>(k, 0).unwrap().unwrap();
+                    let r = &b[0].0;
+                    bounds.insert(
+                        uuid,
+                        [
+                            r.x_range.0[0],
+                            r.y_range.0[0],
+                            r.x_range.0[1],
+                            r.y_range.0[1],
+                        ],
+                    );
+                }
+            } else if parts.get(2) == Some(&"ScalarAxis") && find("range").is_some() {
+                ranged_uuid.insert(uuid);
+            }
+            continue;
+        }
+        if !c.is_static() {
+            continue;
+        }
+        let (Some(pk), Some(lk)) = (find("Points2D:positions"), find("Points2D:labels")) else {
+            continue;
+        };
+        let shown = find("Points2D:show_labels").is_some_and(|k| {
+            c.component_batch::<rerun::components::ShowLabels>(k, 0)
+                .and_then(|r| r.ok())
+                .is_some_and(|v| v.first().is_some_and(|s| s.0.0))
+        });
+        if !shown {
+            continue;
+        }
+        let pos = c
+            .component_batch::<rerun::components::Position2D>(pk, 0)
+            .unwrap()
+            .unwrap();
+        let text = c
+            .component_batch::<rerun::components::Text>(lk, 0)
+            .unwrap()
+            .unwrap();
+        for (p, t) in pos.iter().zip(&text) {
+            labels.push((path.clone(), [p.x(), p.y()], t.as_str().to_string()));
+        }
+    }
+    let views = bounds
+        .iter()
+        .filter_map(|(u, b)| {
+            Some((
+                name.get(u).cloned().unwrap_or_default(),
+                origin.get(u)?.clone(),
+                *b,
+            ))
+        })
+        .collect();
+    let series = class
+        .iter()
+        .filter(|(_, c)| c.contains("TimeSeries"))
+        .filter_map(|(u, _)| name.get(u).cloned())
+        .collect();
+    let ranged = ranged_uuid
+        .iter()
+        .filter_map(|u| name.get(u).cloned())
+        .collect();
+    Drawn {
+        views,
+        labels,
+        ranged,
+        series,
+    }
+}
+
+/// Every label of every 2D view (spectra, sideband close-ups, spectrogram
+/// and its colour scale, plane of action and its legend), from the logged
+/// geometry, in each layout and in a comparison: inside its view's stored
+/// bounds (so at the layout's size no axis title or tick label is cut off)
+/// and clear of every other label of the view. Every time-series view
+/// stores its value range (chosen for three labelled ticks; the choice is
+/// tested in `viz::views`).
+#[test]
+fn every_label_lies_inside_its_view_and_clear_of_the_others() {
+    let (case, p) = seed();
+    let mut crack = Case::from_preset("seed-crack").unwrap();
+    crack.model.mesh_flank_points = 8;
+    let pc = viz::prepare(&crack, &|_| {}).unwrap();
+    fn run<'a>(case: &'a Case, p: &'a viz::Prepared, key: &'static str) -> viz::Run<'a> {
+        viz::Run {
+            case,
+            result: &p.result,
+            key,
+            name: key.to_string(),
+            report: p.report.clone(),
+        }
+    }
+    let contexts = [
+        viz::single(&case, &p, viz::Look::new(viz::Layout::Teach)),
+        viz::single(&case, &p, viz::Look::new(viz::Layout::Diagnose)),
+        viz::Ctx::new(
+            vec![run(&case, &p, "a"), run(&crack, &pc, "b")],
+            viz::Look::new(viz::Layout::Diagnose),
+            [&p.pinion, &p.gear],
+        ),
+    ];
+    for ctx in &contexts {
+        let d = drawn(ctx);
+        assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
+        for (view, origin, b) in &d.views {
+            let mine: Vec<&(String, [f32; 2], String)> = d
+                .labels
+                .iter()
+                .filter(|(path, _, _)| path == origin || path.starts_with(&format!("{origin}/")))
+                .collect();
+            assert!(mine.len() >= 6, "{view}: {} labels", mine.len());
+            let boxes: Vec<[f64; 4]> = mine
+                .iter()
+                .map(|(_, at, t)| viz::plot::label_box(*at, t))
+                .collect();
+            for (i, bx) in boxes.iter().enumerate() {
+                let (path, _, text) = mine[i];
+                assert!(
+                    bx[0] >= b[0] - 0.5
+                        && bx[1] >= b[1] - 0.5
+                        && bx[2] <= b[2] + 0.5
+                        && bx[3] <= b[3] + 0.5,
+                    "{view}: {text:?} ({path}) at {bx:?} is outside the bounds {b:?}"
+                );
+                for (j, other) in boxes.iter().enumerate().skip(i + 1) {
+                    assert!(
+                        !viz::plot::overlap(bx, other),
+                        "{view}: {text:?} ({path}) covers {:?} ({})",
+                        mine[j].2,
+                        mine[j].0
+                    );
+                }
+            }
+        }
+        assert!(d.series.len() >= 10, "{:?}", d.series);
+        for s in &d.series {
+            assert!(
+                d.ranged.contains(s),
+                "time-series view {s:?} stores no value range"
+            );
+        }
+    }
+}

@@ -69,6 +69,14 @@ pub(crate) struct AnalyzeArgs {
     /// Stream the dashboard to a running viewer (default: rerun+http://127.0.0.1:9876/proxy).
     #[arg(long, num_args = 0..=1, value_name = "URL", conflicts_with = "out")]
     pub connect: Option<Option<String>>,
+    /// The unit of the signal's values, for the dashboard and the printed
+    /// indicators (RMS, peak, sideband index); default "signal units".
+    #[arg(long, value_name = "UNIT")]
+    pub unit: Option<String>,
+    /// Open the dashboard on this view: its tab is selected (a part of its
+    /// name, case-insensitive, e.g. "NA4", "cepstrum", "envelope").
+    #[arg(long, value_name = "VIEW")]
+    pub show: Option<String>,
     /// Model beside measurement: simulate this run file or preset (its faulty
     /// condition's acceleration, resampled to the measurement's rate) and put
     /// it in the dashboard on the same order axis.
@@ -235,7 +243,7 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        print_text(&sig, &m, na4.as_ref(), psd.as_ref());
+        print_text(&sig, &m, na4.as_ref(), psd.as_ref(), &unit_of(&a));
     }
     let sink = match (&a.connect, a.spawn, &a.out) {
         (Some(url), _, _) => Some(Sink::Connect(url.clone())),
@@ -338,9 +346,11 @@ fn dashboard(
             Sink::Spawn => VSink::Spawn,
             Sink::Connect(u) => VSink::Connect(u.clone()),
         };
+        let unit = unit_of(a);
         let mut traces = vec![MeasuredTrace {
             key: "measured".into(),
-            label: format!("{} ({})", a.file.display(), sig.name),
+            label: format!("{} ({})", file_name(&a.file), sig.name),
+            unit: unit.clone(),
             raw: &sig.x,
             raw_rate_hz: sig.fs,
             m,
@@ -352,7 +362,8 @@ fn dashboard(
                 0,
                 MeasuredTrace {
                     key: "baseline".into(),
-                    label: format!("{} (baseline)", bp.display()),
+                    label: format!("{} (baseline)", file_name(bp)),
+                    unit: unit.clone(),
                     raw: &xb.x,
                     raw_rate_hz: xb.fs,
                     m: b,
@@ -363,13 +374,28 @@ fn dashboard(
             traces.push(MeasuredTrace {
                 key: "model".into(),
                 label: s.label.clone(),
+                unit: "m/s²".into(),
                 raw: &s.raw,
                 raw_rate_hz: sig.fs,
                 m: &s.measured,
             });
         }
-        gearscope::viz::record_measured(&traces, a.teeth as usize, &sink)
+        gearscope::viz::record_measured(&traces, a.teeth as usize, a.show.as_deref(), &sink)
     }
+}
+
+/// A file's name without its folders (what a title shows).
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+fn file_name(p: &std::path::Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// The unit of the measured values: `--unit`, else "signal units".
+fn unit_of(a: &AnalyzeArgs) -> String {
+    a.unit.clone().unwrap_or_else(|| "signal units".into())
 }
 
 fn print_text(
@@ -377,7 +403,9 @@ fn print_text(
     m: &measured::Measured,
     na4: Option<&(Vec<f64>, f64, usize)>,
     psd: Option<&gearscope::signal::Spectrum>,
+    unit: &str,
 ) {
+    use gearscope::report::sig4;
     let d = &m.diagnosis;
     for n in &sig.notes {
         println!("note: {n}");
@@ -436,9 +464,16 @@ fn print_text(
             );
         }
     }
+    let ratios: Vec<String> = d
+        .sidebands
+        .sideband_ratio
+        .iter()
+        .map(|v| sig4(*v))
+        .collect();
     println!(
-        "measured sideband spacing {:.3} Hz; sideband/carrier ratio around harmonics 1-3: {:?}",
-        d.sidebands.measured_spacing_hz, d.sidebands.sideband_ratio
+        "measured sideband spacing {:.3} Hz; sideband/carrier ratio around harmonics 1-3: {}",
+        d.sidebands.measured_spacing_hz,
+        ratios.join(", ")
     );
     println!(
         "{:>9} {:>6} {:>12} {:>12} {:>12}",
@@ -446,19 +481,30 @@ fn print_text(
     );
     for l in &d.sidebands.lines {
         println!(
-            "{:>9} {:>6} {:>12.2} {:>12.2} {:>12.4e}",
-            l.harmonic, l.order, l.expected_hz, l.found_hz, l.amplitude
+            "{:>9} {:>6} {:>12.2} {:>12.2} {:>12}",
+            l.harmonic,
+            l.order,
+            l.expected_hz,
+            l.found_hz,
+            sig4(l.amplitude)
         );
     }
     let line: Vec<String> = gearscope::signal::INDICATORS
         .iter()
-        .map(|k| format!("{} {:.4e}", k.label, (k.get)(&d.indicators)))
+        .map(|k| {
+            let v = sig4((k.get)(&d.indicators));
+            if k.unit.is_empty() {
+                format!("{} {v}", k.label)
+            } else {
+                format!("{} {v} {unit}", k.label)
+            }
+        })
         .collect();
     println!("{}", line.join("  "));
     let r: Vec<String> = d
         .rahmonics
         .iter()
-        .map(|(q, v)| format!("{:.4} s: {v:.4}", q))
+        .map(|(q, v)| format!("{:.2} ms: {}", q * 1e3, sig4(*v)))
         .collect();
     println!("cepstrum at the rahmonics k/f_r: {}", r.join(", "));
     if let Some((trend, star, revs)) = na4 {
@@ -471,10 +517,10 @@ fn print_text(
     if let Some(p) = psd {
         let var: f64 = p.amplitude.iter().sum::<f64>() * p.resolution_hz;
         println!(
-            "Welch PSD: {} bins at {:.3} Hz; integral {:.4e} (the signal variance, Parseval)",
+            "Welch PSD: {} bins at {:.3} Hz; integral {} (the signal variance, Parseval)",
             p.amplitude.len(),
             p.resolution_hz,
-            var
+            sig4(var)
         );
     }
 }

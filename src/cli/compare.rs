@@ -12,7 +12,7 @@ pub(crate) struct CompareArgs {
     #[arg(long, default_value = "compare.rrd")]
     pub out: PathBuf,
     /// Dashboard layout stored in the recording.
-    #[arg(long, value_enum, default_value = "diagnose")]
+    #[arg(long, value_enum, default_value = "compare")]
     pub layout: LayoutArg,
     /// Open the recording on this view: its tab is selected (a part of its
     /// name, case-insensitive, e.g. "whole record", "spectrogram", "cepstrum").
@@ -46,10 +46,7 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
         gearscope::viz::Sink::File(a.out.clone())
     };
     let look = gearscope::viz::Look {
-        layout: match a.layout {
-            LayoutArg::Teach => gearscope::viz::Layout::Teach,
-            LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
-        },
+        layout: a.layout.into(),
         show: a.show.clone(),
     };
     let bar = spinner(a.quiet);
@@ -65,12 +62,18 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
         })?;
     bar.finish_and_clear();
     if !a.quiet {
-        for (name, c, r) in [("A", &ca, &ra), ("B", &cb, &rb)] {
+        for ((name, c, r), legend) in [("A", &ca, &ra), ("B", &cb, &rb)].into_iter().zip(&names) {
             println!(
-                "{name}: {}\n{}",
+                "{name} ({legend}): {}\n{}",
                 c.title,
                 gearscope::analysis::headline_table(c, r)
             );
+        }
+        // Each run's warnings, as `run` prints them, named by run.
+        for ((name, r), legend) in [("A", &ra), ("B", &rb)].into_iter().zip(&names) {
+            for w in &r.warnings {
+                eprintln!("warning: {name} ({legend}): {w}");
+            }
         }
         if !a.spawn {
             eprintln!("wrote {}", a.out.display());

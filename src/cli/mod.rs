@@ -188,6 +188,21 @@ pub enum LayoutArg {
     Teach,
     /// Responses and spectra first.
     Diagnose,
+    /// Each response full width: the conditions (and runs) overlaid, each
+    /// on its own range, the fault's own effect and the difference in tabs
+    /// (the default of `compare`).
+    Compare,
+}
+
+#[cfg(feature = "viz")]
+impl From<LayoutArg> for gearscope::viz::Layout {
+    fn from(l: LayoutArg) -> Self {
+        match l {
+            LayoutArg::Teach => gearscope::viz::Layout::Teach,
+            LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
+            LayoutArg::Compare => gearscope::viz::Layout::Compare,
+        }
+    }
 }
 
 /// An error the user caused (bad argument, output folder missing): exit code 2.

@@ -239,10 +239,7 @@ fn write_spectrum_csv(
 pub(crate) fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
     use gearscope::viz::Sink;
     let look = gearscope::viz::Look {
-        layout: match a.layout {
-            LayoutArg::Teach => gearscope::viz::Layout::Teach,
-            LayoutArg::Diagnose => gearscope::viz::Layout::Diagnose,
-        },
+        layout: a.layout.into(),
         show: a.show.clone(),
     };
     let sink = match (&a.connect, a.spawn) {

@@ -147,12 +147,20 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<()> {
     if !a.quiet {
         let failed = rows.iter().filter(|r| !r.error.is_empty()).count();
         eprintln!(
-            "{} points ({} failed) in {:.1} s on {} threads; wrote {}.csv and .jsonl",
+            "{} points ({} failed) in {:.1} s on {} threads; wrote {p}.csv and {p}.jsonl{}",
             rows.len(),
             failed,
             t0.elapsed().as_secs_f64(),
             rayon::current_num_threads(),
-            prefix.display()
+            if a.no_recording {
+                String::new()
+            } else {
+                format!(
+                    " and the recording {p}.rrd (open it with `rerun {p}.rrd`)",
+                    p = prefix.display()
+                )
+            },
+            p = prefix.display()
         );
         let (misses, hits) = cache.counts();
         eprintln!(

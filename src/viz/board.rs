@@ -53,9 +53,20 @@ impl Board {
         }
     }
 
-    /// Tabs of `children`, the focused view's tab active when it is among them.
-    pub fn tabs(&self, children: Vec<ContainerLike>) -> ContainerLike {
-        let active = self.focus.as_ref().and_then(|f| {
+    /// Tabs of `children` opening on child `first` (unless the focused view
+    /// is among them): it becomes the first tab (a container's path, which
+    /// an active tab names, is private to the builder).
+    pub fn tabs_opening(&self, mut children: Vec<ContainerLike>, first: usize) -> ContainerLike {
+        if first > 0 && first < children.len() && self.focus_among(&children).is_none() {
+            let c = children.remove(first);
+            children.insert(0, c);
+        }
+        self.tabs(children)
+    }
+
+    /// The blueprint path of the focused view among `children`, if any.
+    fn focus_among(&self, children: &[ContainerLike]) -> Option<String> {
+        self.focus.as_ref().and_then(|f| {
             children.iter().find_map(|c| match c {
                 ContainerLike::View(v) => {
                     let path = v.blueprint_path().to_string();
@@ -66,12 +77,24 @@ impl Board {
                 }
                 _ => None,
             })
-        });
+        })
+    }
+
+    /// Tabs of `children`, the focused view's tab active when it is among them.
+    pub fn tabs(&self, children: Vec<ContainerLike>) -> ContainerLike {
+        let active = self.focus_among(&children);
         let tabs = rerun::blueprint::Tabs::new(children);
         match active {
             Some(p) => tabs.with_active_tab(p).into(),
             None => tabs.into(),
         }
+    }
+
+    /// Whether `name` is named like the focus (`--show`).
+    pub fn is_focus(&self, name: &str) -> bool {
+        self.focus
+            .as_ref()
+            .is_some_and(|f| name.to_lowercase().contains(f.as_str()))
     }
 
     /// Whether a view named like the focus was registered (none asked: true).

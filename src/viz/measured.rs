@@ -17,8 +17,7 @@
 
 use anyhow::Result;
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TimeSeriesView,
-    Vertical,
+    Blueprint, ContainerLike, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical,
 };
 
 use super::Sink;
@@ -57,8 +56,10 @@ use crate::measured::Measured;
 pub struct MeasuredTrace<'a> {
     /// Entity key: `baseline`, `measured`, `model`.
     pub key: String,
-    /// What the views call it.
+    /// What the views call it (a file's name, not its path).
     pub label: String,
+    /// The unit of its values (`--unit`; "signal units" when not given; the model's m/s²).
+    pub unit: String,
     /// The signal as read, and its rate.
     pub raw: &'a [f64],
     pub raw_rate_hz: f64,
@@ -127,7 +128,7 @@ fn shown<'a, 'b>(traces: &'a [MeasuredTrace<'b>]) -> Vec<&'a MeasuredTrace<'b>> 
 #[rustfmt::skip]
 const STACKS: [&[(&str, &str, &str, bool)]; 4] = [
     &[
-        ("Signal as read", "signal/raw", "{} [time s]", true),
+        ("Signal as read", "signal/raw", "{} [{unit} vs time]", true),
         ("Time-synchronous average", "signal/tsa", "TSA, {} (one revolution)", true),
         ("Residual", "signal/residual", "Residual, {} (TSA without shaft orders 0–2 and mesh harmonics)", true),
         ("Difference", "signal/difference", "Difference, {} (residual without the first sidebands)", true),
@@ -143,29 +144,68 @@ const STACKS: [&[(&str, &str, &str, bool)]; 4] = [
     &[
         ("NA4", "indicators/na4", "NA4 per revolution, {} (running baseline)", true),
         ("Kurtosis", "indicators/kurtosis", "Kurtosis per revolution, {}", true),
-        ("RMS", "indicators/rms", "RMS per revolution, {}", true),
+        ("RMS", "indicators/rms", "RMS per revolution, {} [{unit}]", true),
     ],
 ];
 
-fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
+fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Board)> {
     let traces = shown(all);
-    let mut board = Board::new();
+    let mut board = Board::focused(show);
     let dbn = format!("dB re its strongest line, {DB_RANGE:.0} dB shown");
+    let n = traces.len().max(1) as f64;
     // One view per trace and kind (units differ: a measurement in its own
-    // units, the model in m/s²), stacked so that their abscissae line up.
+    // units, the model in m/s²), stacked so that their abscissae line up;
+    // each stack says whether it holds the `--show` view.
     let mut stack = |&(name, kind, title, series): &(&str, &str, &str, bool)| {
+        let mut focused = false;
         let views: Vec<ContainerLike> = traces
             .iter()
             .map(|t| {
-                let title = title.replace("{}", &t.label).replace("{db}", &dbn);
+                let title = title
+                    .replace("{}", &t.label)
+                    .replace("{db}", &dbn)
+                    .replace("{unit}", &t.unit);
+                focused |= board.is_focus(&title);
                 let origin = format!("/{kind}/{}", t.key);
                 if series {
-                    TimeSeriesView::new(title).with_origin(origin).into()
+                    // The indicators per revolution: a value range without
+                    // the first revolution, whose start-up transient would
+                    // flatten the trend (NA4 reaches 10⁴ there).
+                    let props = match indicator_of(kind) {
+                        Some(get) => {
+                            let mut v: Vec<f64> =
+                                t.m.per_revolution.iter().skip(1).map(get).collect();
+                            // The measured NA4 with the baseline carried over shares its view.
+                            if kind == "indicators/na4"
+                                && t.key == "measured"
+                                && let Some(b) = traces.iter().find(|b| b.key == "baseline")
+                            {
+                                v.extend(
+                                    crate::measured::na4_carried(b.m, t.m).into_iter().skip(1),
+                                );
+                            }
+                            let (_, h) = super::views::area_px(0.55, 0.3 / n);
+                            super::views::series_props(
+                                None,
+                                Some(super::views::legible_range(
+                                    std::iter::once(v.as_slice()),
+                                    h - 22.0,
+                                    2,
+                                )),
+                            )
+                        }
+                        None => Vec::new(),
+                    };
+                    board.view(
+                        &title,
+                        TimeSeriesView::new(title.clone()).with_origin(origin),
+                        props,
+                    )
                 } else {
                     // A spectrum: a line plot with its axes (the same as a
                     // simulation's spectra), its bounds stored in the blueprint.
                     let props = Spec::of(kind)
-                        .map(|sp| vec![prop(&sp.axes(t).bounds())])
+                        .map(|sp| vec![prop(&sp.axes(t, traces.len()).bounds())])
                         .unwrap_or_default();
                     board.view(
                         &title,
@@ -175,7 +215,10 @@ fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
                 }
             })
             .collect();
-        ContainerLike::from(Vertical::new(views).with_name(name))
+        (
+            ContainerLike::from(Vertical::new(views).with_name(name)),
+            focused,
+        )
     };
     let [signals, spectra, other, indicators] =
         STACKS.map(|group| group.iter().map(&mut stack).collect::<Vec<_>>());
@@ -191,15 +234,29 @@ fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
         })
         .collect();
     let mut other = other;
-    other.push(Vertical::new(spectrograms).with_name("Spectrograms").into());
-    let [signals, spectra, other, indicators] =
-        [signals, spectra, other, indicators].map(Tabs::new);
+    other.push((
+        Vertical::new(spectrograms).with_name("Spectrograms").into(),
+        false,
+    ));
+    // Each group's tabs open on the stack holding the `--show` view.
+    let tabs = |group: Vec<(ContainerLike, bool)>| {
+        let first = group.iter().position(|(_, f)| *f).unwrap_or(0);
+        board.tabs_opening(group.into_iter().map(|(c, _)| c).collect(), first)
+    };
+    let [signals, spectra, other, indicators] = [signals, spectra, other, indicators].map(tabs);
+    if !board.focus_found() {
+        return Err(super::UnknownView {
+            asked: show.unwrap_or_default().to_string(),
+            views: board.names().collect::<Vec<_>>().join("; "),
+        }
+        .into());
+    }
     let bp = dashboard_blueprint(
         Vertical::new([
-            Horizontal::new([signals.into(), other.into()]).into(),
-            spectra.into(),
+            Horizontal::new([signals, other]).into(),
+            spectra,
             Horizontal::new([
-                indicators.into(),
+                indicators,
                 TextDocumentView::new("Notes").with_origin("/notes").into(),
             ])
             .with_column_shares([0.55, 0.45])
@@ -207,12 +264,28 @@ fn blueprint(all: &[MeasuredTrace]) -> (Blueprint, Board) {
         ])
         .with_row_shares([0.36, 0.34, 0.3]),
     );
-    (bp, board)
+    Ok((bp, board))
+}
+
+/// The per-revolution figure an indicator stack shows.
+fn indicator_of(kind: &str) -> Option<fn(&crate::measured::RevolutionFigures) -> f64> {
+    match kind {
+        "indicators/na4" => Some(|r| r.na4),
+        "indicators/kurtosis" => Some(|r| r.kurtosis),
+        "indicators/rms" => Some(|r| r.rms),
+        _ => None,
+    }
 }
 
 /// Record the dashboard of `traces` (the gear of interest has `teeth` teeth) to `sink`.
-pub fn record_measured(traces: &[MeasuredTrace], teeth: usize, sink: &Sink) -> Result<()> {
-    let (bp, board) = blueprint(traces);
+/// opened on the view named like `show` (`--show`; an error when none is).
+pub fn record_measured(
+    traces: &[MeasuredTrace],
+    teeth: usize,
+    show: Option<&str>,
+    sink: &Sink,
+) -> Result<()> {
+    let (bp, board) = blueprint(traces, show)?;
     board::send(bp, &board, sink, |rec| log_measured(rec, traces, teeth))
 }
 
@@ -222,6 +295,7 @@ pub fn log_measured(
     traces: &[MeasuredTrace],
     teeth: usize,
 ) -> Result<()> {
+    let stacked = shown(traces).len();
     for t in traces {
         let top =
             t.m.diagnosis
@@ -229,7 +303,7 @@ pub fn log_measured(
                 .amplitude
                 .iter()
                 .fold(1e-300f64, |m, a| m.max(*a));
-        log_trace(rec, t, top)?;
+        log_trace(rec, t, top, stacked)?;
     }
     if let (Some(b), Some(m)) = (
         traces.iter().find(|t| t.key == "baseline"),
@@ -254,7 +328,12 @@ pub fn log_measured(
     Ok(())
 }
 
-fn log_trace(rec: &rerun::RecordingStream, t: &MeasuredTrace, top: f64) -> Result<()> {
+fn log_trace(
+    rec: &rerun::RecordingStream,
+    t: &MeasuredTrace,
+    top: f64,
+    stacked: usize,
+) -> Result<()> {
     let (key, c, m) = (&t.key, color(&t.key), t.m);
     let d = &m.diagnosis;
     let (fs, fr, fm) = (
@@ -277,7 +356,7 @@ fn log_trace(rec: &rerun::RecordingStream, t: &MeasuredTrace, top: f64) -> Resul
         send_series(rec, &path, &tt, y.iter().copied())?;
     }
     for sp in [Spec::Frequency, Spec::Order, Spec::Envelope, Spec::Cepstrum] {
-        sp.log(rec, t, top, c)?;
+        sp.log(rec, t, top, c, stacked)?;
     }
     log_spectrogram(rec, &format!("spectrogram/{key}"), m, 3.5 * fm)?;
     // Indicators per revolution, at the end of each.
@@ -386,7 +465,8 @@ impl Spec {
             .fold(1e-300f64, |m, a| m.max(*a))
     }
 
-    fn axes(self, t: &MeasuredTrace) -> Axes {
+    /// The axes of `t` in a stack of `stacked` views.
+    fn axes(self, t: &MeasuredTrace, stacked: usize) -> Axes {
         let (x, y) = self.curve(t, Self::top(t));
         let x1 = x.last().copied().unwrap_or(1.0);
         let (lo, hi) = y
@@ -395,11 +475,15 @@ impl Spec {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(*v), b.max(*v))
             });
-        // The panels are wide and flat (three traces stacked): so are the frames.
-        let size = match self {
-            Spec::Frequency | Spec::Order => (160.0, 9.0),
-            _ => (160.0, 24.0),
+        // The spectra stack full width in the middle row (0.34 of the
+        // height), the envelope spectra and cepstra in the right half of
+        // the top row (0.36): each view a share of its row.
+        let n = stacked.max(1) as f64;
+        let (col, row) = match self {
+            Spec::Frequency | Spec::Order => (1.0, 0.34),
+            _ => (0.5, 0.36),
         };
+        let (w, h) = crate::viz::views::area_px(col, row / n);
         let ax = match self {
             Spec::Frequency => Axes::new(
                 (0.0, x1),
@@ -426,7 +510,7 @@ impl Spec {
                 "real cepstrum [-]",
             ),
         };
-        ax.with_size(size.0, size.1)
+        ax.in_panel(w, h)
     }
 
     /// The marked lines: (x, y, label, colour).
@@ -523,9 +607,10 @@ impl Spec {
         t: &MeasuredTrace,
         top: f64,
         c: [u8; 3],
+        stacked: usize,
     ) -> Result<()> {
         let base = format!("{}/{}", self.kind(), t.key);
-        let ax = self.axes(t);
+        let ax = self.axes(t, stacked);
         ax.log(rec, &format!("{base}/axes"))?;
         let (x, y) = self.curve(t, top);
         rec.log_static(
@@ -580,7 +665,8 @@ fn log_spectrogram(
                 .collect()
         })
         .collect();
-    super::views::spectrogram::log_levels(rec, path, &levels, DB_RANGE as f32, [1.0, 1.0])
+    super::views::spectrogram::log_levels(rec, path, &levels, DB_RANGE as f32, [1.0, 1.0])?;
+    Ok(())
 }
 
 fn notes(traces: &[MeasuredTrace], teeth: usize) -> String {
@@ -625,10 +711,17 @@ fn notes(traces: &[MeasuredTrace], teeth: usize) -> String {
     s += "\n|---|";
     s += &"---|".repeat(traces.len());
     s += "\n";
+    // A value with a unit is in its trace's units (the measurement's own,
+    // the model's m/s²).
     for k in crate::signal::INDICATORS.iter() {
-        s += &format!("| {} |", k.label_with_unit());
+        s += &format!("| {} |", k.label);
         for t in &traces {
-            s += &format!(" {:.4} |", (k.get)(&t.m.diagnosis.indicators));
+            let v = crate::report::sig4((k.get)(&t.m.diagnosis.indicators));
+            if k.unit.is_empty() {
+                s += &format!(" {v} |");
+            } else {
+                s += &format!(" {v} {} |", t.unit);
+            }
         }
         s += "\n";
     }

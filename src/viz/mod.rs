@@ -37,6 +37,8 @@ pub enum Layout {
     Teach,
     /// Responses and spectra large.
     Diagnose,
+    /// Each response full width, conditions and runs overlaid (comparisons).
+    Compare,
 }
 
 /// How a recording opens: its layout and the view whose tab is selected.

@@ -20,10 +20,14 @@ pub const BROKEN: [u8; 3] = [230, 40, 30];
 /// Colour of extended contact (outside the nominal path).
 pub const EXTENDED: [u8; 3] = [40, 220, 230];
 
-/// The colour of a slice carrying `load` of `max` (yellow → dark orange).
+/// How far the 3D contact lines sit off the pinion flank, m.
+const LIFT_M: f64 = 3e-4;
+
+/// The colour of a slice carrying `load` of `max`: pale yellow to orange,
+/// stopping short of the broken tooth's red.
 pub fn load_color(load: f64, max: f64) -> [u8; 3] {
     let u = (load / max.max(1e-300)).clamp(0.0, 1.0);
-    [255, (235.0 - 175.0 * u) as u8, (120.0 * (1.0 - u)) as u8]
+    [255, (240.0 - 110.0 * u) as u8, (150.0 * (1.0 - u)) as u8]
 }
 
 /// A camera looking at `target` from `eye` (m), z up.
@@ -57,13 +61,32 @@ pub fn cameras(pair: &GearPair) -> [([f64; 3], [f64; 3]); 2] {
         [target[0], target[1] - 0.8 * d, target[2] + 0.6 * d],
         target,
     );
-    // Mesh zone: the pitch point, from above the end face and a little in
-    // front (the contact lines lie between touching flanks: they show where
-    // the flanks part, at the end face and beside the broken tooth).
+    // Mesh zone (the gear hidden): the pitch point at mid face, seen
+    // obliquely across the plane of action from the gear's side and from
+    // ahead along the line of action, so the pinion flanks facing the gear,
+    // and the contact lines on them, are seen at an angle (from straight
+    // above they are seen end-on, from along the line of action edge-on).
     let pp = pair.line_of_action_point(pair.roll_pitch_m);
+    let (t1, t2) = (
+        pair.line_of_action_point(0.0),
+        pair.line_of_action_point(pair.line_of_action_m),
+    );
+    let l = (t2[0] - t1[0]).hypot(t2[1] - t1[1]).max(1e-300);
+    let u = [(t2[0] - t1[0]) / l, (t2[1] - t1[1]) / l];
+    let mut n = [-u[1], u[0]];
+    if n[0] * (a - pp[0]) + n[1] * (0.0 - pp[1]) < 0.0 {
+        n = [-n[0], -n[1]];
+    }
     let t = [pp[0], pp[1], 0.5 * b];
-    let s = 16.0 * pair.normal_module_m;
-    let close = ([t[0] - 0.15 * s, t[1] - 0.45 * s, t[2] + 1.0 * s], t);
+    let d = 12.0 * pair.normal_module_m;
+    let close = (
+        [
+            t[0] + d * (0.75 * n[0] + 0.45 * u[0]),
+            t[1] + d * (0.75 * n[1] + 0.45 * u[1]),
+            t[2] + 0.55 * d,
+        ],
+        t,
+    );
     [whole, close]
 }
 
@@ -79,32 +102,67 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
         Spatial3DView::new(title.clone()).with_origin(format!("/{}", paths::GEARS)),
         camera(whole.0, whole.1),
     );
-    let name = "Mesh zone, close up (contact lines by load)";
+    // The contact lines lie between touching flanks, where the gear's
+    // teeth hide them: the close-up leaves the gear out and shows them on
+    // the pinion's flanks.
+    let name = "Mesh zone, close up, gear hidden (contact lines by load)";
     let v2 = b.view(
         name,
-        Spatial3DView::new(name).with_origin(format!("/{}", paths::GEARS)),
+        Spatial3DView::new(name)
+            .with_origin(format!("/{}", paths::GEARS))
+            .with_contents(["$origin/**".to_string(), format!("- /{}", paths::GEAR)]),
         camera(close.0, close.1),
     );
     b.tabs(vec![v1, v2])
 }
 
-fn mesh3d(m: &GearMesh, faults: &FaultMap, member: Member, base: [u8; 3]) -> rerun::Mesh3D {
-    let colors: Vec<rerun::Color> = m
-        .vertex_tooth
+/// A gear's mesh in `base` colour and, apart, the triangles of its broken
+/// teeth in [`BROKEN`] (each with its own vertices: per-vertex colours on
+/// shared vertices would run a red wedge from a stump to the bore).
+fn mesh3d(
+    m: &GearMesh,
+    faults: &FaultMap,
+    member: Member,
+    base: [u8; 3],
+) -> (rerun::Mesh3D, Option<rerun::Mesh3D>) {
+    let broken = |v: u32| {
+        let t = m.vertex_tooth[v as usize];
+        t != u32::MAX && faults.on_tooth(member, t).next().is_some()
+    };
+    let (red, rest): (Vec<[u32; 3]>, Vec<[u32; 3]>) = m
+        .triangles
         .iter()
-        .map(|&t| {
-            let broken = t != u32::MAX && faults.on_tooth(member, t).next().is_some();
-            rgb(if broken { BROKEN } else { base })
-        })
-        .collect();
-    rerun::Mesh3D::new(m.positions.iter().copied())
+        .partition(|t| t.iter().all(|&v| broken(v)));
+    let tri = |t: &[u32; 3]| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t));
+    let whole = rerun::Mesh3D::new(m.positions.iter().copied())
         .with_vertex_normals(m.normals.iter().copied())
-        .with_triangle_indices(
-            m.triangles
-                .iter()
-                .map(|t| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t))),
-        )
-        .with_vertex_colors(colors)
+        .with_triangle_indices(rest.iter().map(tri))
+        .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(
+            base[0], base[1], base[2],
+        ));
+    if red.is_empty() {
+        return (whole, None);
+    }
+    // The broken teeth's triangles, renumbered onto their own vertices.
+    let mut index = std::collections::HashMap::new();
+    let (mut pos, mut nor) = (Vec::new(), Vec::new());
+    let mut tris = Vec::with_capacity(red.len());
+    for t in &red {
+        tris.push(t.map(|v| {
+            *index.entry(v).or_insert_with(|| {
+                pos.push(m.positions[v as usize]);
+                nor.push(m.normals[v as usize]);
+                (pos.len() - 1) as u32
+            })
+        }));
+    }
+    let part = rerun::Mesh3D::new(pos)
+        .with_vertex_normals(nor)
+        .with_triangle_indices(tris.iter().map(tri))
+        .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(
+            BROKEN[0], BROKEN[1], BROKEN[2],
+        ));
+    (whole, Some(part))
 }
 
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
@@ -113,14 +171,22 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let pair = &case.pair;
     let faults = FaultMap::new(&case.faults);
     rec.log_static(paths::GEARS, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    rec.log_static(
-        paths::PINION,
-        &mesh3d(ctx.meshes[0], &faults, Member::Pinion, [150, 160, 175]),
-    )?;
-    rec.log_static(
-        paths::GEAR,
-        &mesh3d(ctx.meshes[1], &faults, Member::Gear, [190, 175, 140]),
-    )?;
+    for (path, mesh, member, colour) in [
+        (
+            paths::PINION,
+            ctx.meshes[0],
+            Member::Pinion,
+            [150, 160, 175],
+        ),
+        (paths::GEAR, ctx.meshes[1], Member::Gear, [190, 175, 140]),
+    ] {
+        let (whole, broken) = mesh3d(mesh, &faults, member, colour);
+        rec.log_static(path, &whole)?;
+        // A child: it turns with its gear.
+        if let Some(b) = broken {
+            rec.log_static(paths::join(path, "broken"), &b)?;
+        }
+    }
     // Base circles and the line of action, static guides.
     let a = pair.centre_distance_m as f32;
     let circle = |cx: f32, r: f64| -> Vec<[f32; 3]> {
@@ -172,6 +238,13 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let max_load = super::plane::max_load(fr);
     let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
     let (s, co) = pair.working_pressure_angle_rad.sin_cos();
+    // Unit vector along the line of action from T1 to T2: the pinion
+    // flank's outward normal at a contact point (its centre of curvature is
+    // T1). The contact lines are lifted off the pinion flank by `LIFT`, so
+    // they lie on it, not inside it, where the gear is hidden.
+    let (dx, dy) = (t2[0] - t1[0], t2[1] - t1[1]);
+    let norm = dx.hypot(dy).max(1e-300);
+    let lift = [LIFT_M * dx / norm, LIFT_M * dy / norm];
     for (i, contacts) in fr.contacts.iter().enumerate() {
         rec.set_duration_secs("time", times[i]);
         let mut strips: Vec<[[f32; 3]; 2]> = Vec::new();
@@ -179,6 +252,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let (mut fsum, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
         for c in contacts.iter().filter(|c| !c.missing) {
             let p = pair.line_of_action_point(c.roll_m);
+            let p = [p[0] + lift[0], p[1] + lift[1]];
             let (z0, z1) = (
                 (c.z_m - 0.5 * fr.slice_width_m) as f32,
                 (c.z_m + 0.5 * fr.slice_width_m) as f32,
@@ -201,7 +275,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             paths::CONTACT_3D,
             &rerun::LineStrips3D::new(strips)
                 .with_colors(colors)
-                .with_radii([rerun::Radius::new_scene_units(0.0004)]),
+                .with_radii([rerun::Radius::new_ui_points(2.5)]),
         )?;
         if fsum > 0.0 {
             // Force on the gear along the line of action at the load centre, 1 cm per 10 kN.
@@ -213,7 +287,8 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 paths::MESH_FORCE,
                 &rerun::Arrows3D::from_vectors([[len * s as f32, len * co as f32, 0.0]])
                     .with_origins([[(fx / fsum) as f32, (fy / fsum) as f32, (fz / fsum) as f32]])
-                    .with_colors([rgb([30, 120, 255])]),
+                    .with_colors([rgb([30, 120, 255])])
+                    .with_radii([rerun::Radius::new_ui_points(2.0)]),
             )?;
         } else {
             rec.log(paths::MESH_FORCE, &rerun::Clear::flat())?;
@@ -227,7 +302,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
 pub fn guide(ctx: &Ctx) -> String {
     let f = ctx.main().case.faults.first();
     format!(
-        "**Gears** (3D; tab *Mesh zone* for a close-up): {}. Scrub the time line: the contact lines sweep diagonally across the flanks (helical teeth), yellow with little load to dark orange with the most, cyan where the contact extends beyond the nominal path under load. The blue arrow is the mesh force along the line of action (1 cm per 10 kN).",
+        "**Gears** (3D; tab *Mesh zone* for a close-up with the gear hidden, so the contact lines show on the pinion's flanks; in the whole view the gear's teeth cover them): {}. Scrub the time line: the contact lines sweep diagonally across the flanks (helical teeth), pale yellow with little load to orange with the most, cyan where the contact extends beyond the nominal path under load. The blue arrow is the mesh force along the line of action (1 cm per 10 kN).",
         match f {
             Some(f) => format!("{} on {} tooth {}, drawn red", f.kind, f.on.name(), f.tooth),
             None => "no fault".to_string(),

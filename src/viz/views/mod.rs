@@ -25,35 +25,52 @@ use crate::views::SHOWN_REVOLUTIONS;
 /// `--show` names no view.
 pub fn blueprint(ctx: &Ctx) -> Result<(Blueprint, Board)> {
     let mut b = Board::focused(ctx.look.show.as_deref());
-    let gears = gears::view(ctx, &mut b);
-    let plane = plane::view(ctx, &mut b);
-    let notes = notes::view(ctx, &mut b);
-    let stiff = stiffness::view(ctx, &mut b);
+    let mut slots: Vec<(Slot, ContainerLike)> = vec![
+        (Slot::Gears, gears::view(ctx, &mut b)),
+        (Slot::Plane, plane::view(ctx, &mut b)),
+        (Slot::Notes, notes::view(ctx, &mut b)),
+        (Slot::Stiffness, stiffness::view(ctx, &mut b)),
+    ];
     let [dte, acc, vel] = time::views(ctx, &mut b);
-    let spectra = spectra::view(ctx, &mut b);
-    let sgram = spectrogram::view(ctx, &mut b);
-    let root: ContainerLike = match ctx.look.layout {
-        Layout::Teach => Vertical::new([
-            Horizontal::new([gears, plane, notes])
-                .with_column_shares([0.42, 0.33, 0.25])
-                .into(),
-            Horizontal::new([stiff, dte, acc]).into(),
-            Horizontal::new([spectra, sgram, vel])
-                .with_column_shares([0.45, 0.3, 0.25])
-                .into(),
-        ])
-        .with_row_shares([0.42, 0.3, 0.28])
-        .into(),
-        Layout::Diagnose => Vertical::new([
-            Horizontal::new([dte, acc, vel]).into(),
-            Horizontal::new([spectra, sgram, notes])
-                .with_column_shares([0.45, 0.3, 0.25])
-                .into(),
-            Horizontal::new([gears, plane, stiff]).into(),
-        ])
-        .with_row_shares([0.35, 0.38, 0.27])
-        .into(),
+    slots.extend([(Slot::Dte, dte), (Slot::Acc, acc), (Slot::Velocity, vel)]);
+    slots.push((Slot::Spectra, spectra::view(ctx, &mut b)));
+    slots.push((Slot::Spectrogram, spectrogram::view(ctx, &mut b)));
+    let mut take = |s: Slot| {
+        let i = slots.iter().position(|(k, _)| *k == s);
+        i.map(|i| slots.swap_remove(i).1)
     };
+    let mut rows: Vec<ContainerLike> = Vec::new();
+    for (_, row) in layout_of(ctx.look.layout) {
+        let mut views = Vec::new();
+        let mut shares = Vec::new();
+        for (cell, share) in row.iter() {
+            // A cell of several slots shows them as tabs, each named.
+            let mut here: Vec<ContainerLike> = cell
+                .iter()
+                .filter_map(|s| {
+                    let v = take(*s)?;
+                    Some(if cell.len() > 1 {
+                        Vertical::new([v]).with_name(s.name()).into()
+                    } else {
+                        v
+                    })
+                })
+                .collect();
+            let v = match here.len() {
+                0 => continue,
+                1 => here.remove(0),
+                _ => b.tabs(here),
+            };
+            views.push(v);
+            shares.push(*share as f32);
+        }
+        rows.push(Horizontal::new(views).with_column_shares(shares).into());
+    }
+    let shares: Vec<f32> = layout_of(ctx.look.layout)
+        .iter()
+        .map(|(r, _)| *r as f32)
+        .collect();
+    let root: ContainerLike = Vertical::new(rows).with_row_shares(shares).into();
     // The side panels start collapsed so the dashboard has the window; the
     // time panel keeps its scrubber on `time`, with the animated revolutions
     // selected for looping at 1/50 of real time (press play: the 3D gears
@@ -77,6 +94,163 @@ pub fn blueprint(ctx: &Ctx) -> Result<(Blueprint, Board)> {
         .into());
     }
     Ok((bp, b))
+}
+
+/// A place in a layout.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Slot {
+    Gears,
+    Plane,
+    Notes,
+    Stiffness,
+    Dte,
+    Acc,
+    Velocity,
+    Spectra,
+    Spectrogram,
+}
+
+impl Slot {
+    /// The name of its tab where a cell holds several slots.
+    fn name(self) -> &'static str {
+        match self {
+            Slot::Gears => "Gears (3D)",
+            Slot::Plane => "Plane of action",
+            Slot::Notes => "Notes",
+            Slot::Stiffness => "Mesh stiffness",
+            Slot::Dte => "DTE",
+            Slot::Acc => "Acceleration",
+            Slot::Velocity => "Velocity",
+            Slot::Spectra => "Spectra",
+            Slot::Spectrogram => "Spectrogram",
+        }
+    }
+}
+
+/// A layout: rows (share of the height) of cells (share of the width), each
+/// cell one slot or several shown as tabs.
+type LayoutTable = [(f64, &'static [(&'static [Slot], f64)]); 3];
+
+/// The teach layout: the gears, the plane of action and the guide on top,
+/// the responses in the middle (tall enough for three labelled value ticks
+/// at 1280 × 800), the spectra at the bottom.
+const TEACH: LayoutTable = [
+    (
+        0.38,
+        &[
+            (&[Slot::Gears], 0.42),
+            (&[Slot::Plane], 0.33),
+            (&[Slot::Notes], 0.25),
+        ],
+    ),
+    (
+        0.34,
+        &[
+            (&[Slot::Stiffness], 0.3),
+            (&[Slot::Dte], 0.35),
+            (&[Slot::Acc], 0.35),
+        ],
+    ),
+    (
+        0.28,
+        &[
+            (&[Slot::Spectra], 0.45),
+            (&[Slot::Spectrogram], 0.3),
+            (&[Slot::Velocity], 0.25),
+        ],
+    ),
+];
+
+/// The diagnose layout: responses on top, spectra, then geometry.
+const DIAGNOSE: LayoutTable = [
+    (
+        0.35,
+        &[
+            (&[Slot::Dte], 1.0 / 3.0),
+            (&[Slot::Acc], 1.0 / 3.0),
+            (&[Slot::Velocity], 1.0 / 3.0),
+        ],
+    ),
+    (
+        0.38,
+        &[
+            (&[Slot::Spectra], 0.45),
+            (&[Slot::Spectrogram], 0.3),
+            (&[Slot::Notes], 0.25),
+        ],
+    ),
+    (
+        0.27,
+        &[
+            (&[Slot::Gears], 1.0 / 3.0),
+            (&[Slot::Plane], 1.0 / 3.0),
+            (&[Slot::Stiffness], 1.0 / 3.0),
+        ],
+    ),
+];
+
+/// The comparison layout: the DTE and the acceleration each the full
+/// width (the conditions overlaid, each run on its own range, the fault's
+/// own effect and the difference in tabs), then the spectra, the notes and
+/// the rest in tabs.
+const COMPARE: LayoutTable = [
+    (0.34, &[(&[Slot::Dte], 1.0)]),
+    (0.33, &[(&[Slot::Acc], 1.0)]),
+    (
+        0.33,
+        &[
+            (&[Slot::Spectra], 0.42),
+            (&[Slot::Notes, Slot::Gears, Slot::Plane], 0.3),
+            (&[Slot::Stiffness, Slot::Velocity, Slot::Spectrogram], 0.28),
+        ],
+    ),
+];
+
+fn layout_of(l: Layout) -> &'static LayoutTable {
+    match l {
+        Layout::Teach => &TEACH,
+        Layout::Diagnose => &DIAGNOSE,
+        Layout::Compare => &COMPARE,
+    }
+}
+
+/// The viewer's chrome at the top and bottom of the window (menu bar, the
+/// collapsed time panel) and each view's tab bar, px.
+const WINDOW_CHROME_PX: f64 = 70.0;
+const TAB_BAR_PX: f64 = 26.0;
+
+/// The drawing area of a view of width share `col` in a row of height
+/// share `row`, px at [`crate::viz::plot::DESIGN_WINDOW`] (a little on the
+/// small side: what fits there fits any larger window).
+pub fn area_px(col: f64, row: f64) -> (f64, f64) {
+    let (w, h) = crate::viz::plot::DESIGN_WINDOW;
+    (
+        col * w - 8.0,
+        row * (h - WINDOW_CHROME_PX) - TAB_BAR_PX - 4.0,
+    )
+}
+
+/// The drawing area of `slot` in the layout of `ctx`, px.
+pub fn slot_px(ctx: &Ctx, slot: Slot) -> (f64, f64) {
+    layout_of(ctx.look.layout)
+        .iter()
+        .find_map(|(r, row)| {
+            row.iter()
+                .find(|(cell, _)| cell.contains(&slot))
+                .map(|(cell, c)| {
+                    let (w, h) = area_px(*c, *r);
+                    // A slot in a tabbed cell loses a second tab bar.
+                    let inner = if cell.len() > 1 { TAB_BAR_PX } else { 0.0 };
+                    (w, h - inner)
+                })
+        })
+        .unwrap_or(crate::viz::plot::DEFAULT_PANEL)
+}
+
+/// Height of a time-series view's value axis in `slot`, px: the drawing
+/// area less the time axis' tick labels.
+pub fn value_axis_px(ctx: &Ctx, slot: Slot) -> f64 {
+    slot_px(ctx, slot).1 - 22.0
 }
 
 /// Playback speed of the animation (a fraction of real time).
@@ -181,10 +355,20 @@ pub fn static_times(st: &crate::stiffness::loaded::StaticAnalysis, omega: f64) -
         .collect()
 }
 
-/// The range of `values` widened by 5 % below and 25 % above (a value axis
-/// shared by views): the top fifth is room for the legend in the top-right
-/// corner, which otherwise hides the tops of the impulses under it.
-pub fn padded_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
+/// A value range for a time-series view `height_px` tall that shows
+/// `values` with at least three labelled ticks, the data clear of a legend
+/// of `legend` entries in the top-right corner. The viewer (egui_plot 0.3x,
+/// `log_grid_spacer(10)`, y labels drawn from 20 px and fully from 30 px
+/// apart, `AxisHints::new_y`) ticks at powers of ten only: the range is the
+/// data widened by 5 % below and above by the legend's height (20 px an
+/// entry and 12 px; at least a quarter of the span), then at the finest power
+/// of ten whose ticks are 30 px apart it is extended, on the side that costs
+/// less, until it holds three of them.
+pub fn legible_range<'a>(
+    values: impl Iterator<Item = &'a [f64]>,
+    height_px: f64,
+    legend: usize,
+) -> (f64, f64) {
     let (lo, hi) = values
         .flat_map(|v| v.iter())
         .filter(|v| v.is_finite())
@@ -194,8 +378,57 @@ pub fn padded_range<'a>(values: impl Iterator<Item = &'a [f64]>) -> (f64, f64) {
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
-    let span = (hi - lo).max(1e-12);
-    (lo - 0.05 * span, hi + 0.25 * span)
+    let span = (hi - lo).max(1e-12 * hi.abs().max(1e-300));
+    let lo = lo - 0.05 * span;
+    // The legend's share of the height, as a share of the data's span.
+    let h = height_px.max(3.0 * SERIES_TICK_PX + 10.0);
+    let box_px = (LEGEND_ENTRY_PX * legend as f64 + 12.0).min(0.6 * h);
+    let room = (box_px / (h - box_px)).max(0.25);
+    legible((lo, hi + room * (hi - lo)), height_px)
+}
+
+/// Height of one legend entry of a time-series view, px.
+const LEGEND_ENTRY_PX: f64 = 20.0;
+
+/// Least distance of two labelled value ticks in a time-series view, px.
+pub const SERIES_TICK_PX: f64 = 30.0;
+
+/// `(lo, hi)` extended to hold three ticks of a power of ten at least
+/// [`SERIES_TICK_PX`] apart over `height_px`.
+pub fn legible((mut lo, mut hi): (f64, f64), height_px: f64) -> (f64, f64) {
+    let h = height_px.max(3.0 * SERIES_TICK_PX + 10.0);
+    let mut step = 10f64.powf(((hi - lo) / 100.0).log10().floor());
+    while h * step / (hi - lo) < SERIES_TICK_PX {
+        step *= 10.0;
+    }
+    // A margin, so that a tick near an edge is drawn, label and all, inside.
+    let edge = |lo: f64, hi: f64| 0.04 * (hi - lo);
+    let count = |lo: f64, hi: f64| {
+        let e = edge(lo, hi);
+        ((hi - e) / step).floor() - ((lo + e) / step).ceil() + 1.0
+    };
+    while count(lo, hi) < 3.0 {
+        let below = ((lo + edge(lo, hi)) / step).ceil() * step - step;
+        let above = ((hi - edge(lo, hi)) / step).floor() * step + step;
+        if lo - below <= above - hi {
+            lo = below - 0.06 * (hi - below);
+        } else {
+            hi = above + 0.06 * (above - lo);
+        }
+    }
+    (lo, hi)
+}
+
+/// How many ticks the viewer labels on a value axis `(lo, hi)` drawn
+/// `height_px` tall: the multiples of the finest power of ten at least
+/// [`SERIES_TICK_PX`] apart (for checks).
+#[cfg(test)]
+pub fn labelled_ticks((lo, hi): (f64, f64), height_px: f64) -> usize {
+    let mut step = 10f64.powf(((hi - lo) / 1000.0).log10().floor());
+    while height_px * step / (hi - lo) < SERIES_TICK_PX {
+        step *= 10.0;
+    }
+    ((hi / step).floor() - (lo / step).ceil() + 1.0).max(0.0) as usize
 }
 
 /// Style of a series: legend name, colour, width, and min–max aggregation
@@ -302,6 +535,59 @@ pub fn min_max(t: &[f64], v: &[f64], bins: usize) -> (Vec<f64>, Vec<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The value ranges of the time views: what the seed run's views hold
+    /// (DTE 49–205 µm, stiffness 160–400 N/µm, velocity ±600 mm/s, an
+    /// acceleration of ±12 000 m/s², a difference of ±1 µm) and a sweep of
+    /// spans and offsets, at the layouts' heights: at least three ticks the
+    /// viewer labels, and the data inside.
+    #[test]
+    fn legible_ranges_give_three_labelled_ticks_and_hold_the_data() {
+        let mut cases = vec![
+            (49.0, 205.0),
+            (160.0, 400.0),
+            (-655.0, 775.0),
+            (-1.3e4, 1.6e4),
+            (-1.05, 1.3),
+            (0.0, 1.0),
+        ];
+        for e in -6..6 {
+            for m in [1.0, 1.2, 1.5, 1.9, 2.5, 3.7, 5.0, 7.7] {
+                let span = m * 10f64.powi(e);
+                for off in [-0.5, 0.0, 0.3, 7.0] {
+                    cases.push((off * span, off * span + span));
+                }
+            }
+        }
+        for h in [120.0, 160.0, 195.0, 240.0, 330.0] {
+            for &(lo, hi) in &cases {
+                let (a, b) = legible((lo, hi), h);
+                assert!(a <= lo && b >= hi, "({lo}, {hi}) → ({a}, {b})");
+                let n = labelled_ticks((a, b), h);
+                assert!(n >= 3, "({lo}, {hi}) at {h} px → ({a}, {b}): {n} ticks");
+                // Not widened more than needed: with ticks at powers of ten
+                // only, the data keep at least a fifth of the axis (a span of
+                // half a step centred on a tick, on a short axis: a quarter).
+                assert!((hi - lo) >= 0.2 * (b - a), "({lo}, {hi}) → ({a}, {b})");
+            }
+        }
+        // 49–205 µm over 195 px: 0, 100, 200 (10 µm steps are 12 px apart),
+        // the 0 a margin inside.
+        let (a, b) = legible((49.0, 205.0), 195.0);
+        assert!(a < -8.0 && a > -15.0 && b > 205.0 && b < 212.0, "({a}, {b})");
+    }
+
+    #[test]
+    fn the_slots_fill_the_design_window() {
+        for table in [&TEACH, &DIAGNOSE, &COMPARE] {
+            let rows: f64 = table.iter().map(|(r, _)| r).sum();
+            assert!((rows - 1.0).abs() < 1e-9);
+            for (_, row) in table.iter() {
+                let cols: f64 = row.iter().map(|(_, c)| c).sum();
+                assert!((cols - 1.0).abs() < 1e-9);
+            }
+        }
+    }
 
     #[test]
     fn min_max_keeps_every_extreme_of_each_bin() {

@@ -24,6 +24,37 @@ pub fn view(_ctx: &Ctx, b: &mut Board) -> ContainerLike {
     b.tabs(children)
 }
 
+/// The indicators of both runs in one table: each run's faulty / healthy
+/// ratio (what its fault does) and B / A of the faulty (or healthy) values.
+fn side_by_side(ctx: &Ctx) -> String {
+    use crate::report::sig4;
+    let (a, b) = (&ctx.runs[0], &ctx.runs[1]);
+    fn cond(r: &crate::analysis::RunResult) -> &crate::analysis::Condition {
+        r.faulty.as_ref().unwrap_or(&r.healthy)
+    }
+    let mut s = format!(
+        "# Side by side\n\n| indicator | {a} faulty / healthy | {b} faulty / healthy | {b} / {a} |\n|---|---|---|---|\n",
+        a = a.name,
+        b = b.name
+    );
+    for d in &crate::signal::INDICATORS {
+        let ratio = |r: &crate::analysis::RunResult| match &r.faulty {
+            Some(f) => sig4((d.get)(&f.indicators) / (d.get)(&r.healthy.indicators)),
+            None => "–".into(),
+        };
+        let ba = (d.get)(&cond(b.result).indicators) / (d.get)(&cond(a.result).indicators);
+        s += &format!(
+            "| {} | {} | {} | {} |\n",
+            d.label_with_unit(),
+            ratio(a.result),
+            ratio(b.result),
+            sig4(ba)
+        );
+    }
+    s += "\nEach run's own table follows.\n\n";
+    s
+}
+
 /// The guide: each run's case in words, then what each view shows.
 pub fn guide(ctx: &Ctx) -> String {
     use super::{gears, plane, spectra, spectrogram, stiffness, time};
@@ -83,17 +114,19 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         &rerun::TextDocument::from_markdown(guide(ctx)),
     )?;
     let mut ind = String::new();
-    let mut cons = String::from("```text\n");
+    if ctx.comparing() {
+        ind += &side_by_side(ctx);
+    }
+    let mut cons = String::new();
     for run in &ctx.runs {
         let md = crate::analysis::markdown_summary(run.case, run.result);
         if ctx.comparing() {
             ind += &format!("## {}\n", run.name);
-            cons += &format!("{}:\n", run.name);
+            cons += &format!("## {}\n\n", run.name);
         }
         ind += &md.indicators;
-        cons += &run.report.to_string();
+        cons += &run.report.to_markdown();
     }
-    cons += "```\n";
     rec.log_static(
         paths::join(paths::NOTES, "indicators"),
         &rerun::TextDocument::from_markdown(ind),

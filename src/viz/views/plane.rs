@@ -12,7 +12,7 @@ use super::gears::{BROKEN, EXTENDED, load_color};
 use crate::viz::Ctx;
 use crate::viz::board::{Board, prop};
 use crate::viz::paths;
-use crate::viz::plot::{self, nice_ticks, rgb};
+use crate::viz::plot::{self, rgb};
 
 const ZONE: [u8; 3] = [150, 150, 150];
 const PITCH: [u8; 3] = [110, 110, 230];
@@ -40,119 +40,197 @@ fn roll_extent(ctx: &Ctx) -> (f64, f64) {
     (lo * 1e3 - 1.0, hi * 1e3 + 1.0)
 }
 
+/// Width of the legend column right of the diagram (the load scale, the
+/// extended contact and the missing material), px.
+const LEGEND_PX: f64 = 150.0;
+
+/// The diagram laid out in its panel: scene units are px at the design
+/// window; the zone at true aspect, `k` px per mm.
+struct Frame {
+    /// Roll extent (mm), face width (mm), px per mm.
+    lo: f64,
+    hi: f64,
+    width_mm: f64,
+    k: f64,
+    /// Left margin (face tick labels), px.
+    left: f64,
+}
+
+/// Ticks across the face width (mm) over `h` px: round ones a label apart,
+/// else its ends and middle (16 mm over 74 px: 0, 8, 16).
+fn face_ticks(width_mm: f64, h: f64) -> Vec<f64> {
+    let t = plot::fitting_ticks(0.0, width_mm, h, |_| plot::Y_TICK_GAP);
+    match t[..] {
+        [a, b, ..] if (b - a) / width_mm * h >= plot::Y_TICK_GAP => t,
+        _ => vec![0.0, 0.5 * width_mm, width_mm],
+    }
+}
+
+/// Rows above the diagram: the value axis' title, then SAP / pitch / EAP.
+const ABOVE: f64 = 2.0 * (plot::LABEL_H + 3.0);
+
+impl Frame {
+    fn new(ctx: &Ctx) -> Self {
+        let (lo, hi) = roll_extent(ctx);
+        let width_mm = ctx.main().case.pair.face_width_m * 1e3;
+        let (pw, ph) = super::slot_px(ctx, super::Slot::Plane);
+        let left = plot::label_width("00") + 8.0;
+        let k = ((pw - left - LEGEND_PX - 16.0) / (hi - lo))
+            .min((ph - ABOVE - plot::BOTTOM) / width_mm)
+            .max(1.0);
+        Frame {
+            lo,
+            hi,
+            width_mm,
+            k,
+            left,
+        }
+    }
+
+    /// Scene position of roll `r` mm, face position `z` mm.
+    fn at(&self, r: f64, z: f64) -> [f32; 2] {
+        [((r - self.lo) * self.k) as f32, (z * self.k) as f32]
+    }
+
+    fn size(&self) -> (f64, f64) {
+        ((self.hi - self.lo) * self.k, self.width_mm * self.k)
+    }
+
+    /// The stored bounds: the diagram, its labels and the legend.
+    fn bounds(&self) -> [f64; 4] {
+        let (w, h) = self.size();
+        [-self.left, -ABOVE, w + 16.0 + LEGEND_PX, h + plot::BOTTOM]
+    }
+}
+
 pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
-    let (lo, hi) = roll_extent(ctx);
-    let w = ctx.main().case.pair.face_width_m * 1e3;
+    let [x0, y0, x1, y1] = Frame::new(ctx).bounds();
     let name = "Plane of action [mm]: contact lines by load per length";
     b.view(
         name,
         Spatial2DView::new(name).with_origin(format!("/{}", paths::PLANE)),
         vec![prop(&VisualBounds2D::new(rerun::datatypes::Range2D {
-            x_range: rerun::datatypes::Range1D([lo - 5.0, hi + 0.75 * (hi - lo)]),
-            y_range: rerun::datatypes::Range1D([-4.0, w + 5.0]),
+            x_range: rerun::datatypes::Range1D([x0, x1]),
+            y_range: rerun::datatypes::Range1D([y0, y1]),
         }))],
     )
+}
+
+/// Every static label of the diagram: (anchor, text).
+fn static_labels(ctx: &Ctx, f: &Frame) -> Vec<([f32; 2], String)> {
+    let pair = &ctx.main().case.pair;
+    let (w, h) = f.size();
+    let mut v = Vec::new();
+    // Ticks: roll under the zone, face width at its left.
+    let xt = plot::fitting_ticks(f.lo, f.hi, w, |_| plot::label_width("00") + 10.0);
+    for t in &xt {
+        let [x, _] = f.at(*t, 0.0);
+        v.push(([x, (h + plot::X_TICK_DROP) as f32], format!("{t:.0}")));
+    }
+    for t in face_ticks(f.width_mm, h) {
+        let [_, y] = f.at(f.lo, t);
+        let text = if t.fract().abs() < 1e-9 {
+            format!("{t:.0}")
+        } else {
+            format!("{t:.1}")
+        };
+        v.push((
+            plot::centred_on(-4.0 - 0.5 * plot::label_width(&text), f64::from(y)),
+            text,
+        ));
+    }
+    // Centred under the whole panel (it is wider than the zone), in the
+    // long words where they fit.
+    let [bx0, _, bx1, _] = f.bounds();
+    let long = "roll distance from T1 along the line of action [mm]";
+    let title = if plot::label_width(long) <= bx1 - bx0 - 4.0 {
+        long
+    } else {
+        "roll from T1 [mm]"
+    };
+    v.push((
+        [
+            (0.5 * (bx0 + bx1)) as f32,
+            (h + plot::X_TICK_DROP + plot::LABEL_H + 3.0) as f32,
+        ],
+        title.into(),
+    ));
+    let title = "face [mm]";
+    v.push((
+        [
+            (-f.left + 0.5 * plot::label_width(title)) as f32,
+            -(ABOVE as f32),
+        ],
+        title.into(),
+    ));
+    // SAP, pitch point, EAP in the row above the zone, each lifted clear of
+    // the one before (they are a few mm apart).
+    let marks = [
+        (pair.roll_start_m, "SAP"),
+        (pair.roll_pitch_m, "pitch point"),
+        (pair.roll_end_m, "EAP"),
+    ];
+    let mut taken: Vec<[f64; 4]> = v.iter().map(|(a, t)| plot::label_box(*a, t)).collect();
+    for (r, t) in marks {
+        let [x, _] = f.at(r * 1e3, 0.0);
+        for row in [0.0, 1.0] {
+            let at = [x, (-(plot::LABEL_H + 3.0) * (1.0 + row) + 2.0) as f32];
+            let bx = plot::label_box(at, t);
+            if !taken.iter().any(|o| plot::overlap(o, &bx)) {
+                taken.push(bx);
+                v.push((at, t.to_string()));
+                break;
+            }
+        }
+    }
+    v
 }
 
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let run = ctx.main();
     let pair = &run.case.pair;
+    let f = Frame::new(ctx);
     let p = |k: &str| paths::join(paths::PLANE, k);
-    let (s, e, pitch) = (
-        (pair.roll_start_m * 1e3) as f32,
-        (pair.roll_end_m * 1e3) as f32,
-        (pair.roll_pitch_m * 1e3) as f32,
-    );
-    let w = (pair.face_width_m * 1e3) as f32;
-    let (lo, hi) = roll_extent(ctx);
+    let [s0, _] = f.at(pair.roll_start_m * 1e3, 0.0);
+    let [e0, _] = f.at(pair.roll_end_m * 1e3, 0.0);
+    let [pitch, _] = f.at(pair.roll_pitch_m * 1e3, 0.0);
+    let (wf, hf) = f.size();
+    let h = hf as f32;
     rec.log_static(
         p("active_zone"),
-        &rerun::LineStrips2D::new([[[s, 0.0], [e, 0.0], [e, w], [s, w], [s, 0.0]]])
+        &rerun::LineStrips2D::new([[[s0, 0.0], [e0, 0.0], [e0, h], [s0, h], [s0, 0.0]]])
             .with_colors([rgb(ZONE)])
             .with_radii([rerun::Radius::new_ui_points(1.0)]),
     )?;
     rec.log_static(
         p("pitch_line"),
-        &rerun::LineStrips2D::new([[[pitch, 0.0], [pitch, w]]])
+        &rerun::LineStrips2D::new([[[pitch, 0.0], [pitch, h]]])
             .with_colors([rgb(PITCH)])
             .with_radii([rerun::Radius::new_ui_points(1.0)]),
     )?;
-    plot::labels(
-        rec,
-        p("zone_labels"),
-        vec![[s, -2.6], [e, -2.6], [pitch, -2.6]],
-        vec!["SAP".into(), "EAP".into(), "pitch point".into()],
-        TEXT,
-    )?;
-    // Ticks: roll every 1, 2 or 5 mm under the zone, face width at its left.
-    let mut grid: Vec<[[f32; 2]; 2]> = Vec::new();
-    let (mut at, mut text) = (Vec::new(), Vec::new());
-    for t in nice_ticks(lo, hi, 10) {
-        let x = t as f32;
-        grid.push([[x, w], [x, w + 0.6]]);
-        at.push([x, w + 0.7]);
-        text.push(format!("{t:.0}"));
+    let mut ticks: Vec<[[f32; 2]; 2]> = Vec::new();
+    for t in plot::fitting_ticks(f.lo, f.hi, wf, |_| plot::label_width("00") + 10.0) {
+        let [x, _] = f.at(t, 0.0);
+        ticks.push([[x, h], [x, h + 5.0]]);
     }
-    for t in nice_ticks(0.0, w as f64, 4) {
-        let y = t as f32;
-        grid.push([[lo as f32 - 0.6, y], [lo as f32, y]]);
-        at.push([lo as f32 - 2.2, y - 0.7]);
-        text.push(format!("{t:.0}"));
+    for t in face_ticks(f.width_mm, hf) {
+        let [_, y] = f.at(f.lo, t);
+        ticks.push([[-4.0, y], [0.0, y]]);
     }
     rec.log_static(
         p("ticks"),
-        &rerun::LineStrips2D::new(grid)
+        &rerun::LineStrips2D::new(ticks)
             .with_colors([rgb(TEXT)])
             .with_radii([rerun::Radius::new_ui_points(0.7)]),
     )?;
-    plot::labels(rec, p("tick_labels"), at, text, TEXT)?;
-    plot::labels(
-        rec,
-        p("axis_titles"),
-        vec![[(0.5 * (lo + hi)) as f32, w + 2.6], [lo as f32 - 2.2, -2.6]],
-        vec![
-            "roll distance from T1 along the line of action [mm]".into(),
-            "face [mm]".into(),
-        ],
-        TEXT,
-    )?;
-    // Legend: the load scale, extended contact, missing material.
+    let (at, text): (Vec<_>, Vec<_>) = static_labels(ctx, &f).into_iter().unzip();
+    plot::labels(rec, p("labels"), at, text, TEXT)?;
     let Some(views) = &run.result.views else {
         return Err(anyhow::anyhow!("the run computed no animation frames"));
     };
     let fr = &views.frames;
     let top = max_load(fr);
-    let x0 = (hi + 0.06 * (hi - lo)) as f32;
-    let mut strips = Vec::new();
-    let mut colors = Vec::new();
-    let (mut at, mut text) = (Vec::new(), Vec::new());
-    // One row per entry, its label drawn under its swatch (the viewer puts
-    // a point's label below it).
-    let row = 0.2 * w;
-    for (k, u) in [1.0, 0.5, 0.0].into_iter().enumerate() {
-        let y = row * k as f32;
-        strips.push([[x0, y], [x0 + 3.0, y]]);
-        colors.push(rgb(load_color(u * top, top)));
-        at.push([x0 + 1.5, y]);
-        text.push(format!("{:.0} N/mm", u * top * 1e-3));
-    }
-    for (k, c, t) in [
-        (3.0, EXTENDED, "extended contact"),
-        (4.0, BROKEN, "broken tooth, no material"),
-    ] {
-        let y = row * k;
-        strips.push([[x0, y], [x0 + 3.0, y]]);
-        colors.push(rgb(c));
-        at.push([x0 + 1.5, y]);
-        text.push(t.to_string());
-    }
-    rec.log_static(
-        p("legend/swatches"),
-        &rerun::LineStrips2D::new(strips)
-            .with_colors(colors)
-            .with_radii([rerun::Radius::new_scene_units(0.35)]),
-    )?;
-    plot::labels(rec, p("legend/labels"), at, text, TEXT)?;
+    log_legend(rec, &f, top)?;
     for (i, contacts) in fr.contacts.iter().enumerate() {
         rec.set_duration_secs("time", fr.time_s[i]);
         let mut strips: Vec<[[f32; 2]; 2]> = Vec::with_capacity(contacts.len());
@@ -160,22 +238,22 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let mut radii = Vec::with_capacity(contacts.len());
         let mut broken: Option<[f32; 2]> = None;
         for c in contacts {
-            let r = (c.roll_m * 1e3) as f32;
+            let r = c.roll_m * 1e3;
             let (z0, z1) = (
-                ((c.z_m - 0.5 * fr.slice_width_m) * 1e3) as f32,
-                ((c.z_m + 0.5 * fr.slice_width_m) * 1e3) as f32,
+                (c.z_m - 0.5 * fr.slice_width_m) * 1e3,
+                (c.z_m + 0.5 * fr.slice_width_m) * 1e3,
             );
-            strips.push([[r, z0], [r, z1]]);
+            strips.push([f.at(r, z0), f.at(r, z1)]);
             let (col, rad) = if c.missing {
-                broken.get_or_insert([r, 0.5 * (z0 + z1)]);
-                (BROKEN, 0.08)
+                broken.get_or_insert(f.at(r, 0.5 * (z0 + z1)));
+                (BROKEN, 1.0)
             } else if c.extended {
-                (EXTENDED, 0.16)
+                (EXTENDED, 2.0)
             } else {
-                (load_color(c.load_n_per_m, top), 0.16)
+                (load_color(c.load_n_per_m, top), 2.0)
             };
             colors.push(rgb(col));
-            radii.push(rerun::Radius::new_scene_units(rad));
+            radii.push(rerun::Radius::new_ui_points(rad));
         }
         rec.log(
             paths::PLANE_CONTACT,
@@ -199,11 +277,88 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     Ok(())
 }
 
+/// Steps of the load scale's ramp.
+const RAMP_STEPS: usize = 24;
+
+/// The legend right of the diagram: the load per unit length as a colour
+/// scale (0 to `top` N/m, ticks in N/mm), then the extended contact and
+/// the missing material as swatches.
+fn log_legend(rec: &rerun::RecordingStream, f: &Frame, top: f64) -> Result<()> {
+    let p = |k: &str| paths::join(paths::PLANE, k);
+    let (w, h) = f.size();
+    let x0 = w + 16.0;
+    let bar = 10.0;
+    // The ramp fills the upper half of the diagram's height, highest load on top.
+    let ramp_h = 0.5 * h;
+    let mut strips = Vec::new();
+    let mut colors = Vec::new();
+    for i in 0..RAMP_STEPS {
+        let u = (i as f64 + 0.5) / RAMP_STEPS as f64;
+        let y = (1.0 - u) * ramp_h;
+        strips.push([[x0 as f32, y as f32], [(x0 + bar) as f32, y as f32]]);
+        colors.push(rgb(load_color(u * top, top)));
+    }
+    let step_px = (ramp_h / RAMP_STEPS as f64) as f32;
+    let (mut at, mut text) = (Vec::new(), Vec::new());
+    let top_nmm = top * 1e-3;
+    // Round ticks where three fit a label apart, else the two ends.
+    let mut ticks = plot::fitting_ticks(0.0, top_nmm, ramp_h, |_| plot::Y_TICK_GAP);
+    if let [a, b, ..] = ticks[..]
+        && (b - a) / top_nmm.max(1e-300) * ramp_h < plot::Y_TICK_GAP
+    {
+        ticks = vec![0.0, top_nmm];
+    }
+    for t in ticks {
+        let y = (1.0 - t / top_nmm.max(1e-300)) * ramp_h;
+        let s = format!("{t:.0}");
+        at.push(plot::centred_on(
+            x0 + bar + 4.0 + 0.5 * plot::label_width(&s),
+            y,
+        ));
+        text.push(s);
+    }
+    let title = "load [N/mm]";
+    at.push([
+        (x0 + 0.5 * plot::label_width(title)) as f32,
+        -(ABOVE as f32),
+    ]);
+    text.push(title.into());
+    // The two swatches below the ramp, each with its label to its right.
+    let mut swatches = Vec::new();
+    let mut swatch_colors = Vec::new();
+    for (k, (c, t)) in [(EXTENDED, "extended contact"), (BROKEN, "no material")]
+        .into_iter()
+        .enumerate()
+    {
+        let y = ramp_h + plot::LABEL_H + 6.0 + k as f64 * (plot::LABEL_H + 4.0);
+        swatches.push([[x0 as f32, y as f32], [(x0 + bar) as f32, y as f32]]);
+        swatch_colors.push(rgb(c));
+        at.push(plot::centred_on(
+            x0 + bar + 4.0 + 0.5 * plot::label_width(t),
+            y,
+        ));
+        text.push(t.into());
+    }
+    rec.log_static(
+        p("legend/ramp"),
+        &rerun::LineStrips2D::new(strips)
+            .with_colors(colors)
+            .with_radii([rerun::Radius::new_scene_units(0.5 * step_px + 0.3)]),
+    )?;
+    rec.log_static(
+        p("legend/swatches"),
+        &rerun::LineStrips2D::new(swatches)
+            .with_colors(swatch_colors)
+            .with_radii([rerun::Radius::new_scene_units(4.0)]),
+    )?;
+    plot::labels(rec, p("legend/labels"), at, text, TEXT)
+}
+
 /// The guide's paragraph.
 pub fn guide(ctx: &Ctx) -> String {
     let run = ctx.main();
     let mut g = format!(
-        "**Plane of action** (true aspect, mm): the grey box is where involute contact can happen, from SAP (start of active profile, left) to EAP (end, right) along the line of action, across the {:.0} mm face width; the blue line is the pitch point. Each short bar is one slice in contact, coloured by its load per unit length of contact line at {:.0} N·m (scale on the right). Scrub the time line: the contact lines of the helical pairs move left to right.",
+        "**Plane of action** (true aspect, mm): the grey box is where involute contact can happen, from SAP (start of active profile, left) to EAP (end, right) along the line of action, across the {:.0} mm face width; the blue line is the pitch point. Each short bar is one slice in contact, coloured by its load per unit length of contact line at {:.0} N·m (the colour scale on the right, in N/mm). Scrub the time line: the contact lines of the helical pairs move left to right.",
         run.case.pair.face_width_m * 1e3,
         run.case.operating.pinion_torque_nm
     );
@@ -216,7 +371,7 @@ pub fn guide(ctx: &Ctx) -> String {
         );
     }
     if run.result.faulty.is_some() {
-        g += " Thin red bars mark where the broken tooth should carry and finds no material: its neighbours carry the load there.";
+        g += " Thin red bars (*no material*) mark where the broken tooth should carry and finds no material: its neighbours carry the load there.";
     }
     g
 }

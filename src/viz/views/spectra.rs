@@ -28,24 +28,34 @@ const MAX_POINTS: usize = 1600;
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
     Acceleration,
+    /// The acceleration spectrum around the `h`-th mesh harmonic, every
+    /// condition overlaid: each sideband labelled by its order.
+    Sidebands(u32),
     Order,
     Envelope,
     Cepstrum,
     Dte,
 }
 
-const KINDS: [Kind; 5] = [
+const KINDS: [Kind; 7] = [
     Kind::Acceleration,
+    Kind::Sidebands(1),
+    Kind::Sidebands(2),
     Kind::Order,
     Kind::Envelope,
     Kind::Cepstrum,
     Kind::Dte,
 ];
 
+/// Shaft orders either side of a mesh harmonic in its close-up.
+const CLOSE_UP_ORDERS: f64 = 4.5;
+
 impl Kind {
     fn key(self) -> &'static str {
         match self {
             Kind::Acceleration => "acceleration",
+            Kind::Sidebands(1) => "sidebands1",
+            Kind::Sidebands(_) => "sidebands2",
             Kind::Order => "order",
             Kind::Envelope => "envelope",
             Kind::Cepstrum => "cepstrum",
@@ -56,8 +66,10 @@ impl Kind {
     fn title(self) -> &'static str {
         match self {
             Kind::Acceleration => "Acceleration spectrum [dB re 1 µm/s² vs Hz]",
+            Kind::Sidebands(1) => "Sidebands of 1f_m, every condition [dB re 1 µm/s² vs Hz]",
+            Kind::Sidebands(_) => "Sidebands of 2f_m, every condition [dB re 1 µm/s² vs Hz]",
             Kind::Order => "Order spectrum [dB re 1 µm/s² vs pinion order]",
-            Kind::Envelope => "Envelope spectrum [m/s² vs Hz]",
+            Kind::Envelope => "Envelope spectrum of the band f_m ± 3.5 f_r [m/s² vs Hz]",
             Kind::Cepstrum => "Cepstrum [vs quefrency ms; rahmonics k/f_r]",
             Kind::Dte => "DTE spectrum [µm vs Hz]",
         }
@@ -72,11 +84,23 @@ impl Kind {
         );
         match self {
             Kind::Acceleration => pooled(&c.spectrum_acc, 3.5 * fm, db),
+            Kind::Sidebands(h) => {
+                let (lo, hi) = close_up(h, fm, fr);
+                let (x, y): (Vec<f64>, Vec<f64>) = c
+                    .spectrum_acc
+                    .freq_hz
+                    .iter()
+                    .zip(&c.spectrum_acc.amplitude)
+                    .filter(|(f, _)| (lo..=hi).contains(*f))
+                    .map(|(f, a)| (*f, db(*a)))
+                    .unzip();
+                pool(&x, &y)
+            }
             Kind::Order => {
                 let (x, y) = pooled(&c.spectrum_acc, 3.5 * fm, db);
                 (x.iter().map(|f| f / fr).collect(), y)
             }
-            Kind::Envelope => pooled(&c.envelope_spectrum, 12.0 * fr, |a| a),
+            Kind::Envelope => pooled(&c.envelope_spectrum, ENVELOPE_ORDERS * fr, |a| a),
             Kind::Cepstrum => {
                 let q = crate::viz::measured::cepstrum_ms(&c.cepstrum, fr);
                 pool(&q.freq_hz, &q.amplitude)
@@ -94,6 +118,8 @@ impl Kind {
             let order = l.harmonic as f64 * z1 + l.order as f64;
             let (x, short) = match self {
                 Kind::Order => (l.found_hz / fr, format!("{order:.0}")),
+                // In a close-up the harmonic is named once, each sideband by its order.
+                Kind::Sidebands(_) if l.order != 0 => (l.found_hz, format!("{:+}", l.order)),
                 _ => (l.found_hz, line_name(l)),
             };
             let full = format!(
@@ -107,21 +133,27 @@ impl Kind {
             } else {
                 SIDEBAND_MARK
             };
-            // Labels always shown: the harmonics and the first sidebands of
-            // the first two; the rest on hover.
-            let shown = l.order == 0 || (l.order.abs() == 1 && l.harmonic <= 2);
+            // Labelled where there is room, by rank: the harmonics, then
+            // the sidebands by their order (all on hover).
             Mark {
                 x,
                 y: db(l.amplitude),
                 short,
                 full,
-                shown,
+                rank: l.order.unsigned_abs(),
                 colour,
             }
         };
         match self {
             Kind::Acceleration | Kind::Order => c.sidebands.lines.iter().map(order_mark).collect(),
-            Kind::Envelope => (1..=10)
+            Kind::Sidebands(h) => c
+                .sidebands
+                .lines
+                .iter()
+                .filter(|l| l.harmonic == h as i32)
+                .map(order_mark)
+                .collect(),
+            Kind::Envelope => (1..=crate::signal::MESH_BAND_ORDERS as u32)
                 .map(|k| {
                     let f = k as f64 * fr;
                     let a = at(&c.envelope_spectrum, f, 0.3 * fr);
@@ -129,8 +161,8 @@ impl Kind {
                         x: f,
                         y: a,
                         short: format!("{k}f_r"),
-                        full: format!("{k}f_r: {f:.1} Hz, {a:.3e} m/s²"),
-                        shown: k <= 4,
+                        full: format!("{k}f_r: {f:.1} Hz, {a:.3} m/s²"),
+                        rank: k,
                         colour: SIDEBAND_MARK,
                     }
                 })
@@ -152,7 +184,7 @@ impl Kind {
                             y,
                             short: format!("{k}/f_r"),
                             full: format!("rahmonic {k}/f_r: {:.2} ms", qk * 1e3),
-                            shown: true,
+                            rank: k,
                             colour: SIDEBAND_MARK,
                         }
                     })
@@ -168,7 +200,7 @@ impl Kind {
                         y: a,
                         short: format!("{k}f_m"),
                         full: format!("{k}f_m: {f:.1} Hz, {a:.3} µm"),
-                        shown: true,
+                        rank: 0,
                         colour: MESH_MARK,
                     }
                 })
@@ -178,12 +210,22 @@ impl Kind {
 
     /// Whether the ordinate is a level in dB (its range is then fixed below the top).
     fn in_db(self) -> bool {
-        matches!(self, Kind::Acceleration | Kind::Order)
+        matches!(self, Kind::Acceleration | Kind::Order | Kind::Sidebands(_))
+    }
+
+    /// Whether one view overlays every condition (else one view per
+    /// condition): the close-ups always, the spectra in the comparison layout.
+    fn overlaid(self, ctx: &Ctx) -> bool {
+        matches!(self, Kind::Sidebands(_))
+            || (ctx.look.layout == crate::viz::Layout::Compare
+                && matches!(self, Kind::Acceleration | Kind::Order))
     }
 
     fn x_title(self) -> &'static str {
         match self {
-            Kind::Acceleration | Kind::Envelope | Kind::Dte => "frequency [Hz]",
+            Kind::Acceleration | Kind::Sidebands(_) | Kind::Envelope | Kind::Dte => {
+                "frequency [Hz]"
+            }
             Kind::Order => "order [per pinion revolution]",
             Kind::Cepstrum => "quefrency [ms]",
         }
@@ -191,7 +233,7 @@ impl Kind {
 
     fn y_title(self) -> &'static str {
         match self {
-            Kind::Acceleration | Kind::Order => "dB re 1 µm/s²",
+            Kind::Acceleration | Kind::Order | Kind::Sidebands(_) => "dB re 1 µm/s²",
             Kind::Envelope => "m/s²",
             Kind::Cepstrum => "real cepstrum [-]",
             Kind::Dte => "µm",
@@ -199,14 +241,27 @@ impl Kind {
     }
 }
 
-/// A marked line: where, its short (always shown) and full (on hover) label.
+/// A marked line: where, its short label (shown where there is room, by
+/// `rank`, lowest first) and its full label (on hover).
 struct Mark {
     x: f64,
     y: f64,
     short: String,
     full: String,
-    shown: bool,
+    rank: u32,
     colour: [u8; 3],
+}
+
+/// Rotation orders the envelope spectrum shows: it demodulates the band
+/// f_m ± ([`crate::signal::MESH_BAND_ORDERS`] + ½) f_r, which carries the
+/// rotation harmonics up to that order (its marks) and nothing beyond it
+/// but their mixing products; one order more is shown for context.
+const ENVELOPE_ORDERS: f64 = crate::signal::MESH_BAND_ORDERS as f64 + 1.0;
+
+/// The abscissa of the close-up of the `h`-th mesh harmonic, Hz.
+fn close_up(h: u32, fm: f64, fr: f64) -> (f64, f64) {
+    let c = f64::from(h) * fm;
+    (c - CLOSE_UP_ORDERS * fr, c + CLOSE_UP_ORDERS * fr)
 }
 
 /// Level in dB re 1 µm/s² (ISO 1683).
@@ -284,8 +339,12 @@ fn axes(ctx: &Ctx, kind: Kind) -> Axes {
     } else {
         (0.0, 1.1 * y_hi)
     };
-    let x0 = if kind == Kind::Cepstrum { x_lo } else { 0.0 };
-    Axes::new((x0, x_hi), (lo, hi), kind.x_title(), kind.y_title())
+    let x0 = match kind {
+        Kind::Cepstrum | Kind::Sidebands(_) => x_lo,
+        _ => 0.0,
+    };
+    let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
+    Axes::new((x0, x_hi), (lo, hi), kind.x_title(), kind.y_title()).in_panel(w, h)
 }
 
 fn origin(kind: Kind, t: &Trace) -> String {
@@ -296,6 +355,19 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     let mut tabs = Vec::new();
     for kind in KINDS {
         let ax = axes(ctx, kind);
+        if kind.overlaid(ctx) {
+            let name = overlay_title(ctx, kind);
+            tabs.push(b.view(
+                &name,
+                Spatial2DView::new(name.clone()).with_origin(format!(
+                    "/{}/{}",
+                    paths::SPECTRUM,
+                    kind.key()
+                )),
+                vec![prop(&ax.bounds())],
+            ));
+            continue;
+        }
         for t in ctx.traces.iter().rev() {
             let name = format!("{}, {}", kind.title(), t.name);
             tabs.push(b.view(
@@ -304,51 +376,228 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
                 vec![prop(&ax.bounds())],
             ));
         }
+        if kind == Kind::Acceleration
+            && let Some((ax, _, name)) = level_difference(ctx)
+        {
+            tabs.insert(
+                1,
+                b.view(
+                    &name,
+                    Spatial2DView::new(name.clone())
+                        .with_origin(format!("/{}/level_difference", paths::SPECTRUM)),
+                    vec![prop(&ax.bounds())],
+                ),
+            );
+        }
     }
     b.tabs(tabs)
+}
+
+/// The title of an overlay of every condition.
+fn overlay_title(ctx: &Ctx, kind: Kind) -> String {
+    match kind {
+        Kind::Sidebands(_) => kind.title().to_string(),
+        _ => format!(
+            "{}, every condition{}",
+            kind.title(),
+            if ctx.comparing() { " of both runs" } else { "" }
+        ),
+    }
+}
+
+/// A curve: abscissae and ordinates.
+type Curve = (Vec<f64>, Vec<f64>);
+
+/// B − A of the acceleration levels (faulty, else healthy) bin by bin, dB,
+/// when both spectra have the same bins: its axes, curve and view title.
+fn level_difference(ctx: &Ctx) -> Option<(Axes, Curve, String)> {
+    if !ctx.comparing() {
+        return None;
+    }
+    let pick = |i: usize| {
+        let r = ctx.runs[i].result;
+        r.faulty.as_ref().unwrap_or(&r.healthy)
+    };
+    let (a, b) = (pick(0), pick(1));
+    let (sa, sb) = (&a.spectrum_acc, &b.spectrum_acc);
+    let same = sa.freq_hz.len() == sb.freq_hz.len()
+        && sa
+            .freq_hz
+            .iter()
+            .zip(&sb.freq_hz)
+            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(1.0));
+    let fmax = 3.5 * a.sidebands.mesh_frequency_hz;
+    let n = sa.freq_hz.iter().take_while(|f| **f <= fmax).count();
+    if !same || n < 2 {
+        return None;
+    }
+    let x = sa.freq_hz[..n].to_vec();
+    let y: Vec<f64> = (0..n)
+        .map(|i| db(sb.amplitude[i]) - db(sa.amplitude[i]))
+        .collect();
+    let top = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let top = (top / 10.0).ceil() * 10.0;
+    let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
+    let ax = Axes::new(
+        (0.0, x.last().copied().unwrap_or(1.0)),
+        (-top, top),
+        "frequency [Hz]",
+        "dB, B − A",
+    )
+    .in_panel(w, h);
+    let name = format!(
+        "Level difference {} − {} of the {} acceleration [dB vs Hz]",
+        ctx.runs[1].name,
+        ctx.runs[0].name,
+        if ctx.runs[1].result.faulty.is_some() {
+            "faulty"
+        } else {
+            "healthy"
+        }
+    );
+    Some((ax, (x, y), name))
 }
 
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     for kind in KINDS {
         let ax = axes(ctx, kind);
+        if kind.overlaid(ctx) {
+            let base = format!("{}/{}", paths::SPECTRUM, kind.key());
+            let ax = ax.with_legend(
+                ctx.traces
+                    .iter()
+                    .rev()
+                    .map(|t| (t.name.clone(), t.color))
+                    .collect(),
+            );
+            ax.log(rec, &format!("{base}/axes"))?;
+            // Every condition's line and marks; the labels of the last
+            // (the faulty one, or B's).
+            for (i, t) in ctx.traces.iter().enumerate() {
+                let labelled = i + 1 == ctx.traces.len();
+                log_curve(rec, &ax, kind, t, &format!("{base}/{}", t.key), labelled)?;
+            }
+            continue;
+        }
         for t in &ctx.traces {
             let base = origin(kind, t);
             ax.log(rec, &format!("{base}/axes"))?;
-            let (x, y) = kind.curve(t);
-            rec.log_static(
-                format!("{base}/line"),
-                &rerun::LineStrips2D::new([ax.line(&x, &y)])
-                    .with_colors([rgb(t.color)])
-                    .with_radii([rerun::Radius::new_ui_points(1.0)])
-                    .with_draw_order(2.0),
-            )?;
-            // Every mark with its full label (on hover), then the short
-            // labels of the main ones over them.
-            let marks = kind.marks(t);
-            let points =
-                |m: &[&Mark], label: fn(&Mark) -> String, show: bool, r: f32, order: f32| {
-                    rerun::Points2D::new(m.iter().map(|m| ax.map(m.x, m.y)))
-                        .with_labels(m.iter().map(|m| label(m)))
-                        .with_show_labels(show)
-                        .with_colors(m.iter().map(|m| rgb(m.colour)))
-                        .with_radii([rerun::Radius::new_ui_points(r)])
-                        .with_draw_order(order)
-                };
-            let all: Vec<&Mark> = marks.iter().collect();
-            let main: Vec<&Mark> = marks.iter().filter(|m| m.shown).collect();
-            if !all.is_empty() {
-                rec.log_static(
-                    format!("{base}/marks/all"),
-                    &points(&all, |m| m.full.clone(), false, 3.5, 4.0),
-                )?;
-            }
-            if !main.is_empty() {
-                rec.log_static(
-                    format!("{base}/marks/labelled"),
-                    &points(&main, |m| m.short.clone(), true, 2.0, 3.0),
-                )?;
-            }
+            log_curve(rec, &ax, kind, t, &base, true)?;
         }
+    }
+    if let Some((ax, (x, y), _)) = level_difference(ctx) {
+        let base = format!("{}/level_difference", paths::SPECTRUM);
+        ax.log(rec, &format!("{base}/axes"))?;
+        rec.log_static(
+            format!("{base}/zero"),
+            &rerun::LineStrips2D::new([ax.line(&[ax.x.0, ax.x.1], &[0.0, 0.0])])
+                .with_colors([rgb([150, 150, 150])])
+                .with_radii([rerun::Radius::new_ui_points(0.7)])
+                .with_draw_order(1.5),
+        )?;
+        rec.log_static(
+            format!("{base}/line"),
+            &rerun::LineStrips2D::new([ax.line(&x, &y)])
+                .with_colors([rgb(crate::viz::DIFFERENCE_COLOR)])
+                .with_radii([rerun::Radius::new_ui_points(1.0)])
+                .with_draw_order(2.0),
+        )?;
+    }
+    Ok(())
+}
+
+/// The curve of `t` under `base` with its marks (full labels on hover) and,
+/// when `labelled`, the short labels placed where there is room.
+fn log_curve(
+    rec: &rerun::RecordingStream,
+    ax: &Axes,
+    kind: Kind,
+    t: &Trace,
+    base: &str,
+    labelled: bool,
+) -> Result<()> {
+    let (x, y) = kind.curve(t);
+    rec.log_static(
+        format!("{base}/line"),
+        &rerun::LineStrips2D::new([ax.line(&x, &y)])
+            .with_colors([rgb(t.color)])
+            .with_radii([rerun::Radius::new_ui_points(1.0)])
+            .with_draw_order(2.0),
+    )?;
+    let mut marks = kind.marks(t);
+    if marks.is_empty() {
+        return Ok(());
+    }
+    // By rank, then from the left: the harmonics get their labels first.
+    marks.sort_by(|a, b| a.rank.cmp(&b.rank).then(a.x.total_cmp(&b.x)));
+    rec.log_static(
+        format!("{base}/marks/all"),
+        &rerun::Points2D::new(marks.iter().map(|m| ax.map(m.x, m.y)))
+            .with_labels(marks.iter().map(|m| m.full.clone()))
+            .with_show_labels(false)
+            .with_colors(marks.iter().map(|m| rgb(m.colour)))
+            .with_radii([rerun::Radius::new_ui_points(3.0)])
+            .with_draw_order(4.0),
+    )?;
+    if !labelled {
+        return Ok(());
+    }
+    // The whole spectra label the harmonics and first sidebands (the
+    // close-ups every sideband); each where it finds room.
+    let top_rank = match kind {
+        Kind::Acceleration | Kind::Order => 1,
+        _ => u32::MAX,
+    };
+    let items: Vec<([f32; 2], String)> = marks
+        .iter()
+        .map(|m| (ax.map(m.x, m.y), m.short.clone()))
+        .collect();
+    let candidates: Vec<([f32; 2], String)> = marks
+        .iter()
+        .zip(&items)
+        .filter(|(m, _)| m.rank <= top_rank)
+        .map(|(_, i)| i.clone())
+        .collect();
+    // Placed clear of every dot, labelled or not.
+    let dots: Vec<[f64; 4]> = items
+        .iter()
+        .map(|(p, _)| crate::viz::plot::dot_box(*p))
+        .collect();
+    let placed = crate::viz::plot::place_labels_among(ax, &candidates, dots);
+    if placed.is_empty() {
+        return Ok(());
+    }
+    rec.log_static(
+        format!("{base}/marks/labelled"),
+        &rerun::Points2D::new(placed.iter().map(|(_, at, _)| *at))
+            .with_labels(placed.iter().map(|(i, _, _)| candidates[*i].1.clone()))
+            .with_show_labels(true)
+            .with_colors(placed.iter().map(|(i, _, _)| {
+                let m = marks.iter().filter(|m| m.rank <= top_rank).nth(*i);
+                rgb(m.map_or(SIDEBAND_MARK, |m| m.colour))
+            }))
+            .with_radii([rerun::Radius::new_ui_points(0.0)]),
+    )?;
+    // A leader from each lifted label down to its mark.
+    let leaders: Vec<[[f32; 2]; 2]> = placed
+        .iter()
+        .filter(|(_, _, lifted)| *lifted)
+        .map(|(i, at, _)| {
+            let p = candidates[*i].0;
+            [
+                [at[0], at[1] + (crate::viz::plot::LABEL_H + 1.0) as f32],
+                [p[0], p[1] - 3.0],
+            ]
+        })
+        .collect();
+    if !leaders.is_empty() {
+        rec.log_static(
+            format!("{base}/marks/leaders"),
+            &rerun::LineStrips2D::new(leaders)
+                .with_colors([rgb([150, 150, 150])])
+                .with_radii([rerun::Radius::new_ui_points(0.5)])
+                .with_draw_order(3.0),
+        )?;
     }
     Ok(())
 }
@@ -360,7 +609,7 @@ pub fn guide(ctx: &Ctx) -> String {
     let (fm, fr) = (r.mesh_frequency_hz, r.rotation_frequency_hz);
     let j = crate::signal::MESH_BAND_ORDERS;
     format!(
-        "**Spectra** (tabs, the faulty run first; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, j up to {j}); hover a dot for its order and frequency. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against pinion orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
+        "**Spectra** (tabs, the faulty run first; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, j up to {j}); hover a dot for its order and frequency; the tabs *Sidebands of 1f_m* and *of 2f_m* overlay every condition around a mesh harmonic, each sideband labelled by its order j. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against pinion orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
         fm - fr,
         fm + fr,
         1e3 / fr,

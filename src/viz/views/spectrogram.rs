@@ -9,12 +9,15 @@ use rerun::blueprint::{ContainerLike, Spatial2DView};
 use crate::viz::Ctx;
 use crate::viz::board::{Board, prop};
 use crate::viz::paths;
-use crate::viz::plot::{Axes, HEIGHT, WIDTH, rgb};
+use crate::viz::plot::{Axes, rgb};
 
 /// Dynamic range of the colours below the strongest cell, dB.
 const RANGE_DB: f64 = 60.0;
 
-fn axes(sg: &crate::views::Spectrogram) -> Axes {
+/// Room right of the frame for the colour scale and its labels, px.
+pub(crate) const COLOUR_SCALE_PX: f64 = 76.0;
+
+fn axes(ctx: &Ctx, sg: &crate::views::Spectrogram) -> Axes {
     let hop = match sg.time_s.as_slice() {
         [a, b, ..] => b - a,
         _ => 1e-3,
@@ -26,14 +29,17 @@ fn axes(sg: &crate::views::Spectrogram) -> Axes {
         _ => 1.0,
     };
     let f1 = sg.freq_hz.last().copied().unwrap_or(1.0) + 0.5 * df;
+    let (w, h) = super::slot_px(ctx, super::Slot::Spectrogram);
+    let w = w - COLOUR_SCALE_PX;
     Axes::new(
         (t0 * 1e3, t1 * 1e3),
         // Each row is a bin centred on its frequency: the image spans half
         // a bin below the first row.
         (-0.5 * df, f1),
-        "time [ms]",
+        "time on the timeline [ms]",
         "frequency [Hz]",
     )
+    .in_panel(w, h)
 }
 
 fn spectrogram<'a>(ctx: &'a Ctx) -> Option<&'a crate::views::Spectrogram> {
@@ -56,7 +62,7 @@ fn title(ctx: &Ctx) -> String {
 }
 
 pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
-    let bounds = spectrogram(ctx).map(|s| axes(s).bounds());
+    let bounds = spectrogram(ctx).map(|s| axes(ctx, s).bounds_widened(COLOUR_SCALE_PX));
     let name = title(ctx);
     b.view(
         &name,
@@ -73,7 +79,8 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     if cols == 0 || rows == 0 {
         return Ok(());
     }
-    let ax = axes(sg);
+    let ax = axes(ctx, sg);
+    let (width, height) = ax.size();
     ax.log(rec, &paths::join(paths::SPECTROGRAM, "axes"))?;
     let level = |a: &f64| (20.0 * (a / 1e-6).max(1e-12).log10()) as f32;
     let levels: Vec<Vec<f32>> = sg
@@ -81,13 +88,20 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         .iter()
         .map(|c| c.iter().map(level).collect())
         .collect();
-    let cell = [(WIDTH / cols as f64) as f32, (HEIGHT / rows as f64) as f32];
-    log_levels(
+    let cell = [(width / cols as f64) as f32, (height / rows as f64) as f32];
+    let top = log_levels(
         rec,
         &paths::join(paths::SPECTROGRAM, "image"),
         &levels,
         RANGE_DB as f32,
         cell,
+    )?;
+    log_colour_scale(
+        rec,
+        &paths::join(paths::SPECTROGRAM, "colour_scale"),
+        (f64::from(top) - RANGE_DB, f64::from(top)),
+        width,
+        height,
     )?;
     // The cursor: a vertical line at each window's centre time.
     let cursor = paths::join(paths::SPECTROGRAM, "cursor");
@@ -96,7 +110,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let [x, _] = ax.map(t * 1e3, 0.0);
         rec.log(
             cursor.as_str(),
-            &rerun::LineStrips2D::new([[[x, 0.0], [x, HEIGHT as f32]]])
+            &rerun::LineStrips2D::new([[[x, 0.0], [x, height as f32]]])
                 .with_colors([rgb([255, 255, 255])])
                 .with_radii([rerun::Radius::new_ui_points(1.0)])
                 .with_draw_order(4.0),
@@ -111,17 +125,18 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
 /// in 0.36, rerun-notes §4) spanning `range_db` below the highest level, each
 /// cell `cell` view units wide and high. The simulation's and the measured
 /// dashboard's spectrograms both use it. Nothing is logged for no cells.
+/// Returns the top of the colour range, dB.
 pub(crate) fn log_levels(
     rec: &rerun::RecordingStream,
     path: &str,
     levels: &[Vec<f32>],
     range_db: f32,
     cell: [f32; 2],
-) -> Result<()> {
+) -> Result<f32> {
     let cols = levels.len();
     let rows = levels.iter().map(Vec::len).min().unwrap_or(0);
     if cols == 0 || rows == 0 {
-        return Ok(());
+        return Ok(0.0);
     }
     let top = levels
         .iter()
@@ -149,14 +164,76 @@ pub(crate) fn log_levels(
         .with_depth_range([f64::from(top - range_db), f64::from(top)])
         .with_draw_order(-1.0),
     )?;
-    Ok(())
+    Ok(top)
+}
+
+/// Steps of the colour scale's ramp.
+const SCALE_STEPS: usize = 64;
+
+/// The colour scale of levels `range` (dB) right of a frame `frame_w` ×
+/// `height`: a viridis ramp (the same colormap and range as the image),
+/// its ticks labelled in dB and "dB" above it.
+pub(crate) fn log_colour_scale(
+    rec: &rerun::RecordingStream,
+    path: &str,
+    (lo, hi): (f64, f64),
+    frame_w: f64,
+    height: f64,
+) -> Result<()> {
+    let (x0, bar) = (frame_w + 10.0, 12.0);
+    // Row 0 is the top of the ramp: the highest level.
+    let bytes: Vec<u8> = (0..SCALE_STEPS)
+        .rev()
+        .flat_map(|i| {
+            let v = lo + (hi - lo) * (i as f64 + 0.5) / SCALE_STEPS as f64;
+            (v as f32).to_le_bytes()
+        })
+        .collect();
+    let ramp = format!("{path}/ramp");
+    rec.log_static(
+        ramp.as_str(),
+        &rerun::Transform3D::from_translation_scale(
+            [x0 as f32, 0.0, 0.0],
+            rerun::Scale3D::from([bar as f32, (height / SCALE_STEPS as f64) as f32, 1.0]),
+        ),
+    )?;
+    rec.log_static(
+        ramp.as_str(),
+        &rerun::DepthImage::from_data_type_and_bytes(
+            bytes,
+            [1, SCALE_STEPS as u32],
+            rerun::ChannelDatatype::F32,
+        )
+        .with_colormap(rerun::components::Colormap::Viridis)
+        .with_depth_range([lo, hi])
+        .with_draw_order(-1.0),
+    )?;
+    let ticks =
+        crate::viz::plot::fitting_ticks(lo, hi, height, |_| crate::viz::plot::LABEL_H + 6.0);
+    let text: Vec<String> = ticks.iter().map(|t| format!("{t:.0}")).collect();
+    let mut at: Vec<[f32; 2]> = ticks
+        .iter()
+        .zip(&text)
+        .map(|(t, s)| {
+            let y = (hi - t) / (hi - lo) * height;
+            let x = x0 + bar + 4.0 + 0.5 * crate::viz::plot::label_width(s);
+            [x as f32, (y - 1.0 - 0.5 * crate::viz::plot::LABEL_H) as f32]
+        })
+        .collect();
+    let mut text = text;
+    at.push([
+        (x0 + 0.5 * bar) as f32,
+        (-crate::viz::plot::LABEL_H - 3.0) as f32,
+    ]);
+    text.push("dB".into());
+    crate::viz::plot::labels(rec, format!("{path}/labels"), at, text, [170, 170, 170])
 }
 
 /// The guide's paragraph.
 pub fn guide(ctx: &Ctx) -> String {
     match spectrogram(ctx) {
         Some(sg) => format!(
-            "**Spectrogram**: frequency (up) against time (right), colour the level in dB (bright = strong), from windows {:.2} ms long (a quarter revolution). The mesh harmonics run as horizontal bands; a broken tooth adds a vertical broadband stripe once per revolution. The white line follows the time cursor.",
+            "**Spectrogram**: frequency (up) against time on the timeline (right, ms), colour the level in dB re 1 µm/s² (the scale on the right; bright = strong), from windows {:.2} ms long (a quarter revolution). The mesh harmonics run as horizontal bands; a broken tooth adds a vertical broadband stripe once per revolution. The white line follows the time cursor.",
             sg.window_s * 1e3
         ),
         None => String::new(),

@@ -5,7 +5,10 @@
 use anyhow::Result;
 use rerun::blueprint::{ContainerLike, TimeSeriesView};
 
-use super::{send_series, series_props, series_style, shown_samples, static_times, zoom_window};
+use super::{
+    Slot, legible_range, send_series, series_props, series_style, shown_samples, static_times,
+    value_axis_px, zoom_window,
+};
 use crate::viz::Ctx;
 use crate::viz::board::Board;
 use crate::viz::paths;
@@ -13,13 +16,26 @@ use crate::viz::plot::CATEGORICAL;
 
 pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     let z = Some(zoom_window(ctx));
-    let n1 = "Mesh stiffness [N/m]";
+    let n1 = "Mesh stiffness [N/µm]";
+    let st = &ctx.main().result.stiffness;
+    let mut shown = shown_stiffness(ctx);
+    shown.push(vec![
+        st.spur_single_level_n_per_m * 1e-6,
+        st.spur_double_level_n_per_m * 1e-6,
+    ]);
+    // The legend: every trace and the two reference levels.
+    let legend = shown.len() + 1;
+    let range = legible_range(
+        shown.iter().map(|v| v.as_slice()),
+        value_axis_px(ctx, Slot::Stiffness),
+        legend,
+    );
     let n2 = "Load share of each tooth pair (static, run torque) [-]";
     let children = vec![
         b.view(
             n1,
             TimeSeriesView::new(n1).with_origin(format!("/{}", paths::STIFFNESS)),
-            series_props(z, None),
+            series_props(z, Some(range)),
         ),
         b.view(
             n2,
@@ -30,18 +46,24 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     b.tabs(children)
 }
 
+/// The shown stiffness of every trace, N/µm (the unit every view and the guide use).
+fn shown_stiffness(ctx: &Ctx) -> Vec<Vec<f64>> {
+    ctx.traces
+        .iter()
+        .map(|tr| {
+            let r = &tr.cond.response;
+            let n = shown_samples(ctx, tr.run, r);
+            r.stiffness_n_per_m[..n].iter().map(|k| k * 1e-6).collect()
+        })
+        .collect()
+}
+
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
-    for tr in &ctx.traces {
+    for (tr, k) in ctx.traces.iter().zip(shown_stiffness(ctx)) {
         let r = &tr.cond.response;
-        let n = shown_samples(ctx, tr.run, r);
         let path = paths::join(paths::STIFFNESS, &tr.key);
         series_style(rec, &path, &tr.name, tr.color, 1.5)?;
-        send_series(
-            rec,
-            &path,
-            &r.time_s[..n],
-            r.stiffness_n_per_m[..n].iter().copied(),
-        )?;
+        send_series(rec, &path, &r.time_s[..k.len()], k.into_iter())?;
     }
     let run = ctx.main();
     let result = run.result;
@@ -82,7 +104,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         ] {
             let path = paths::join(paths::STIFFNESS, name);
             series_style(rec, &path, &name.replace('_', " "), [130, 130, 130], 1.0)?;
-            send_series(rec, &path, &[0.0, t_end], [v, v].into_iter())?;
+            send_series(rec, &path, &[0.0, t_end], [v * 1e-6, v * 1e-6].into_iter())?;
         }
     }
     Ok(())
@@ -92,8 +114,8 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
 pub fn guide(ctx: &Ctx) -> String {
     let st = &ctx.main().result.stiffness;
     let mut g = format!(
-        "**Stiffness**: the mesh stiffness follows the number of tooth pairs in contact, once per mesh period (healthy mean {:.3e} N/m). {} The grey lines are the spur pair's single- and double-contact levels for reference.",
-        st.healthy.mean(),
+        "**Stiffness**: the mesh stiffness follows the number of tooth pairs in contact, once per mesh period (healthy mean {:.0} N/µm). {} The grey lines are the spur pair's single- and double-contact levels for reference.",
+        st.healthy.mean() * 1e-6,
         if ctx.main().result.faulty.is_some() {
             "Once per pinion revolution the faulty curve drops where the broken tooth should carry."
         } else {

@@ -43,12 +43,85 @@ fn ramp(i: usize, n: usize) -> [u8; 3] {
     [mix(70.0, 255.0), mix(150.0, 140.0), mix(255.0, 30.0)]
 }
 
-/// An axis name short enough for a title: the first key of a multi-key axis.
-fn short(axis: &str) -> String {
-    match axis.split_once('+') {
-        Some((first, _)) => format!("{first} (+)"),
-        None => axis.to_string(),
+/// A figure in a person's words with its display unit: (name with unit,
+/// factor from SI). The indicators take their names from the registry.
+pub fn figure_words(id: &str) -> (String, f64) {
+    let known: &[(&str, &str, f64)] = &[
+        ("mean_stiffness_n_per_m", "mean mesh stiffness [N/µm]", 1e-6),
+        ("max_dte_m", "max DTE [µm]", 1e6),
+        ("max_velocity_m_s", "max velocity [mm/s]", 1e3),
+        ("max_acceleration_m_s2", "max acceleration [m/s²]", 1.0),
+        ("sideband_spacing_hz", "sideband spacing [Hz]", 1.0),
+        ("settle_change", "settling change per revolution [-]", 1.0),
+        (
+            "separated_fraction",
+            "fraction of samples out of contact [-]",
+            1.0,
+        ),
+        ("max_static_lte_m", "max static LTE [µm]", 1e6),
+        ("extended_contact_m", "extended contact [mm]", 1e3),
+    ];
+    if let Some((_, w, k)) = known.iter().find(|(i, _, _)| *i == id) {
+        return (w.to_string(), *k);
     }
+    match crate::signal::INDICATORS.iter().find(|d| d.id == id) {
+        Some(d) if d.unit.is_empty() => (d.label.to_string(), 1.0),
+        Some(d) => (format!("{} [{}]", d.label, d.unit), 1.0),
+        None => (id.replace('_', " "), 1.0),
+    }
+}
+
+/// A swept key in a person's words, with the unit of its values as the
+/// run file gives them (a multi-key axis: its first key).
+pub fn axis_words(axis: &str) -> String {
+    let first = axis.split('+').next().unwrap_or(axis).trim();
+    let leaf = first.rsplit('.').next().unwrap_or(first);
+    let known: &[(&str, &str)] = &[
+        (
+            "remaining_height_at_start",
+            "remaining height at the break (fraction of the tooth, 0 = broken at the root)",
+        ),
+        (
+            "remaining_height_at_end",
+            "remaining height at the break's far end (fraction of the tooth)",
+        ),
+        ("speed_rpm", "pinion speed [rpm]"),
+        ("pinion_torque_nm", "pinion torque [N·m]"),
+        ("torque_nm", "torque [N·m]"),
+        ("depth_mm", "crack depth [mm]"),
+        ("mesh_damping_ratio", "mesh damping ratio [-]"),
+        ("friction_coefficient", "friction coefficient [-]"),
+        ("face_width_mm", "face width [mm]"),
+    ];
+    if let Some((_, w)) = known.iter().find(|(k, _)| *k == leaf) {
+        return w.to_string();
+    }
+    // Otherwise the key's last part in words, its unit suffix as a unit.
+    let units = [
+        ("_rpm", "rpm"),
+        ("_nm", "N·m"),
+        ("_mm", "mm"),
+        ("_um", "µm"),
+        ("_deg", "°"),
+        ("_hz", "Hz"),
+    ];
+    for (suffix, unit) in units {
+        if let Some(stem) = leaf.strip_suffix(suffix) {
+            return format!("{} [{unit}]", stem.replace('_', " "));
+        }
+    }
+    leaf.replace('_', " ")
+}
+
+/// A short name of an axis for a title: its words up to the first bracket or parenthesis.
+fn short(axis: &str) -> String {
+    let w = axis_words(axis);
+    w.split([' ', '('])
+        .take_while(|t| !t.starts_with('['))
+        .collect::<Vec<_>>()
+        .join(" ")
+        .trim()
+        .to_string()
 }
 
 fn distinct(rows: &[Row], axis: usize) -> Vec<f64> {
@@ -61,6 +134,7 @@ fn distinct(rows: &[Row], axis: usize) -> Vec<f64> {
 /// The curves of field `fi`: for each value of axis 1 (or one curve), the
 /// mean over the other axes at each value of axis 0 (NaN where no point ran).
 fn curves(rows: &[Row], n_axes: usize, fi: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let scale = figure_words(Row::fields()[fi]).1;
     let xs = distinct(rows, 0);
     let groups = if n_axes > 1 {
         distinct(rows, 1)
@@ -79,7 +153,7 @@ fn curves(rows: &[Row], n_axes: usize, fi: usize) -> (Vec<f64>, Vec<f64>, Vec<Ve
                                 && r.values[0] == *x
                                 && (n_axes < 2 || r.values[1] == *g)
                         })
-                        .map(|r| r.figures()[fi])
+                        .map(|r| r.figures()[fi] * scale)
                         .filter(|v| v.is_finite())
                         .collect();
                     if pts.is_empty() {
@@ -94,7 +168,8 @@ fn curves(rows: &[Row], n_axes: usize, fi: usize) -> (Vec<f64>, Vec<f64>, Vec<Ve
     (xs, groups, ys)
 }
 
-fn plot_axes(axes: &[String], f: &str, ys: &[Vec<f64>], xs: &[f64]) -> Axes {
+/// The axes of one figure's plot, one of `plots` in the two-column grid.
+fn plot_axes(axes: &[String], f: &str, ys: &[Vec<f64>], xs: &[f64], plots: usize) -> Axes {
     let (lo, hi) = ys
         .iter()
         .flatten()
@@ -103,15 +178,18 @@ fn plot_axes(axes: &[String], f: &str, ys: &[Vec<f64>], xs: &[f64]) -> Axes {
             (a.min(*v), b.max(*v))
         });
     let pad = 0.08 * (hi - lo).abs().max(1e-9 * hi.abs().max(1e-30));
+    let (w, h) = crate::viz::views::area_px(0.34, 1.0 / plots.div_ceil(2).max(1) as f64);
     Axes::new(
         (
             xs.first().copied().unwrap_or(0.0),
             xs.last().copied().unwrap_or(1.0),
         ),
         (lo - pad, hi + pad),
-        &short(&axes[0]),
-        f,
+        &axis_words(&axes[0]),
+        &figure_words(f).0,
     )
+    // A cell of the plots' grid: two columns in 0.68 of the width.
+    .in_panel(w, h)
 }
 
 /// Write the sweep recording of `rows` (swept `axes`) to `sink`.
@@ -123,20 +201,21 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
         .filter_map(|f| fields.iter().position(|g| g == f).map(|i| (i, *f)))
         .collect();
     let by = |f: &str| {
+        let name = figure_words(f).0;
         if axes.len() > 1 {
             format!(
-                "{f} vs {}, one line per {}",
+                "{name} against {}, one line per {}",
                 short(&axes[0]),
                 short(&axes[1])
             )
         } else {
-            format!("{f} vs {}", short(&axes[0]))
+            format!("{name} against {}", short(&axes[0]))
         }
     };
     let mut plots = Vec::new();
     for &(fi, f) in &shown {
         let (xs, _, ys) = curves(rows, axes.len(), fi);
-        let ax = plot_axes(axes, f, &ys, &xs);
+        let ax = plot_axes(axes, f, &ys, &xs, shown.len());
         let name = by(f);
         plots.push(b.view(
             &name,
@@ -173,38 +252,23 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
         let mut plot_of = Vec::new();
         for &(fi, f) in &shown {
             let (xs, groups, ys) = curves(rows, axes.len(), fi);
-            let ax = plot_axes(axes, f, &ys, &xs);
+            let ax = plot_axes(axes, f, &ys, &xs, shown.len()).with_legend(legend(axes, &groups));
             plot_of.push(ax.clone());
             let base = format!("{}/{f}", paths::SWEEP);
             ax.log(rec, &format!("{base}/axes"))?;
-            for (gi, (g, y)) in groups.iter().zip(&ys).enumerate() {
+            for (gi, y) in ys.iter().enumerate() {
                 let color = ramp(gi, groups.len());
-                let label = if axes.len() > 1 {
-                    format!("{g}")
-                } else {
-                    f.to_string()
-                };
                 rec.log_static(
                     format!("{base}/curves/{gi}"),
                     &rerun::LineStrips2D::new([ax.line(&xs, y)])
                         .with_colors([rgb(color)])
                         .with_radii([rerun::Radius::new_ui_points(1.2)]),
                 )?;
-                let pts: Vec<[f32; 2]> = ax.line(&xs, y);
-                let last = pts.last().copied().unwrap_or([0.0, 0.0]);
                 rec.log_static(
                     format!("{base}/curves/{gi}/points"),
-                    &rerun::Points2D::new(pts)
+                    &rerun::Points2D::new(ax.line(&xs, y))
                         .with_colors([rgb(color)])
                         .with_radii([rerun::Radius::new_ui_points(2.5)]),
-                )?;
-                rec.log_static(
-                    format!("{base}/curves/{gi}/label"),
-                    &rerun::Points2D::new([last])
-                        .with_labels([label])
-                        .with_show_labels(axes.len() > 1)
-                        .with_colors([rgb(color)])
-                        .with_radii([rerun::Radius::new_ui_points(0.0)]),
                 )?;
             }
         }
@@ -215,9 +279,10 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
             let figs = r.figures();
             for (&(fi, f), ax) in shown.iter().zip(&plot_of) {
                 if figs[fi].is_finite() {
+                    let y = figs[fi] * figure_words(f).1;
                     rec.log(
                         format!("{}/{f}/cursor", paths::SWEEP),
-                        &rerun::Points2D::new([ax.map(r.values[0], figs[fi])])
+                        &rerun::Points2D::new([ax.map(r.values[0], y)])
                             .with_colors([rgb([255, 255, 255])])
                             .with_radii([rerun::Radius::new_ui_points(5.0)]),
                     )?;
@@ -225,30 +290,36 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
             }
             let mut text = format!("# Point {}\n\n", r.index);
             for (a, v) in axes.iter().zip(&r.values) {
-                text += &format!("- **{a}** = {v}\n");
+                text += &format!(
+                    "- {} = **{}** (`{a}`)\n",
+                    axis_words(a),
+                    crate::report::sig4(*v)
+                );
             }
             if !r.error.is_empty() {
                 text += &format!("\n> {}\n", r.error);
             }
             text += "\n| figure | value |\n|---|---|\n";
             for (f, v) in fields.iter().zip(&figs) {
-                text += &format!("| {f} | {v:.5e} |\n");
+                let (name, k) = figure_words(f);
+                text += &format!("| {name} | {} |\n", crate::report::sig4(v * k));
             }
             rec.log(
                 format!("{}/point", paths::SWEEP),
                 &rerun::TextDocument::from_markdown(text),
             )?;
-            for (a, v) in axes.iter().zip(&r.values) {
+            // The table a person reads: the swept values first ("1 …",
+            // "2 …"), then each figure in its display unit, four
+            // significant digits (sweep.csv and .jsonl keep every digit).
+            for (i, (a, v)) in axes.iter().zip(&r.values).enumerate() {
                 rec.log(
-                    format!("{}/{}", paths::SWEEP_TABLE, a.replace(['.', '[', ']'], "_")),
-                    &rerun::Scalars::new([*v]),
+                    table_path(&format!("{} {}", i + 1, short(a))),
+                    &rerun::Scalars::new([round4(*v)]),
                 )?;
             }
             for (f, v) in fields.iter().zip(&figs) {
-                rec.log(
-                    format!("{}/{f}", paths::SWEEP_TABLE),
-                    &rerun::Scalars::new([*v]),
-                )?;
+                let (name, k) = figure_words(f);
+                rec.log(table_path(&name), &rerun::Scalars::new([round4(v * k)]))?;
             }
         }
         rec.reset_time();
@@ -256,9 +327,72 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
     })
 }
 
+/// The legend of the second axis: its values (with the unit) in their
+/// colours, all of them up to eight, else the first and the last of the ramp.
+fn legend(axes: &[String], groups: &[f64]) -> Vec<(String, [u8; 3])> {
+    if axes.len() < 2 {
+        return Vec::new();
+    }
+    let n = groups.len();
+    let picked: Vec<usize> = if n <= CATEGORICAL.len() {
+        (0..n).collect()
+    } else {
+        vec![0, n - 1]
+    };
+    let words = axis_words(&axes[1]);
+    let unit = words
+        .split_once('[')
+        .map(|(_, u)| u.trim_end_matches(']').to_string())
+        .unwrap_or_default();
+    picked
+        .iter()
+        .rev()
+        .map(|&i| {
+            let v = format!("{} {unit}", crate::report::sig4(groups[i]));
+            (v.trim().to_string(), ramp(i, n))
+        })
+        .collect()
+}
+
+/// The table's column `name` (words, units in brackets) as one path part,
+/// unparsed (a bracket would read as an instance index).
+fn table_path(name: &str) -> rerun::EntityPath {
+    let mut parts: Vec<rerun::EntityPathPart> = paths::SWEEP_TABLE
+        .split('/')
+        .map(rerun::EntityPathPart::new)
+        .collect();
+    parts.push(rerun::EntityPathPart::new(name));
+    rerun::EntityPath::new(parts)
+}
+
+/// `v` rounded to four significant digits.
+fn round4(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let e = 10f64.powi(3 - v.abs().log10().floor() as i32);
+    (v * e).round() / e
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn keys_and_figures_read_as_words_with_units() {
+        assert_eq!(
+            axis_words("fault[0].remaining_height_at_start+fault[0].remaining_height_at_end"),
+            "remaining height at the break (fraction of the tooth, 0 = broken at the root)"
+        );
+        assert_eq!(axis_words("operating.speed_rpm"), "pinion speed [rpm]");
+        assert_eq!(axis_words("model.slice_count"), "slice count");
+        assert_eq!(axis_words("dynamics.backlash_um"), "backlash [µm]");
+        assert_eq!(short("operating.speed_rpm"), "pinion speed");
+        assert_eq!(figure_words("max_dte_m"), ("max DTE [µm]".to_string(), 1e6));
+        assert_eq!(figure_words("fm4").0, "FM4");
+        assert_eq!(round4(0.000_123_456), 0.000_123_5);
+        assert_eq!(round4(165_349.0), 165_300.0);
+    }
 
     #[test]
     fn the_ramp_runs_from_blue_to_orange() {

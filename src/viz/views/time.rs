@@ -8,8 +8,8 @@ use anyhow::Result;
 use rerun::blueprint::{ContainerLike, Horizontal, TimeSeriesView};
 
 use super::{
-    min_max, padded_range, resample, send_series, series_props, series_style, shown_samples,
-    zoom_window,
+    Slot, legible_range, min_max, resample, send_series, series_props, series_style, shown_samples,
+    value_axis_px, zoom_window,
 };
 use crate::viz::board::Board;
 use crate::viz::paths;
@@ -25,6 +25,7 @@ struct Quantity {
     title: &'static str,
     scale: f64,
     get: fn(&crate::dynamics::Response) -> &[f64],
+    slot: Slot,
 }
 
 impl Quantity {
@@ -33,12 +34,14 @@ impl Quantity {
         title: &'static str,
         scale: f64,
         get: fn(&crate::dynamics::Response) -> &[f64],
+        slot: Slot,
     ) -> Self {
         Quantity {
             group,
             title,
             scale,
             get,
+            slot,
         }
     }
 
@@ -49,11 +52,11 @@ impl Quantity {
 }
 
 #[rustfmt::skip]
-const DTE: Quantity = Quantity::new(paths::DTE, "Dynamic transmission error [µm]", 1e6, |r| &r.dte_m);
+const DTE: Quantity = Quantity::new(paths::DTE, "Dynamic transmission error [µm]", 1e6, |r| &r.dte_m, Slot::Dte);
 #[rustfmt::skip]
-const ACC: Quantity = Quantity::new(paths::ACCELERATION, "Vibration acceleration [m/s²]", 1.0, |r| &r.acceleration_m_s2);
+const ACC: Quantity = Quantity::new(paths::ACCELERATION, "Vibration acceleration [m/s²]", 1.0, |r| &r.acceleration_m_s2, Slot::Acc);
 #[rustfmt::skip]
-const VEL: Quantity = Quantity::new(paths::VELOCITY, "Vibration velocity [mm/s]", 1e3, |r| &r.velocity_m_s);
+const VEL: Quantity = Quantity::new(paths::VELOCITY, "Vibration velocity [mm/s]", 1e3, |r| &r.velocity_m_s, Slot::Velocity);
 
 fn origin(p: &str) -> String {
     format!("/{p}")
@@ -73,15 +76,32 @@ fn shown_values(ctx: &Ctx, q: &Quantity) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Legend entries of a view of `q` holding `traces` traces: the static
+/// LTE of the first run joins the DTE's (two more lines).
+fn entries(ctx: &Ctx, q: &Quantity, traces: usize, with_lte: bool) -> usize {
+    let lte = if with_lte && q.key() == "dte" && ctx.main().result.loaded.is_some() {
+        1 + usize::from(ctx.main().result.faulty.is_some())
+    } else {
+        0
+    };
+    traces + lte
+}
+
 /// The views of one quantity: zoom, whole record, side by side with the difference.
 fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
+    if ctx.look.layout == crate::viz::Layout::Compare {
+        return compare_views(ctx, b, q);
+    }
     let z = Some(zoom_window(ctx));
-    let range = padded_range(shown_values(ctx, q).iter().map(|v| v.as_slice()));
+    let height = value_axis_px(ctx, q.slot);
+    let shown = shown_values(ctx, q);
+    let legend = entries(ctx, q, ctx.traces.len(), true);
+    let range = legible_range(shown.iter().map(|v| v.as_slice()), height, legend);
     let zoom_name = format!("{}, {}", q.title, zoom_label(ctx));
     let zoom = b.view(
         &zoom_name,
         TimeSeriesView::new(zoom_name.clone()).with_origin(origin(q.group)),
-        series_props(z, None),
+        series_props(z, Some(range)),
     );
     let whole_name = format!("{}, whole record", q.title);
     let whole = b.view(
@@ -129,7 +149,7 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
                 paths::DIFFERENCE,
                 q.key()
             )),
-            series_props(z, None),
+            series_props(z, Some(difference_range(ctx, q, height))),
         ));
     }
     let side: ContainerLike = Horizontal::new(side)
@@ -144,6 +164,181 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
     };
     tabs.push(whole);
     b.tabs(tabs)
+}
+
+/// Peaks of two ranges further apart than this ratio open the comparison on
+/// each run's own range (on one range the smaller run is a flat line).
+const OWN_RANGE_RATIO: f64 = 5.0;
+
+/// The views of one quantity in the comparison layout, each the full width:
+/// every condition of every run overlaid on one range; each run (or, for a
+/// single run, each condition) on its own range side by side; the fault's
+/// own effect (faulty − healthy) of each run side by side, each on its own
+/// range; B − A; the whole record. It opens on the overlay, or on the own
+/// ranges when the runs' peaks differ by more than [`OWN_RANGE_RATIO`].
+fn compare_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
+    let z = Some(zoom_window(ctx));
+    let height = value_axis_px(ctx, q.slot);
+    let shown = shown_values(ctx, q);
+    let range = legible_range(shown.iter().map(|v| v.as_slice()), height, ctx.traces.len());
+    // A run's own faulty − healthy is logged beside its traces: left out of
+    // the overlay and the own-range views, shown in its own tab.
+    let own_effects: Vec<String> = ctx
+        .runs
+        .iter()
+        .filter(|r| ctx.comparing() && !r.key.is_empty())
+        .map(|r| format!("- /{}/{}/faulty_minus_healthy", q.group, r.key))
+        .collect();
+    let contents = |base: &str| {
+        let mut c = vec![format!("{base}/**")];
+        c.extend(own_effects.iter().cloned());
+        c
+    };
+    let name = format!(
+        "{}: every condition overlaid, one range, {}",
+        q.title,
+        zoom_label(ctx)
+    );
+    // The overlay leaves the static LTE to the own-range view of its run.
+    let mut in_overlay = contents("$origin");
+    in_overlay.extend(["healthy", "faulty"].map(|c| {
+        let run = ctx.main();
+        let prefix = if run.key.is_empty() {
+            String::new()
+        } else {
+            format!("{}/", run.key)
+        };
+        format!("- /{}/{prefix}static_lte_{c}", q.group)
+    }));
+    let overlay = b.view(
+        &name,
+        TimeSeriesView::new(name.clone())
+            .with_origin(origin(q.group))
+            .with_contents(in_overlay),
+        series_props(z, Some(range)),
+    );
+    // Each run (or condition) on its own range.
+    let groups: Vec<(String, String, Vec<usize>)> = if ctx.comparing() {
+        ctx.runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let idx = (0..ctx.traces.len())
+                    .filter(|&j| ctx.traces[j].run == i)
+                    .collect();
+                (r.name.clone(), format!("/{}/{}", q.group, r.key), idx)
+            })
+            .collect()
+    } else {
+        ctx.traces
+            .iter()
+            .enumerate()
+            .map(|(j, t)| (t.name.clone(), format!("/{}/{}", q.group, t.key), vec![j]))
+            .collect()
+    };
+    let peak = |idx: &[usize]| {
+        idx.iter()
+            .flat_map(|&j| shown[j].iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    let mut own = Vec::new();
+    // The tab holding the `--show` view, where that is inside a container.
+    let mut focus_tab = None;
+    for (who, path, idx) in &groups {
+        let n = format!("{who}: {} on its own range", q.title);
+        if b.is_focus(&n) {
+            focus_tab = Some(1);
+        }
+        let legend = entries(
+            ctx,
+            q,
+            idx.len(),
+            idx.iter().any(|&j| ctx.traces[j].run == 0),
+        );
+        let r = legible_range(idx.iter().map(|&j| shown[j].as_slice()), height, legend);
+        own.push(
+            b.view(
+                &n,
+                TimeSeriesView::new(n.clone())
+                    .with_origin(path.clone())
+                    .with_contents(contents("$origin")),
+                series_props(z, Some(r)),
+            ),
+        );
+    }
+    let own: ContainerLike = Horizontal::new(own)
+        .with_name(format!("{}: each on its own range", q.title))
+        .into();
+    // The fault's own effect of each run, side by side on its own range.
+    let mut effect = Vec::new();
+    for p in difference_pairs(ctx)
+        .iter()
+        .filter(|p| p.0.ends_with("faulty_minus_healthy"))
+    {
+        let run = &ctx.runs[p.4];
+        let who = if run.name.is_empty() {
+            String::new()
+        } else {
+            format!("{}: ", run.name)
+        };
+        let n = format!("{who}{} faulty − healthy", q.title);
+        if b.is_focus(&n) {
+            focus_tab = Some(2);
+        }
+        let path = if ctx.comparing() {
+            format!("/{}/{}", q.group, p.0)
+        } else {
+            format!("/{}/{}/{}", paths::DIFFERENCE, q.key(), p.0)
+        };
+        let (_, d) = difference(ctx, q, p);
+        effect.push(b.view(
+            &n,
+            TimeSeriesView::new(n.clone()).with_origin(path),
+            series_props(
+                z,
+                Some(legible_range(std::iter::once(d.as_slice()), height, 1)),
+            ),
+        ));
+    }
+    let mut tabs = vec![overlay, own];
+    if !effect.is_empty() {
+        tabs.push(
+            Horizontal::new(effect)
+                .with_name(format!(
+                    "{}: the fault's own effect (faulty − healthy)",
+                    q.title
+                ))
+                .into(),
+        );
+    }
+    if ctx.comparing() {
+        let n = format!("{}, {}", q.title, difference_label(ctx));
+        tabs.push(b.view(
+            &n,
+            TimeSeriesView::new(n.clone()).with_origin(format!(
+                "/{}/{}",
+                paths::DIFFERENCE,
+                q.key()
+            )),
+            series_props(z, Some(difference_range(ctx, q, height))),
+        ));
+    }
+    let whole_name = format!("{}, whole record", q.title);
+    tabs.push(b.view(
+        &whole_name,
+        TimeSeriesView::new(whole_name.clone()).with_origin(format!(
+            "/{}/{}",
+            paths::WHOLE,
+            q.key()
+        )),
+        series_props(None, Some(range)),
+    ));
+    let peaks: Vec<f64> = groups.iter().map(|g| peak(&g.2)).collect();
+    let (lo, hi) = peaks
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(*p), b.max(*p)));
+    let first = usize::from(ctx.comparing() && hi > OWN_RANGE_RATIO * lo.max(1e-300));
+    b.tabs_opening(tabs, focus_tab.unwrap_or(first))
 }
 
 /// What the zoomed views show: two revolutions from just before the fault impulse,
@@ -185,10 +380,16 @@ pub fn views(ctx: &Ctx, b: &mut Board) -> [ContainerLike; 3] {
         acc = b.tabs(vec![acc, v1, v2]);
     }
     let name = format!("{}, {}", VEL.title, zoom_label(ctx));
+    let shown = shown_values(ctx, &VEL);
+    let range = legible_range(
+        shown.iter().map(|v| v.as_slice()),
+        value_axis_px(ctx, VEL.slot),
+        ctx.traces.len(),
+    );
     let vel = b.view(
         &name,
         TimeSeriesView::new(name.clone()).with_origin(origin(VEL.group)),
-        series_props(z, None),
+        series_props(z, Some(range)),
     );
     [dte, acc, vel]
 }
@@ -225,17 +426,20 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     log_static_lte(rec, ctx)
 }
 
-/// Difference traces on the first trace's time grid: faulty − healthy of a
-/// single run, or B − A per condition in a comparison.
-fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
-    // (key, legend name, the response whose grid is used, the other, its run)
-    let pairs: Vec<(
-        String,
-        String,
-        &crate::dynamics::Response,
-        &crate::dynamics::Response,
-        usize,
-    )> = if ctx.comparing() {
+/// A difference trace: its key, legend name, the response whose grid is
+/// used, the other one, and the run whose shown revolutions it spans.
+type DiffPair<'a> = (
+    String,
+    String,
+    &'a crate::dynamics::Response,
+    &'a crate::dynamics::Response,
+    usize,
+);
+
+/// The difference traces: faulty − healthy of a single run, or each run's
+/// own faulty − healthy and B − A per condition in a comparison.
+fn difference_pairs<'a>(ctx: &'a Ctx) -> Vec<DiffPair<'a>> {
+    if ctx.comparing() {
         let (a, b) = (&ctx.runs[0].result, &ctx.runs[1].result);
         // Each run's own faulty − healthy (shown with its run), then B − A.
         let mut v: Vec<_> = ctx
@@ -285,12 +489,41 @@ fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 )
             })
             .collect()
-    };
-    for (key, name, a, b, run) in pairs {
-        let n = shown_samples(ctx, run, a);
-        let t = &a.time_s[..n];
+    }
+}
+
+/// `b − a` of quantity `q` (scaled) on the shown part of `a`'s grid, only
+/// where both records have samples (a shorter B gives no NaN tail).
+fn difference(ctx: &Ctx, q: &Quantity, p: &DiffPair) -> (Vec<f64>, Vec<f64>) {
+    let (_, _, a, b, run) = p;
+    let n = shown_samples(ctx, *run, a);
+    let t = &a.time_s[..n];
+    let bv = resample(&b.time_s, (q.get)(b), t);
+    t.iter()
+        .zip(bv.iter().zip((q.get)(a)))
+        .filter(|(_, (b, _))| b.is_finite())
+        .map(|(t, (b, a))| (*t, (b - a) * q.scale))
+        .unzip()
+}
+
+/// The value range of the difference view of `q` (B − A, or faulty − healthy).
+fn difference_range(ctx: &Ctx, q: &Quantity, height: f64) -> (f64, f64) {
+    let in_view: Vec<Vec<f64>> = difference_pairs(ctx)
+        .iter()
+        .filter(|p| !(ctx.comparing() && p.0.ends_with("faulty_minus_healthy")))
+        .map(|p| difference(ctx, q, p).1)
+        .collect();
+    legible_range(in_view.iter().map(|v| v.as_slice()), height, in_view.len())
+}
+
+/// Difference traces on the first trace's time grid: faulty − healthy of a
+/// single run, or B − A per condition in a comparison.
+fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
+    let pairs = difference_pairs(ctx);
+    // (key, legend name, the response whose grid is used, the other, its run)
+    for p in &pairs {
+        let key = &p.0;
         for q in [&DTE, &ACC] {
-            let bv = resample(&b.time_s, (q.get)(b), t);
             // A run's own faulty − healthy sits with the run's traces (its
             // side-by-side view); B − A in the difference view.
             let path = if key.ends_with("faulty_minus_healthy") && ctx.comparing() {
@@ -303,14 +536,8 @@ fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             } else {
                 DIFFERENCE_COLOR
             };
-            series_style(rec, &path, &name, color, 1.2)?;
-            // Only where both records have samples (a shorter B gives no NaN tail).
-            let (tt, dv): (Vec<f64>, Vec<f64>) = t
-                .iter()
-                .zip(bv.iter().zip((q.get)(a)))
-                .filter(|(_, (b, _))| b.is_finite())
-                .map(|(t, (b, a))| (*t, (b - a) * q.scale))
-                .unzip();
+            series_style(rec, &path, &p.1, color, 1.2)?;
+            let (tt, dv) = difference(ctx, q, p);
             send_series(rec, &path, &tt, dv.into_iter())?;
         }
     }
@@ -357,12 +584,26 @@ pub fn guide(ctx: &Ctx) -> String {
     let run = ctx.main();
     let rev = 1.0 / run.result.rotation_frequency_hz;
     let (a, b) = zoom_window(ctx);
+    let tabs = if ctx.look.layout == crate::viz::Layout::Compare {
+        format!(
+            "In this layout each response has the full width: it opens on every condition overlaid on one range (or, when the runs' peaks differ more than {OWN_RANGE_RATIO:.0} times, on each run on its own range, where the smaller is not a flat line); the tabs show each on its own range, the fault's own effect (faulty − healthy) of each run side by side on its own range{}, and the whole record.",
+            if ctx.comparing() {
+                format!(", the {}", difference_label(ctx))
+            } else {
+                String::new()
+            }
+        )
+    } else {
+        format!(
+            "The tab *whole record* shows all recorded revolutions (every impulse should look alike once the run has settled); the tab *side by side and difference* puts the conditions on one value range beside {}.",
+            difference_label(ctx)
+        )
+    };
     let mut g = format!(
-        "**Responses** (DTE in µm, acceleration in m/s², velocity in mm/s): the views open on two revolutions ({:.1}–{:.1} ms) from just before the largest impulse. A broken tooth gives one impulse per pinion revolution ({:.2} ms apart): the mesh loses a pair, the pinion runs ahead, then the next pair takes the load with an impact and the response rings down. The tab *whole record* shows all recorded revolutions (every impulse should look alike once the run has settled); the tab *side by side and difference* puts the conditions on one value range beside {}.",
+        "**Responses** (DTE in µm, acceleration in m/s², velocity in mm/s): the views open on two revolutions ({:.1}–{:.1} ms) from just before the largest impulse. A broken tooth gives one impulse per pinion revolution ({:.2} ms apart): the mesh loses a pair, the pinion runs ahead, then the next pair takes the load with an impact and the response rings down. {tabs}",
         a * 1e3,
         b * 1e3,
         rev * 1e3,
-        difference_label(ctx)
     );
     if run.result.loaded.is_some() {
         g += " The pale lines under the DTE are the static loaded transmission error at the run torque: the dynamic curve oscillates about it.";
