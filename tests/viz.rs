@@ -354,12 +354,19 @@ struct Drawn {
 }
 
 fn drawn(ctx: &viz::Ctx) -> Drawn {
+    drawn_by(|rec| {
+        viz::send_blueprint(rec, ctx).unwrap();
+        viz::log_all(rec, ctx).unwrap();
+    })
+}
+
+/// [`Drawn`] of what `fill` sends (blueprint and entities).
+fn drawn_by(fill: impl FnOnce(&rerun::RecordingStream)) -> Drawn {
     use rerun::external::re_sdk_types::blueprint::components::{ViewOrigin, VisualBounds2D};
     let (rec, storage) = rerun::RecordingStreamBuilder::new(viz::board::APP)
         .memory()
         .unwrap();
-    viz::send_blueprint(&rec, ctx).unwrap();
-    viz::log_all(&rec, ctx).unwrap();
+    fill(&rec);
     rec.flush_blocking().unwrap();
     let mut origin: BTreeMap<String, String> = BTreeMap::new();
     let mut name: BTreeMap<String, String> = BTreeMap::new();
@@ -509,6 +516,64 @@ fn every_label_lies_inside_its_view_and_clear_of_the_others() {
     for ctx in &contexts {
         let d = drawn(ctx);
         assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
+        labels_inside_and_apart(&d);
+        assert!(d.series.len() >= 10, "{:?}", d.series);
+        for s in &d.series {
+            assert!(
+                d.ranged.contains(s),
+                "time-series view {s:?} stores no value range"
+            );
+        }
+    }
+}
+
+/// The measured-signal dashboard (a measurement, its baseline and a third
+/// trace side by side): the same check on its spectra, envelope spectra and
+/// cepstra.
+#[test]
+fn the_measured_dashboard_keeps_its_labels_inside_and_apart() {
+    use gearscope::measured::{self, SpeedMode};
+    use std::f64::consts::PI;
+    let (fs, fr, z) = (20_000.0, 3785.0 / 60.0, 19usize);
+    let x: Vec<f64> = (0..(60.0 / fr * fs) as usize)
+        .map(|i| {
+            let th = 2.0 * PI * fr * i as f64 / fs;
+            (1.0 + 0.2 * th.cos()) * (z as f64 * th).cos() + 0.3 * (2.0 * z as f64 * th).cos()
+        })
+        .collect();
+    let opts = measured::Options {
+        teeth: z,
+        rpm: 3785.0,
+        stages: vec!["19:47".parse().unwrap()],
+        window: gearscope::signal::Window::Hann,
+        speed: SpeedMode::Nominal,
+    };
+    let m = measured::analyze(&x, fs, &opts).unwrap();
+    let traces: Vec<viz::MeasuredTrace> = ["baseline", "measured", "model"]
+        .iter()
+        .map(|k| viz::MeasuredTrace {
+            key: k.to_string(),
+            label: format!("{k}.csv (accel)"),
+            unit: "signal units".into(),
+            raw: &x,
+            raw_rate_hz: fs,
+            m: &m,
+        })
+        .collect();
+    let d = drawn_by(|rec| viz::send_measured(rec, &traces, z, None).unwrap());
+    assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
+    labels_inside_and_apart(&d);
+    // Asking for a view that is not there is refused.
+    let (rec, _s) = rerun::RecordingStreamBuilder::new(viz::board::APP)
+        .memory()
+        .unwrap();
+    assert!(viz::send_measured(&rec, &traces, z, Some("no such view")).is_err());
+}
+
+/// Every shown label of each 2D view of `d` inside the view's bounds and
+/// clear of the view's other labels.
+fn labels_inside_and_apart(d: &Drawn) {
+    {
         for (view, origin, b) in &d.views {
             let mine: Vec<&(String, [f32; 2], String)> = d
                 .labels
@@ -538,13 +603,6 @@ fn every_label_lies_inside_its_view_and_clear_of_the_others() {
                     );
                 }
             }
-        }
-        assert!(d.series.len() >= 10, "{:?}", d.series);
-        for s in &d.series {
-            assert!(
-                d.ranged.contains(s),
-                "time-series view {s:?} stores no value range"
-            );
         }
     }
 }

@@ -20,6 +20,8 @@ use rerun::blueprint::{
     Blueprint, ContainerLike, Horizontal, Spatial2DView, TextDocumentView, TimeSeriesView, Vertical,
 };
 
+use rerun::external::re_sdk_types::blueprint::archetypes::PlotLegend;
+
 use super::Sink;
 use super::board::{self, Board, prop};
 use super::plot::{Axes, rgb};
@@ -138,7 +140,7 @@ const STACKS: [&[(&str, &str, &str, bool)]; 4] = [
         ("Spectra", "spectrum/frequency", "Spectrum, {} [Hz; {db}] white: mesh harmonics, yellow: sidebands, cyan: stages", false),
     ],
     &[
-        ("Envelope spectra", "spectrum/envelope", "Envelope spectrum of the mesh band, {} [Hz] cyan: shaft rates", false),
+        ("Envelope spectra", "spectrum/envelope", "Envelope spectrum of the band f_m ± 3.5 f_r, {} [Hz] cyan: shaft rates", false),
         ("Cepstra", "spectrum/cepstrum", "Cepstrum, {} [quefrency ms]", false),
     ],
     &[
@@ -154,8 +156,9 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
     let dbn = format!("dB re its strongest line, {DB_RANGE:.0} dB shown");
     let n = traces.len().max(1) as f64;
     // One view per trace and kind (units differ: a measurement in its own
-    // units, the model in m/s²), stacked so that their abscissae line up;
-    // each stack says whether it holds the `--show` view.
+    // units, the model in m/s²), side by side, each the full height of its
+    // row (stacked, three traces left 60–70 px a view: no axis readable);
+    // each group says whether it holds the `--show` view.
     let mut stack = |&(name, kind, title, series): &(&str, &str, &str, bool)| {
         let mut focused = false;
         let views: Vec<ContainerLike> = traces
@@ -169,22 +172,28 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
                 let origin = format!("/{kind}/{}", t.key);
                 if series {
                     // The indicators per revolution: a value range without
-                    // the first revolution, whose start-up transient would
+                    // the start-up revolutions, whose transient would
                     // flatten the trend (NA4 reaches 10⁴ there).
-                    let props = match indicator_of(kind) {
+                    let two_series = kind == "indicators/na4"
+                        && t.key == "measured"
+                        && traces.iter().any(|b| b.key == "baseline");
+                    let mut props = match indicator_of(kind) {
                         Some(get) => {
+                            let skip = startup_revolutions(t.m.per_revolution.len());
                             let mut v: Vec<f64> =
-                                t.m.per_revolution.iter().skip(1).map(get).collect();
+                                t.m.per_revolution.iter().skip(skip).map(get).collect();
                             // The measured NA4 with the baseline carried over shares its view.
                             if kind == "indicators/na4"
                                 && t.key == "measured"
                                 && let Some(b) = traces.iter().find(|b| b.key == "baseline")
                             {
                                 v.extend(
-                                    crate::measured::na4_carried(b.m, t.m).into_iter().skip(1),
+                                    crate::measured::na4_carried(b.m, t.m)
+                                        .into_iter()
+                                        .skip(skip),
                                 );
                             }
-                            let (_, h) = super::views::area_px(0.55, 0.3 / n);
+                            let (_, h) = super::views::area_px(0.55 / n, 0.3);
                             super::views::series_props(
                                 None,
                                 Some(super::views::legible_range(
@@ -196,6 +205,12 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
                         }
                         None => Vec::new(),
                     };
+                    // One series a view, named by the title: no legend over
+                    // the signal (the NA4 view with the baseline carried has two).
+                    if !two_series {
+                        props.retain(|(name, _)| name != "PlotLegend");
+                        props.push(prop(&PlotLegend::new().with_visible(false)));
+                    }
                     board.view(
                         &title,
                         TimeSeriesView::new(title.clone()).with_origin(origin),
@@ -216,7 +231,7 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
             })
             .collect();
         (
-            ContainerLike::from(Vertical::new(views).with_name(name)),
+            ContainerLike::from(Horizontal::new(views).with_name(name)),
             focused,
         )
     };
@@ -235,7 +250,9 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
         .collect();
     let mut other = other;
     other.push((
-        Vertical::new(spectrograms).with_name("Spectrograms").into(),
+        Horizontal::new(spectrograms)
+            .with_name("Spectrograms")
+            .into(),
         false,
     ));
     // Each group's tabs open on the stack holding the `--show` view.
@@ -267,6 +284,13 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
     Ok((bp, board))
 }
 
+/// Revolutions a value range of the per-revolution indicators leaves out:
+/// the first tenth of the record, at least one (NA4's running baseline of
+/// the first few revolutions is a handful of samples: its NA4 reaches 10⁴).
+fn startup_revolutions(n: usize) -> usize {
+    (n / 10).max(1).min(n.saturating_sub(1))
+}
+
 /// The per-revolution figure an indicator stack shows.
 fn indicator_of(kind: &str) -> Option<fn(&crate::measured::RevolutionFigures) -> f64> {
     match kind {
@@ -287,6 +311,19 @@ pub fn record_measured(
 ) -> Result<()> {
     let (bp, board) = blueprint(traces, show)?;
     board::send(bp, &board, sink, |rec| log_measured(rec, traces, teeth))
+}
+
+/// The whole dashboard of `traces`, blueprint and entities, into `rec`
+/// (what [`record_measured`] sends; tests read it from the memory sink).
+pub fn send_measured(
+    rec: &rerun::RecordingStream,
+    traces: &[MeasuredTrace],
+    teeth: usize,
+    show: Option<&str>,
+) -> Result<()> {
+    let (bp, board) = blueprint(traces, show)?;
+    board::send_blueprint(rec, &bp, &board)?;
+    log_measured(rec, traces, teeth)
 }
 
 /// Log the dashboard's entities of `traces` into `rec` (no blueprint).
@@ -396,6 +433,11 @@ pub(crate) fn cepstrum_ms(cepstrum: &(Vec<f64>, Vec<f64>), fr: f64) -> crate::si
     }
 }
 
+/// Shaft-1 orders the envelope spectra show: the band they demodulate holds
+/// the mesh harmonics ± ([`crate::signal::MESH_BAND_ORDERS`] + ½) f_r, so
+/// the envelope carries the shaft rates up to that order (as the simulation's).
+const ENVELOPE_ORDERS: f64 = crate::signal::MESH_BAND_ORDERS as f64 + 1.0;
+
 /// The spectra of a trace, drawn as line plots with axes ([`Axes`]).
 #[derive(Clone, Copy)]
 enum Spec {
@@ -452,7 +494,7 @@ impl Spec {
                 };
                 (x, y)
             }
-            Spec::Envelope => crop(&d.envelope_spectrum, 12.0 * fr),
+            Spec::Envelope => crop(&d.envelope_spectrum, ENVELOPE_ORDERS * fr),
             Spec::Cepstrum => crop(&cepstrum_ms(&d.cepstrum, fr), f64::INFINITY),
         }
     }
@@ -465,7 +507,7 @@ impl Spec {
             .fold(1e-300f64, |m, a| m.max(*a))
     }
 
-    /// The axes of `t` in a stack of `stacked` views.
+    /// The axes of `t` in a row of `stacked` views side by side.
     fn axes(self, t: &MeasuredTrace, stacked: usize) -> Axes {
         let (x, y) = self.curve(t, Self::top(t));
         let x1 = x.last().copied().unwrap_or(1.0);
@@ -475,15 +517,15 @@ impl Spec {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(*v), b.max(*v))
             });
-        // The spectra stack full width in the middle row (0.34 of the
+        // The spectra side by side across the middle row (0.34 of the
         // height), the envelope spectra and cepstra in the right half of
-        // the top row (0.36): each view a share of its row.
+        // the top row (0.36): each view a share of its row's width.
         let n = stacked.max(1) as f64;
         let (col, row) = match self {
             Spec::Frequency | Spec::Order => (1.0, 0.34),
             _ => (0.5, 0.36),
         };
-        let (w, h) = crate::viz::views::area_px(col, row / n);
+        let (w, h) = crate::viz::views::area_px(col / n, row);
         let ax = match self {
             Spec::Frequency => Axes::new(
                 (0.0, x1),
@@ -571,7 +613,7 @@ impl Spec {
                 .iter()
                 .enumerate()
                 .flat_map(|(k, o)| (1..=3).map(move |h| (k, h, h as f64 * o * fr)))
-                .filter(|(_, _, f)| *f <= 12.0 * fr)
+                .filter(|(_, _, f)| *f <= ENVELOPE_ORDERS * fr)
                 .map(|(k, h, f)| {
                     let a = d
                         .envelope_spectrum

@@ -574,7 +574,10 @@ mod tests {
         // 49–205 µm over 195 px: 0, 100, 200 (10 µm steps are 12 px apart),
         // the 0 a margin inside.
         let (a, b) = legible((49.0, 205.0), 195.0);
-        assert!(a < -8.0 && a > -15.0 && b > 205.0 && b < 212.0, "({a}, {b})");
+        assert!(
+            a < -8.0 && a > -15.0 && b > 205.0 && b < 212.0,
+            "({a}, {b})"
+        );
     }
 
     #[test]

@@ -116,12 +116,7 @@ pub fn axis_words(axis: &str) -> String {
 /// A short name of an axis for a title: its words up to the first bracket or parenthesis.
 fn short(axis: &str) -> String {
     let w = axis_words(axis);
-    w.split([' ', '('])
-        .take_while(|t| !t.starts_with('['))
-        .collect::<Vec<_>>()
-        .join(" ")
-        .trim()
-        .to_string()
+    w.split(['(', '[']).next().unwrap_or(&w).trim().to_string()
 }
 
 fn distinct(rows: &[Row], axis: usize) -> Vec<f64> {
