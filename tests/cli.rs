@@ -1032,3 +1032,166 @@ fn an_argument_with_a_newline_still_gives_one_line() {
     let o = gs!("sweep", "x.toml", "--shard", "1\n2");
     assert_one_line_refusal(&o, "--shard 1\\n2");
 }
+
+/// Issue 24: `stiffness --csv` with a fault on the gear panicked (the healthy
+/// curve's angles indexed with the faulty curve's rows) and left its `.part`
+/// file behind. A gear fault repeats after the hunting period, z2 / gcd(z1, z2)
+/// pinion revolutions (48 for the seed's 19/48 pair): the CSV holds that many
+/// revolutions, and the faulty curve departs from the healthy one, in total
+/// and pair by pair, only while the broken tooth meshes. Pair J (pinion tooth
+/// J mod z1, gear tooth J mod z2) is in contact over the mesh positions
+/// `θ z1 / 2π ∈ [J, J + ε_α + ε_β)` (the kinematics of `gearscope::stiffness`:
+/// `s = r_b1 θ − J p_bt − lead(z) tan β_b`, `0 ≤ s < g_α`, `p_bt = 2π r_b1 / z1`);
+/// a tooth broken at the root carries nothing there. The 0.7° step does not
+/// split 48 revolutions into whole healthy ones (the healthy columns are then
+/// computed on the faulty angles); the pinion fault is the case that worked.
+#[test]
+fn issue_24_stiffness_csv_of_a_gear_fault() {
+    let (z1, z2) = (19usize, 48usize);
+    let gcd = (1..=z1).rev().find(|d| z1 % d == 0 && z2 % d == 0).unwrap();
+    for (on, tooth, step) in [("gear", 7usize, 0.5), ("gear", 7, 0.7), ("pinion", 3, 0.5)] {
+        let case = format!("{on} tooth {tooth}, step {step}°: ");
+        let dir = tempfile::tempdir().unwrap();
+        let text = seed_with(|t| {
+            t.replace(
+                "on = \"pinion\"\ntooth = 0",
+                &format!("on = \"{on}\"\ntooth = {tooth}"),
+            )
+            .replace("angle_step_deg = 0.1", &format!("angle_step_deg = {step}"))
+        });
+        assert!(
+            text.contains(&format!("on = \"{on}\"\ntooth = {tooth}")),
+            "{case}"
+        );
+        assert!(text.contains(&format!("angle_step_deg = {step}")), "{case}");
+        let cfg = written(dir.path(), "case.toml", text);
+        let p = dir.path().join("k.csv");
+        let o = gs_ok!("stiffness", &cfg, "--json", "--csv", &p);
+        let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let eps = summary["contact_ratio_transverse"].as_f64().unwrap()
+            + summary["overlap_ratio"].as_f64().unwrap();
+        let (revs, z) = if on == "gear" {
+            (z2 / gcd, z2)
+        } else {
+            (1, z1)
+        };
+        let mut reader = csv::Reader::from_path(&p).unwrap();
+        let header = reader.headers().unwrap().clone();
+        let rows: Vec<Vec<f64>> = reader
+            .records()
+            .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect();
+        let n = (360.0 * revs as f64 / step).round() as usize;
+        assert_eq!(rows.len(), n, "{case}rows");
+        assert!(
+            rows.iter().flatten().all(|v| v.is_finite()),
+            "{case}not finite"
+        );
+        let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+        let slots = header
+            .iter()
+            .filter(|h| h.starts_with("faulty_pair"))
+            .count();
+        assert_eq!(
+            header
+                .iter()
+                .filter(|h| h.starts_with("healthy_pair"))
+                .count(),
+            slots,
+            "{case}"
+        );
+        assert!(slots as f64 >= eps.ceil(), "{case}{slots} pair columns");
+        let angle = col("pinion_angle_deg");
+        let (ht, ft) = (col("healthy_n_per_m"), col("faulty_n_per_m"));
+        let (hl, fl) = (
+            col("healthy_contact_length_mm"),
+            col("faulty_contact_length_mm"),
+        );
+        let hp: Vec<usize> = (0..slots)
+            .map(|j| col(&format!("healthy_pair{j}_n_per_m")))
+            .collect();
+        let fp: Vec<usize> = (0..slots)
+            .map(|j| col(&format!("faulty_pair{j}_n_per_m")))
+            .collect();
+        // Equal to the CSV's 7 significant digits (and 5 decimals of mm).
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()) + 1e-5;
+        // Margin around the ends of a contact window, in mesh periods.
+        let margin = 0.02;
+        let mut meshes = std::collections::BTreeSet::new();
+        for (i, r) in rows.iter().enumerate() {
+            let deg = 360.0 * revs as f64 * i as f64 / n as f64;
+            assert!((r[angle] - deg).abs() < 1e-3, "{case}row {i}: {}", r[angle]);
+            let u = r[angle] * z1 as f64 / 360.0;
+            // The broken tooth's pair numbers near this mesh position.
+            let broken = ((u - eps).floor() as i64 - 1..=u.ceil() as i64 + 1)
+                .filter(|j| j.rem_euclid(z as i64) == tooth as i64);
+            let mut near = false;
+            for j in broken {
+                let x = u - j as f64;
+                near |= (-margin..eps + margin).contains(&x);
+                if (margin..eps - margin).contains(&x) {
+                    meshes.insert(j);
+                    let s = j.rem_euclid(slots as i64) as usize;
+                    let lost = r[hp[s]];
+                    assert!(
+                        lost > 0.0,
+                        "{case}row {i}: healthy pair {j} carries nothing"
+                    );
+                    assert_eq!(r[fp[s]], 0.0, "{case}row {i}: broken pair {j}");
+                    assert!(
+                        (r[ht] - r[ft] - lost).abs() <= 1e-5 * r[ht],
+                        "{case}row {i}: faulty {} = healthy {} less pair {j} {lost}",
+                        r[ft],
+                        r[ht]
+                    );
+                    for k in (0..slots).filter(|&k| k != s) {
+                        assert!(same(r[hp[k]], r[fp[k]]), "{case}row {i}: pair column {k}");
+                    }
+                }
+            }
+            if !near {
+                assert!(
+                    same(r[ht], r[ft]),
+                    "{case}row {i} ({}°): healthy {} faulty {} away from the broken tooth",
+                    r[angle],
+                    r[ht],
+                    r[ft]
+                );
+                assert!(same(r[hl], r[fl]), "{case}row {i}: contact length");
+                for k in 0..slots {
+                    assert!(same(r[hp[k]], r[fp[k]]), "{case}row {i}: pair column {k}");
+                }
+            }
+            let sum: f64 = hp.iter().map(|&k| r[k]).sum();
+            assert!(
+                same(sum, r[ht]),
+                "{case}row {i}: healthy pairs sum to {sum}"
+            );
+        }
+        // The broken tooth meshes revs × z1 / z times in the span, every time seen.
+        assert_eq!(meshes.len(), revs * z1 / z, "{case}{meshes:?}");
+        assert_eq!(
+            listing(dir.path()),
+            ["case.toml", "k.csv", "k_terms.csv"],
+            "{case}"
+        );
+        // A write that fails (the io layer's full-disk hook) leaves no file
+        // and no `.part` either.
+        if step == 0.5 && on == "gear" {
+            let o = gearscope()
+                .arg("stiffness")
+                .arg(&cfg)
+                .arg("--csv")
+                .arg(dir.path().join("full.csv"))
+                .env("GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES", "100000")
+                .output()
+                .unwrap();
+            assert_one_line_refusal_of(&case, &o, "No space left on device");
+            assert_eq!(
+                listing(dir.path()),
+                ["case.toml", "k.csv", "k_terms.csv"],
+                "{case}"
+            );
+        }
+    }
+}

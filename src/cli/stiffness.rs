@@ -7,7 +7,9 @@ use super::*;
 pub(crate) struct StiffnessArgs {
     #[command(flatten)]
     pub report: Report,
-    /// Write the curves as CSV (pinion angle in degrees, stiffness in N/m).
+    /// Write the curves as CSV (pinion angle in degrees, stiffness in N/m):
+    /// one revolution, or for a fault on the gear the z2 / gcd(z1, z2)
+    /// pinion revolutions after which the fault pattern repeats.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Write the contact lines over one revolution (faulty when there is a
@@ -247,41 +249,122 @@ pub(crate) fn write_terms_csv(
     Ok(())
 }
 
+/// One condition's columns of the stiffness CSV, laid on the rows' angles.
+struct CsvColumns<'a> {
+    name: &'static str,
+    curve: std::borrow::Cow<'a, gearscope::stiffness::StiffnessCurve>,
+    /// How far the pair numbers J advance each time `curve` repeats.
+    pair_shift: usize,
+}
+
+/// `curve` (its own span) read on the angles of `rows` (a whole number of its
+/// spans, same step): repeated, with its pair columns turned so that a column
+/// names the same pairs J mod (columns) as the rows' own. Over one pinion
+/// revolution the roll `r_b1 θ` advances by `2π r_b1 = z1 p_bt`, so pair J
+/// becomes pair J + z1 (the kinematics of `gearscope::stiffness`, module doc:
+/// `s = r_b1 θ − J p_bt − lead(z) tan β_b`, with `p_bt = 2π r_b1 / z1`).
+/// `None` when the angles do not line up (a step that does not divide the
+/// span evenly).
+fn repeated_onto(
+    curve: &gearscope::stiffness::StiffnessCurve,
+    rows: &gearscope::stiffness::StiffnessCurve,
+    pinion_teeth: u32,
+) -> Option<usize> {
+    let (n, m) = (curve.angle_rad.len(), rows.angle_rad.len());
+    let (rev, rows_rev) = (curve.revolutions as usize, rows.revolutions as usize);
+    let lines_up = n > 0 && rev > 0 && rows_rev.is_multiple_of(rev) && m == n * (rows_rev / rev);
+    lines_up.then(|| rev * pinion_teeth as usize)
+}
+
+/// The curve's columns all as long as its angles, and the rows a whole number
+/// of its spans (so the rows below index within them).
+fn check_lengths(c: &CsvColumns, rows: usize) -> Result<()> {
+    let curve = &c.curve;
+    let n = curve.angle_rad.len();
+    let ok = n > 0
+        && rows.is_multiple_of(n)
+        && curve.total_n_per_m.len() == n
+        && curve.contact_length_m.len() == n
+        && curve.pair_n_per_m.iter().all(|col| col.len() == n);
+    if !ok {
+        anyhow::bail!(
+            "stiffness CSV: the {} curve's columns differ in length (internal error)",
+            c.name
+        );
+    }
+    Ok(())
+}
+
+/// The stiffness curves as CSV, one row per angle of the faulty curve (or of
+/// the healthy one when there is no fault). A fault on the gear repeats only
+/// after the hunting period, `z2 / gcd(z1, z2)` pinion revolutions
+/// ([`gearscope::stiffness::hunting_revolutions`]), so the rows then cover
+/// that many revolutions (pinion angle counted on, past 360°), and the healthy
+/// columns are the healthy curve at the same angles and pairs.
 pub(crate) fn write_stiffness_csv(
     path: &Path,
     r: &gearscope::stiffness::StiffnessReport,
 ) -> Result<()> {
+    use std::borrow::Cow;
     let h = &r.healthy;
     let f = r.faulty.as_ref();
-    let n = f.map_or(h.angle_rad.len(), |f| f.angle_rad.len());
+    let grid = f.unwrap_or(h);
+    let z1 = r.model.pair.gears[0].teeth;
     // Each condition's columns: the total, one per tooth pair, the contact length.
-    let curves: Vec<(&str, &gearscope::stiffness::StiffnessCurve)> =
-        std::iter::once(("healthy", h))
-            .chain(f.map(|f| ("faulty", f)))
-            .collect();
-    let header = std::iter::once("pinion_angle_deg".to_string()).chain(curves.iter().flat_map(
-        |(name, c)| {
-            std::iter::once(format!("{name}_n_per_m"))
-                .chain((0..c.pair_n_per_m.len()).map(move |j| format!("{name}_pair{j}_n_per_m")))
-                .chain(std::iter::once(format!("{name}_contact_length_mm")))
+    let healthy = match repeated_onto(h, grid, z1) {
+        Some(pair_shift) => CsvColumns {
+            name: "healthy",
+            curve: Cow::Borrowed(h),
+            pair_shift,
         },
-    ));
-    let rows = (0..n).map(|i| {
-        let ang = f.map_or(h.angle_rad[i], |f| f.angle_rad[i]);
-        let mut row = vec![Fixed::<4>(ang.to_degrees()).to_string()];
-        for (_, c) in &curves {
-            // The healthy curve may span fewer revolutions: it repeats.
-            let k = i % c.angle_rad.len();
-            row.push(Sci::<6>(c.total_n_per_m[k]).to_string());
-            row.extend(
-                c.pair_n_per_m
-                    .iter()
-                    .map(|col| Sci::<6>(col[k]).to_string()),
-            );
-            row.push(Fixed::<5>(c.contact_length_m[k] * 1e3).to_string());
-        }
-        row
-    });
+        // The step does not divide the faulty span into whole healthy spans:
+        // the healthy curve on the faulty curve's own angles.
+        None => CsvColumns {
+            name: "healthy",
+            curve: Cow::Owned(r.model.curve(false, grid.revolutions)),
+            pair_shift: 0,
+        },
+    };
+    let curves: Vec<CsvColumns> = std::iter::once(healthy)
+        .chain(f.map(|f| CsvColumns {
+            name: "faulty",
+            curve: Cow::Borrowed(f),
+            pair_shift: 0,
+        }))
+        .collect();
+    for c in &curves {
+        check_lengths(c, grid.angle_rad.len())?;
+    }
+    let header =
+        std::iter::once("pinion_angle_deg".to_string()).chain(curves.iter().flat_map(|c| {
+            let name = c.name;
+            std::iter::once(format!("{name}_n_per_m"))
+                .chain(
+                    (0..c.curve.pair_n_per_m.len()).map(move |j| format!("{name}_pair{j}_n_per_m")),
+                )
+                .chain(std::iter::once(format!("{name}_contact_length_mm")))
+        }));
+    let rows =
+        grid.angle_rad.iter().enumerate().map(|(i, ang)| {
+            let mut row = vec![Fixed::<4>(ang.to_degrees()).to_string()];
+            for c in &curves {
+                let curve = &c.curve;
+                // Row i is sample k of the curve's repeat q (q > 0 only for a
+                // healthy curve shorter than the faulty one); in repeat q the
+                // pairs are numbered q × shift higher, so column j holds there
+                // what the curve's column (j − q × shift) mod (columns) holds.
+                let n = curve.angle_rad.len();
+                let (q, k) = (i / n, i % n);
+                let slots = curve.pair_n_per_m.len();
+                row.push(Sci::<6>(curve.total_n_per_m[k]).to_string());
+                let turn = (q * c.pair_shift) % slots.max(1);
+                row.extend((0..slots).map(|j| {
+                    Sci::<6>(curve.pair_n_per_m[(j + slots - turn) % slots][k]).to_string()
+                }));
+                row.push(Fixed::<5>(curve.contact_length_m[k] * 1e3).to_string());
+            }
+            row
+        });
     gearscope::io::write_atomic(path, |w| write_table(w, header, rows))?;
     Ok(())
 }
