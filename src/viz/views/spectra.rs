@@ -376,19 +376,16 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
                 vec![prop(&ax.bounds())],
             ));
         }
-        if kind == Kind::Acceleration
-            && let Some((ax, _, name)) = level_difference(ctx)
-        {
-            tabs.insert(
-                1,
-                b.view(
-                    &name,
-                    Spatial2DView::new(name.clone())
-                        .with_origin(format!("/{}/level_difference", paths::SPECTRUM)),
-                    vec![prop(&ax.bounds())],
-                ),
-            );
-        }
+    }
+    // The level difference B − A next to the first tab (the acceleration spectra).
+    if let Some((ax, _, name)) = level_difference(ctx) {
+        let v = b.view(
+            &name,
+            Spatial2DView::new(name.clone())
+                .with_origin(format!("/{}/level_difference", paths::SPECTRUM)),
+            vec![prop(&ax.bounds())],
+        );
+        tabs.insert(1.min(tabs.len()), v);
     }
     b.tabs(tabs)
 }
@@ -408,8 +405,8 @@ fn overlay_title(ctx: &Ctx, kind: Kind) -> String {
 /// A curve: abscissae and ordinates.
 type Curve = (Vec<f64>, Vec<f64>);
 
-/// B − A of the acceleration levels (faulty, else healthy) bin by bin, dB,
-/// when both spectra have the same bins: its axes, curve and view title.
+/// B − A of the acceleration levels (faulty, else healthy) on A's bins, dB:
+/// its axes, curve and view title.
 fn level_difference(ctx: &Ctx) -> Option<(Axes, Curve, String)> {
     if !ctx.comparing() {
         return None;
@@ -420,21 +417,22 @@ fn level_difference(ctx: &Ctx) -> Option<(Axes, Curve, String)> {
     };
     let (a, b) = (pick(0), pick(1));
     let (sa, sb) = (&a.spectrum_acc, &b.spectrum_acc);
-    let same = sa.freq_hz.len() == sb.freq_hz.len()
-        && sa
-            .freq_hz
-            .iter()
-            .zip(&sb.freq_hz)
-            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(1.0));
     let fmax = 3.5 * a.sidebands.mesh_frequency_hz;
     let n = sa.freq_hz.iter().take_while(|f| **f <= fmax).count();
-    if !same || n < 2 {
+    if n < 2 || sb.freq_hz.len() < 2 {
         return None;
     }
-    let x = sa.freq_hz[..n].to_vec();
-    let y: Vec<f64> = (0..n)
-        .map(|i| db(sb.amplitude[i]) - db(sa.amplitude[i]))
-        .collect();
+    // B's levels on A's bins (linear in dB between B's bins: the two runs'
+    // records need not share a sample rate or length).
+    let lb: Vec<f64> = sb.amplitude.iter().map(|v| db(*v)).collect();
+    let bv = super::resample(&sb.freq_hz, &lb, &sa.freq_hz[..n]);
+    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+        .filter(|&i| bv[i].is_finite())
+        .map(|i| (sa.freq_hz[i], bv[i] - db(sa.amplitude[i])))
+        .unzip();
+    if x.len() < 2 {
+        return None;
+    }
     let top = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
     let top = (top / 10.0).ceil() * 10.0;
     let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
