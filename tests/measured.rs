@@ -422,6 +422,30 @@ fn mat_level_5_vectors_matrices_and_the_rate_read_back() {
     assert_eq!(r.channels[2].samples[42], -42.0);
 }
 
+/// A MAT matrix whose declared size does not match its data (issue 25: 100 × 3
+/// declared, 250 values stored, read past its end) is one line and exit code
+/// 2, never a panic. (A dimension product that overflows still panics inside
+/// the `matfile` parser, before gearscope sees the array: issue 25 stays open.)
+#[test]
+fn a_mat_matrix_whose_size_does_not_match_its_data_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let v: Vec<f64> = (0..250).map(|i| (i as f64 * 0.1).sin()).collect();
+    for (name, rows, cols) in [("short", 100usize, 3usize), ("long", 50, 2)] {
+        let p = dir.path().join(format!("{name}.mat"));
+        write_mat(&p, &[mat_matrix("accel", rows, cols, &v)]);
+        let o = gearscope()
+            .args(["analyze"])
+            .arg(&p)
+            .args(["--rpm", "3785", "--teeth", "19", "--sample-rate", "20000"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
 // ---------- the command line ----------
 
 /// The AM mesh signal with a 0.8 % slip as a CSV with time, a tach column and the signal.

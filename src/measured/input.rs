@@ -450,10 +450,25 @@ pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, Inp
             continue;
         };
         let size = a.size();
-        let (rows, cols) = (
-            size.first().copied().unwrap_or(0),
-            size.iter().skip(1).product::<usize>(),
-        );
+        let rows = size.first().copied().unwrap_or(0);
+        let cols = size
+            .iter()
+            .skip(1)
+            .try_fold(1usize, |p, d| p.checked_mul(*d));
+        // The declared dimensions must hold exactly the values stored (a
+        // file that says 100 × 3 and stores 250 would index past its data).
+        let declared = cols.and_then(|c| rows.checked_mul(c));
+        let Some(cols) = cols.filter(|_| declared == Some(v.len())) else {
+            return Err(InputError::Mat(format!(
+                "variable `{}`: its dimensions {} do not hold its {} values",
+                a.name(),
+                size.iter()
+                    .map(|d| d.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" × "),
+                v.len()
+            )));
+        };
         if v.len() == 1 {
             if MAT_RATE_NAMES.contains(&a.name()) {
                 rate = Some(v[0]);
