@@ -991,12 +991,12 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     let st = &r.stiffness;
     let _ = writeln!(
         g,
-        "## Stiffness\n\nnominal path (slices loaded only on the path of contact): healthy min/mean/max {:.3e} / {:.3e} / {:.3e} N/m; {} slices; ISO 6336 c_γα·b = {:.3e} N/m. With the loaded law the stiffness view shows the tangent stiffness of the slices in contact at the actual deflection, which includes the extended contact and so lies above the nominal minimum.\n",
-        st.healthy.min(),
-        st.healthy.mean(),
-        st.healthy.max(),
+        "## Stiffness\n\nnominal path (slices loaded only on the path of contact): healthy min/mean/max {} / {} / {} N/µm; {} slices; ISO 6336 c_γα·b = {} N/µm. With the loaded law the stiffness view shows the tangent stiffness of the slices in contact at the actual deflection, which includes the extended contact and so lies above the nominal minimum.\n",
+        sig4(st.healthy.min() * 1e-6),
+        sig4(st.healthy.mean() * 1e-6),
+        sig4(st.healthy.max() * 1e-6),
         st.slices.slices,
-        st.iso.mesh_n_per_m
+        sig4(st.iso.mesh_n_per_m * 1e-6)
     );
     for w in st.warnings.iter().chain(&r.warnings) {
         let _ = writeln!(g, "> warning: {w}\n");

@@ -125,14 +125,14 @@ pub fn markdown(r: &ContactReport) -> String {
         r.gap_limit_m * 1e6,
         r.contact_ratio_total
     );
-    s += "| torque (N·m) | condition | LTE max / mean / p-p (µm) | loaded contact ratio | largest pair share | extended contact before SAP / after EAP (mm) | tangent / secant stiffness (N/m) |\n";
+    s += "| torque (N·m) | condition | LTE max / mean / p-p (µm) | loaded contact ratio | largest pair share | extended contact before SAP / after EAP (mm) | tangent / secant stiffness (N/µm) |\n";
     s += "|---|---|---|---|---|---|---|\n";
     for l in &r.loads {
         for (name, f) in [("healthy", Some(&l.healthy)), ("faulty", l.faulty.as_ref())] {
             let Some(f) = f else { continue };
             let _ = writeln!(
                 s,
-                "| {:.0} | {name} | {:.2} / {:.2} / {:.2} | {:.3} | {:.3} | {:.3} / {:.3} | {:.4e} / {:.4e} |",
+                "| {:.0} | {name} | {:.2} / {:.2} / {:.2} | {:.3} | {:.3} | {:.3} / {:.3} | {} / {} |",
                 l.torque_nm,
                 f.max_lte_m * 1e6,
                 f.mean_lte_m * 1e6,
@@ -141,8 +141,8 @@ pub fn markdown(r: &ContactReport) -> String {
                 f.max_pair_share,
                 f.extended_before_m * 1e3,
                 f.extended_after_m * 1e3,
-                f.mean_tangent_n_per_m,
-                f.mean_secant_n_per_m,
+                crate::report::sig4(f.mean_tangent_n_per_m * 1e-6),
+                crate::report::sig4(f.mean_secant_n_per_m * 1e-6),
             );
         }
     }

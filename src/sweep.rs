@@ -476,17 +476,106 @@ impl StageTimes {
     }
 }
 
-/// Write the table as CSV (axis columns named by their keys) with the `csv`
-/// crate: an error message with a comma or a quote is quoted as RFC 4180 says.
+/// A figure in a person's words with its display unit: (name with unit,
+/// factor from SI). The indicators take their names from the registry.
+pub fn figure_words(id: &str) -> (String, f64) {
+    let known: &[(&str, &str, f64)] = &[
+        ("mean_stiffness_n_per_m", "mean mesh stiffness [N/µm]", 1e-6),
+        ("max_dte_m", "max DTE [µm]", 1e6),
+        ("max_velocity_m_s", "max velocity [mm/s]", 1e3),
+        ("max_acceleration_m_s2", "max acceleration [m/s²]", 1.0),
+        ("sideband_spacing_hz", "sideband spacing [Hz]", 1.0),
+        ("settle_change", "settling change per revolution [-]", 1.0),
+        (
+            "separated_fraction",
+            "fraction of samples out of contact [-]",
+            1.0,
+        ),
+        ("max_static_lte_m", "max static LTE [µm]", 1e6),
+        ("extended_contact_m", "extended contact [mm]", 1e3),
+    ];
+    if let Some((_, w, k)) = known.iter().find(|(i, _, _)| *i == id) {
+        return (w.to_string(), *k);
+    }
+    match crate::signal::INDICATORS.iter().find(|d| d.id == id) {
+        Some(d) if d.unit.is_empty() => (d.label.to_string(), 1.0),
+        Some(d) => (format!("{} [{}]", d.label, d.unit), 1.0),
+        None => (id.replace('_', " "), 1.0),
+    }
+}
+
+/// A swept key in a person's words, with the unit of its values as the
+/// run file gives them (a multi-key axis: its first key).
+pub fn axis_words(axis: &str) -> String {
+    let first = axis.split('+').next().unwrap_or(axis).trim();
+    let leaf = first.rsplit('.').next().unwrap_or(first);
+    let known: &[(&str, &str)] = &[
+        (
+            "remaining_height_at_start",
+            "remaining height at the break (fraction of the tooth, 0 = broken at the root)",
+        ),
+        (
+            "remaining_height_at_end",
+            "remaining height at the break's far end (fraction of the tooth)",
+        ),
+        ("speed_rpm", "pinion speed [rpm]"),
+        ("pinion_torque_nm", "pinion torque [N·m]"),
+        ("torque_nm", "torque [N·m]"),
+        ("depth_mm", "crack depth [mm]"),
+        ("mesh_damping_ratio", "mesh damping ratio [-]"),
+        ("friction_coefficient", "friction coefficient [-]"),
+        ("face_width_mm", "face width [mm]"),
+    ];
+    if let Some((_, w)) = known.iter().find(|(k, _)| *k == leaf) {
+        return w.to_string();
+    }
+    // Otherwise the key's last part in words, its unit suffix as a unit.
+    let units = [
+        ("_rpm", "rpm"),
+        ("_nm", "N·m"),
+        ("_mm", "mm"),
+        ("_um", "µm"),
+        ("_deg", "°"),
+        ("_hz", "Hz"),
+    ];
+    for (suffix, unit) in units {
+        if let Some(stem) = leaf.strip_suffix(suffix) {
+            return format!("{} [{unit}]", stem.replace('_', " "));
+        }
+    }
+    leaf.replace('_', " ")
+}
+
+/// A figure's column header in the CSV a person reads: its words with the
+/// SI unit its values are in (the CSV keeps SI; JSON Lines the machine keys).
+pub fn figure_header(id: &str) -> String {
+    let (words, scale) = figure_words(id);
+    if scale == 1.0 {
+        return words;
+    }
+    let si = [("_n_per_m", "N/m"), ("_m_s", "m/s"), ("_m", "m")]
+        .iter()
+        .find(|(suffix, _)| id.ends_with(suffix))
+        .map_or("SI", |(_, u)| u);
+    match words.split_once('[') {
+        Some((name, _)) => format!("{name}[{si}]"),
+        None => words,
+    }
+}
+
+/// Write the table as CSV with the `csv` crate (an error message with a
+/// comma or a quote is quoted as RFC 4180 says): the headers in words with
+/// their units (`pinion speed [rpm]`, `max DTE [m]`), the values as the
+/// keys give them (swept values in the run file's units, figures in SI).
 pub fn write_csv(
     w: &mut impl std::io::Write,
     axes: &[String],
     rows: &[Row],
 ) -> std::io::Result<()> {
     let mut out = csv::Writer::from_writer(w);
-    let head = std::iter::once("index".to_string())
-        .chain(axes.iter().cloned())
-        .chain(Row::fields().into_iter().map(|f| f.to_string()))
+    let head = std::iter::once("point".to_string())
+        .chain(axes.iter().map(|a| axis_words(a)))
+        .chain(Row::fields().into_iter().map(figure_header))
         .chain(std::iter::once("error".to_string()));
     out.write_record(head)?;
     for r in rows {
@@ -534,6 +623,30 @@ pub fn read_jsonl(text: &str) -> Result<(Vec<String>, Vec<Row>), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_headers_are_words_with_the_units_of_their_values() {
+        assert_eq!(figure_header("max_dte_m"), "max DTE [m]");
+        assert_eq!(figure_header("max_velocity_m_s"), "max velocity [m/s]");
+        assert_eq!(
+            figure_header("mean_stiffness_n_per_m"),
+            "mean mesh stiffness [N/m]"
+        );
+        assert_eq!(
+            figure_header("max_acceleration_m_s2"),
+            "max acceleration [m/s²]"
+        );
+        assert_eq!(figure_header("extended_contact_m"), "extended contact [m]");
+        assert_eq!(figure_header("fm4"), "FM4");
+        assert_eq!(axis_words("operating.speed_rpm"), "pinion speed [rpm]");
+        let mut out = Vec::new();
+        write_csv(&mut out, &["operating.speed_rpm".to_string()], &[]).unwrap();
+        let head = String::from_utf8(out).unwrap();
+        assert!(
+            head.starts_with("point,pinion speed [rpm],mean mesh stiffness [N/m],max DTE [m],"),
+            "{head}"
+        );
+    }
 
     #[test]
     fn tables_written_before_the_settling_columns_still_merge() {

@@ -720,14 +720,37 @@ fn compare_writes_one_recording_of_two_runs() {
         "/response/dte/b/healthy",
         "/response/dte/b/faulty",
         "/response/dte/b/faulty_minus_healthy",
-        "/difference/dte/faulty",
-        "/difference/acceleration/healthy",
+        "/difference/dte/b/faulty",
+        "/difference/acceleration/b/healthy",
         "/spectrum/acceleration/b/faulty/line",
         "/spectrum/order/a/healthy/line",
     ] {
         assert!(ents.contains(&(false, path.to_string())), "{path} missing");
     }
     assert_refused(&gs!("compare", "seed", "no-such-run"));
+    // A family of three: each run and its difference from A; seven are refused.
+    let three = dir.path().join("c3.rrd");
+    gs_ok!(
+        "compare",
+        "seed",
+        "seed-crack",
+        "seed",
+        "--quiet",
+        "--out",
+        &three
+    );
+    let ents = rrd_entities(&three);
+    for path in [
+        "/response/dte/c/faulty",
+        "/response/dte/c/faulty_minus_healthy",
+        "/difference/dte/b/faulty",
+        "/difference/dte/c/faulty",
+        "/spectrum/acceleration/c/healthy/line",
+    ] {
+        assert!(ents.contains(&(false, path.to_string())), "{path} missing");
+    }
+    let seven: Vec<&str> = std::iter::repeat_n("seed", 7).collect();
+    assert_refused(&gs!("compare"; &seven));
 }
 
 /// A temporary folder holding the sweep file `name` over the `seed` case,
@@ -781,7 +804,7 @@ fn sweep_shards_merge_to_the_full_table_and_bad_points_do_not_crash() {
     );
     // FM4 of the tooth broken at the root far above that of the intact tooth (height 1).
     // The column by its header name (the header has no quoted commas).
-    let col = lines[0].split(',').position(|c| c == "fm4").unwrap();
+    let col = lines[0].split(',').position(|c| c == "FM4").unwrap();
     let fm4 = |l: &str| l.split(',').nth(col).unwrap().parse::<f64>().unwrap();
     assert!(fm4(lines[1]) > 2.0 * fm4(lines[2]));
     // A shard out of range is refused.

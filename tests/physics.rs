@@ -1246,7 +1246,7 @@ fn a_sweep_error_with_commas_and_quotes_survives_the_csv() {
     let col = |name: &str| head.iter().position(|h| h == name).unwrap();
     assert_eq!(&rec[col("error")], "a, \"quoted\" reason");
     assert_eq!(rec.len(), head.len());
-    assert!(rec[col("fm4")].parse::<f64>().unwrap() > 1.0);
+    assert!(rec[col("FM4")].parse::<f64>().unwrap() > 1.0);
 }
 
 // ---------- what the recording shows ----------

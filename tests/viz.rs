@@ -305,7 +305,7 @@ fn a_shorter_b_gives_its_difference_only_where_both_records_have_samples() {
         rec.flush_blocking().unwrap();
         let ents = entities(storage.take());
         let n = |p: &str| ents.get(&(false, p.to_string())).map(|e| e.temporal_rows);
-        (n("/difference/dte/faulty"), n("/response/dte/a/faulty"))
+        (n("/difference/dte/b/faulty"), n("/response/dte/a/faulty"))
     };
     let (same, a) = rows(&pa, &case);
     assert_eq!(same, a, "the same record: B − A at every shown sample of A");
@@ -510,6 +510,21 @@ fn every_label_lies_inside_its_view_and_clear_of_the_others() {
         viz::Ctx::new(
             vec![run(&case, &p, "a"), run(&crack, &pc, "b")],
             viz::Look::new(viz::Layout::Diagnose),
+            [&p.pinion, &p.gear],
+        ),
+        viz::Ctx::new(
+            vec![run(&case, &p, "a"), run(&crack, &pc, "b")],
+            viz::Look::new(viz::Layout::Compare),
+            [&p.pinion, &p.gear],
+        ),
+        // Three runs: the family's legends and tables.
+        viz::Ctx::new(
+            vec![
+                run(&case, &p, "a"),
+                run(&crack, &pc, "b"),
+                run(&case, &p, "c"),
+            ],
+            viz::Look::new(viz::Layout::Compare),
             [&p.pinion, &p.gear],
         ),
     ];

@@ -1,13 +1,13 @@
-//! `gearscope compare`: two runs in one recording.
+//! `gearscope compare`: two to six runs in one recording.
 
 use super::*;
 
 #[derive(Debug, Args)]
 pub(crate) struct CompareArgs {
-    /// First run: a TOML file or a preset name.
-    pub a: String,
-    /// Second run: a TOML file or a preset name.
-    pub b: String,
+    /// The runs, A first (the others are compared with it): TOML files or
+    /// preset names, two to six.
+    #[arg(required = true, num_args = 2..=6, value_name = "RUN")]
+    pub runs: Vec<String>,
     /// Output recording.
     #[arg(long, default_value = "compare.rrd")]
     pub out: PathBuf,
@@ -36,8 +36,16 @@ fn run_name(arg: &str) -> String {
 
 #[cfg(feature = "viz")]
 pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
-    let (ca, cb) = (load_either(&a.a)?, load_either(&a.b)?);
-    let e = gearscope::budget::run(&ca).and(gearscope::budget::run(&cb));
+    let cases = a
+        .runs
+        .iter()
+        .map(|r| load_either(r))
+        .collect::<Result<Vec<_>>>()?;
+    // The runs are computed one after the other: their work adds up.
+    let mut e = gearscope::budget::run(&cases[0]);
+    for c in &cases[1..] {
+        e = e.and(gearscope::budget::run(c));
+    }
     within_budget("compare", &e)?;
     let sink = if a.spawn {
         gearscope::viz::Sink::Spawn
@@ -50,29 +58,38 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
         show: a.show.clone(),
     };
     let bar = spinner(a.quiet);
-    let names = [run_name(&a.a), run_name(&a.b)];
-    let names = if names[0] == names[1] {
-        [format!("A {}", names[0]), format!("B {}", names[1])]
-    } else {
-        names
-    };
-    let (ra, rb) =
-        gearscope::viz::record_compare([&ca, &cb], [&names[0], &names[1]], &sink, &look, &|s| {
-            bar.set_message(s.to_string())
-        })?;
+    let letters: Vec<String> = gearscope::viz::RUN_KEYS
+        .iter()
+        .take(cases.len())
+        .map(|k| k.to_uppercase())
+        .collect();
+    // Legend names: the preset names or file stems, with the run's letter
+    // when two are alike.
+    let mut names: Vec<String> = a.runs.iter().map(|r| run_name(r)).collect();
+    let alike = |names: &[String], n: &String| names.iter().filter(|m| *m == n).count() > 1;
+    let snapshot = names.clone();
+    for (n, l) in names.iter_mut().zip(&letters) {
+        if alike(&snapshot, n) {
+            *n = format!("{l} {n}");
+        }
+    }
+    let refs: Vec<&gearscope::config::Case> = cases.iter().collect();
+    let results = gearscope::viz::record_compare(&refs, &names, &sink, &look, &|s| {
+        bar.set_message(s.to_string())
+    })?;
     bar.finish_and_clear();
     if !a.quiet {
-        for ((name, c, r), legend) in [("A", &ca, &ra), ("B", &cb, &rb)].into_iter().zip(&names) {
+        for (((l, c), r), legend) in letters.iter().zip(&cases).zip(&results).zip(&names) {
             println!(
-                "{name} ({legend}): {}\n{}",
+                "{l} ({legend}): {}\n{}",
                 c.title,
                 gearscope::analysis::headline_table(c, r)
             );
         }
         // Each run's warnings, as `run` prints them, named by run.
-        for ((name, r), legend) in [("A", &ra), ("B", &rb)].into_iter().zip(&names) {
+        for ((l, r), legend) in letters.iter().zip(&results).zip(&names) {
             for w in &r.warnings {
-                eprintln!("warning: {name} ({legend}): {w}");
+                eprintln!("warning: {l} ({legend}): {w}");
             }
         }
         if !a.spawn {
@@ -84,8 +101,9 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
 
 #[cfg(not(feature = "viz"))]
 pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
-    // Still validate both inputs, so a bad file is reported as such.
-    load_either(&a.a)?;
-    load_either(&a.b)?;
+    // Still validate every input, so a bad file is reported as such.
+    for r in &a.runs {
+        load_either(r)?;
+    }
     Err(super::no_viz("recordings"))
 }

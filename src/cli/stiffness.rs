@@ -146,14 +146,15 @@ pub(crate) fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessRep
         r.quad_panels
     );
     let _ = writeln!(s, "{}", r.zero_note);
-    let _ = writeln!(s, "stiffness along the transverse line of action, N/m:");
+    let _ = writeln!(s, "stiffness along the transverse line of action, N/µm:");
     let _ = writeln!(s, "{:<28} {:>12} {:>12} {:>12}", "", "min", "mean", "max");
+    let k = |v: f64| gearscope::report::sig4(v * 1e-6);
     let row = |name: &str, c: &gearscope::stiffness::StiffnessCurve| {
         format!(
-            "{name:<28} {:>12.4e} {:>12.4e} {:>12.4e}\n",
-            c.min(),
-            c.mean(),
-            c.max()
+            "{name:<28} {:>12} {:>12} {:>12}\n",
+            k(c.min()),
+            k(c.mean()),
+            k(c.max())
         )
     };
     s += &row("healthy", &r.healthy);
@@ -168,18 +169,19 @@ pub(crate) fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessRep
     }
     let _ = writeln!(
         s,
-        "spur pair at full width: single-contact min {:.4e}, double-contact max {:.4e}",
-        r.spur_single_level_n_per_m, r.spur_double_level_n_per_m
+        "spur pair at full width: single-contact min {}, double-contact max {} N/µm",
+        k(r.spur_single_level_n_per_m),
+        k(r.spur_double_level_n_per_m)
     );
     let i = &r.iso;
     let _ = writeln!(
         s,
-        "ISO 6336-1 method B: c'_th = {:.3}, c' = {:.3}, c_γα = {:.3} N/(mm·µm); c'·b = {:.4e}, c_γα·b = {:.4e} N/m; PE mean / ISO c_γα·b = {:.3}{}",
+        "ISO 6336-1 method B: c'_th = {:.3}, c' = {:.3}, c_γα = {:.3} N/(mm·µm); c'·b = {}, c_γα·b = {} N/µm; PE mean / ISO c_γα·b = {:.3}{}",
         i.c_th_single,
         i.c_single,
         i.c_gamma_alpha,
-        i.single_n_per_m,
-        i.mesh_n_per_m,
+        k(i.single_n_per_m),
+        k(i.mesh_n_per_m),
         r.healthy.mean() / i.mesh_n_per_m,
         if i.outside_validity {
             " (shifts outside the regression's validity)"

@@ -707,7 +707,22 @@ fn log_spectrogram(
                 .collect()
         })
         .collect();
-    super::views::spectrogram::log_levels(rec, path, &levels, DB_RANGE as f32, [1.0, 1.0])?;
+    let top =
+        super::views::spectrogram::log_levels(rec, path, &levels, DB_RANGE as f32, [1.0, 1.0])?;
+    // Its colour scale, right of the image (one scene unit a cell).
+    let (w, h) = (
+        levels.len() as f64,
+        levels.first().map_or(0, Vec::len) as f64,
+    );
+    if w > 0.0 && h > 0.0 {
+        super::views::spectrogram::log_colour_scale(
+            rec,
+            &format!("{path}/colour_scale"),
+            (f64::from(top) - DB_RANGE, f64::from(top)),
+            w,
+            h,
+        )?;
+    }
     Ok(())
 }
 

@@ -63,11 +63,24 @@ pub struct UnknownView {
     pub views: String,
 }
 
-/// Colours of a run's conditions (healthy, faulty): run A (or the only run), run B.
-pub const RUN_COLORS: [[[u8; 3]; 2]; 2] = [
+/// Colours of a run's conditions (healthy, faulty), in the order of the
+/// runs: A (or the only run) green and red, B blue and orange, then C to F
+/// from the Okabe–Ito palette (2008), the healthy one a darker shade of the
+/// faulty one's hue.
+pub const RUN_COLORS: [[[u8; 3]; 2]; MAX_RUNS] = [
     [[46, 139, 87], [214, 39, 40]],
     [[50, 110, 220], [255, 150, 30]],
+    [[120, 60, 100], [204, 121, 167]],
+    [[40, 110, 150], [86, 180, 233]],
+    [[130, 120, 30], [240, 228, 66]],
+    [[0, 90, 70], [0, 158, 115]],
 ];
+
+/// Most runs a comparison holds.
+pub const MAX_RUNS: usize = 6;
+
+/// Entity keys of the runs of a comparison, in order.
+pub const RUN_KEYS: [&str; MAX_RUNS] = ["a", "b", "c", "d", "e", "f"];
 /// Colour of difference traces.
 pub const DIFFERENCE_COLOR: [u8; 3] = [230, 230, 230];
 
@@ -110,7 +123,7 @@ impl<'a> Ctx<'a> {
             .flat_map(|(i, run)| {
                 std::iter::once(&run.result.healthy)
                     .chain(run.result.faulty.iter())
-                    .zip(RUN_COLORS[i.min(1)])
+                    .zip(RUN_COLORS[i.min(MAX_RUNS - 1)])
                     .map(move |(c, color)| Trace {
                         key: if run.key.is_empty() {
                             c.label.to_string()
@@ -206,37 +219,50 @@ pub fn record(case: &Case, sink: &Sink, look: &Look, progress: &dyn Fn(&str)) ->
     Ok(p.result)
 }
 
-/// Two runs in one recording, named `names` in legends: side-by-side time
-/// views with the same axis ranges and their difference B − A, spectra of
-/// both, A's gears in 3D, both notes.
+/// Two to [`MAX_RUNS`] runs in one recording, named `names` in legends: each
+/// response of every run overlaid and each on its own range, each run's
+/// faulty − healthy, each run − A, spectra of all, A's gears in 3D, every
+/// run's notes. Returns the results in the order given.
 pub fn record_compare(
-    cases: [&Case; 2],
-    names: [&str; 2],
+    cases: &[&Case],
+    names: &[String],
     sink: &Sink,
     look: &Look,
     progress: &dyn Fn(&str),
-) -> Result<(RunResult, RunResult)> {
-    let pa = prepare(cases[0], &|s| progress(&format!("A: {s}")))?;
-    let pb = prepare(cases[1], &|s| progress(&format!("B: {s}")))?;
+) -> Result<Vec<RunResult>> {
+    anyhow::ensure!(
+        (2..=MAX_RUNS).contains(&cases.len()) && names.len() == cases.len(),
+        "a comparison holds 2 to {MAX_RUNS} runs (got {})",
+        cases.len()
+    );
+    let prepared = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let letter = RUN_KEYS[i].to_uppercase();
+            prepare(c, &|s| progress(&format!("{letter}: {s}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
     progress("recording");
     {
-        let runs = [(&pa, "a"), (&pb, "b")]
-            .into_iter()
+        let runs = prepared
+            .iter()
             .zip(cases)
             .zip(names)
-            .map(|(((p, key), case), name)| Run {
+            .enumerate()
+            .map(|(i, ((p, case), name))| Run {
                 case,
                 result: &p.result,
-                key,
+                key: RUN_KEYS[i],
                 name: name.to_string(),
                 report: p.report.clone(),
             })
             .collect();
-        let ctx = Ctx::new(runs, look.clone(), [&pa.pinion, &pa.gear]);
+        let ctx = Ctx::new(runs, look.clone(), [&prepared[0].pinion, &prepared[0].gear]);
         let (bp, board) = views::blueprint(&ctx)?;
         board::send(bp, &board, sink, |rec| views::log(rec, &ctx))?;
     }
-    Ok((pa.result, pb.result))
+    Ok(prepared.into_iter().map(|p| p.result).collect())
 }
 
 /// Log everything of `ctx` into `rec` (also used with the in-memory sink in tests).

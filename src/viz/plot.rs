@@ -41,7 +41,7 @@ pub const X_TICK_DROP: f64 = 0.5 * LABEL_H;
 /// Room above the frame (the value axis' title), below it (tick labels and
 /// the abscissa's title), px.
 pub const TOP: f64 = LABEL_H + 3.0;
-pub const BOTTOM: f64 = X_TICK_DROP + 2.0 * LABEL_H + 6.0;
+pub const BOTTOM: f64 = X_TICK_DROP + 2.0 * LABEL_H + 12.0;
 
 /// Distinct colours for up to eight curves (the sweep's lines, the load share's tooth pairs) (Okabe & Ito 2008, colour-blind safe).
 pub const CATEGORICAL: [[u8; 3]; 8] = [
@@ -261,9 +261,14 @@ impl Axes {
             self.x_title.clone(),
         ));
         // The value axis' title above the frame, left-aligned at its edge
-        // (clear of the tick labels, which end left of it).
+        // (clear of the tick labels, which end left of it), its centre 13 %
+        // further right: at 1280 × 800 a label is 1.13 times as wide in scene
+        // units as at the design window, and still starts right of the edge.
         let yw = label_width(&self.y_title);
-        v.push(([(0.5 * yw) as f32, -(TOP as f32)], self.y_title.clone()));
+        v.push((
+            [(0.565 * yw + 2.0) as f32, -(TOP as f32)],
+            self.y_title.clone(),
+        ));
         v
     }
 
@@ -392,7 +397,7 @@ pub fn place_clear(
 pub fn legend_anchors(ax: &Axes, names: &[String]) -> Vec<[f32; 2]> {
     let widths: Vec<f64> = names.iter().map(|n| label_width(n)).collect();
     let row: f64 = widths.iter().sum::<f64>() + 6.0 * names.len() as f64;
-    let title_end = label_width(&ax.y_title) + 6.0;
+    let title_end = 1.13 * label_width(&ax.y_title) + 8.0;
     if ax.w - row >= title_end {
         let mut right = ax.w;
         return widths

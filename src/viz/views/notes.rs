@@ -24,32 +24,48 @@ pub fn view(_ctx: &Ctx, b: &mut Board) -> ContainerLike {
     b.tabs(children)
 }
 
-/// The indicators of both runs in one table: each run's faulty / healthy
-/// ratio (what its fault does) and B / A of the faulty (or healthy) values.
+/// The indicators of every run in two tables: each run's faulty / healthy
+/// ratio (what its fault does), and each run / A of the faulty (or healthy)
+/// values.
 fn side_by_side(ctx: &Ctx) -> String {
     use crate::report::sig4;
-    let (a, b) = (&ctx.runs[0], &ctx.runs[1]);
     fn cond(r: &crate::analysis::RunResult) -> &crate::analysis::Condition {
         r.faulty.as_ref().unwrap_or(&r.healthy)
     }
-    let mut s = format!(
-        "# Side by side\n\n| indicator | {a} faulty / healthy | {b} faulty / healthy | {b} / {a} |\n|---|---|---|---|\n",
-        a = a.name,
-        b = b.name
-    );
+    let row = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
+    let rule = |n: usize| format!("|{}\n", "---|".repeat(n));
+    let a = &ctx.runs[0];
+    let mut s = String::from("# Side by side\n\nFaulty / healthy, each run:\n\n");
+    let mut head = vec!["indicator".to_string()];
+    head.extend(ctx.runs.iter().map(|r| r.name.clone()));
+    s += &row(head);
+    s += &rule(ctx.runs.len() + 1);
     for d in &crate::signal::INDICATORS {
-        let ratio = |r: &crate::analysis::RunResult| match &r.faulty {
-            Some(f) => sig4((d.get)(&f.indicators) / (d.get)(&r.healthy.indicators)),
+        let mut cells = vec![d.label.to_string()];
+        cells.extend(ctx.runs.iter().map(|r| match &r.result.faulty {
+            Some(f) => sig4((d.get)(&f.indicators) / (d.get)(&r.result.healthy.indicators)),
             None => "–".into(),
-        };
-        let ba = (d.get)(&cond(b.result).indicators) / (d.get)(&cond(a.result).indicators);
-        s += &format!(
-            "| {} | {} | {} | {} |\n",
-            d.label_with_unit(),
-            ratio(a.result),
-            ratio(b.result),
-            sig4(ba)
+        }));
+        s += &row(cells);
+    }
+    s += &format!("\nEach run / {}:\n\n", a.name);
+    let mut head = vec!["indicator".to_string()];
+    head.extend(
+        ctx.runs[1..]
+            .iter()
+            .map(|r| format!("{} / {}", r.name, a.name)),
+    );
+    s += &row(head);
+    s += &rule(ctx.runs.len());
+    for d in &crate::signal::INDICATORS {
+        let base = (d.get)(&cond(a.result).indicators);
+        let mut cells = vec![d.label.to_string()];
+        cells.extend(
+            ctx.runs[1..]
+                .iter()
+                .map(|r| sig4((d.get)(&cond(r.result).indicators) / base)),
         );
+        s += &row(cells);
     }
     s += "\nEach run's own table follows.\n\n";
     s
@@ -60,12 +76,30 @@ pub fn guide(ctx: &Ctx) -> String {
     use super::{gears, plane, spectra, spectrogram, stiffness, time};
     let mut g = String::new();
     if ctx.comparing() {
+        const NAMES: [(&str, &str); 6] = [
+            ("green", "red"),
+            ("blue", "orange"),
+            ("dark purple", "reddish purple"),
+            ("dark blue", "sky blue"),
+            ("olive", "yellow"),
+            ("dark green", "bluish green"),
+        ];
+        let who: Vec<String> = ctx
+            .runs
+            .iter()
+            .zip(crate::viz::RUN_KEYS)
+            .map(|(r, k)| format!("{} ({})", r.name, k.to_uppercase()))
+            .collect();
+        let colours: Vec<String> = ctx
+            .runs
+            .iter()
+            .zip(NAMES)
+            .map(|(r, (h, f))| format!("{} healthy {h}, faulty {f}", r.name))
+            .collect();
         g += &format!(
-            "# Comparison: {} (A) and {} (B)\n\nColours: {} healthy green, faulty red; {} healthy blue, faulty orange. The 3D views and the plane of action show {}.\n\n",
-            ctx.runs[0].name,
-            ctx.runs[1].name,
-            ctx.runs[0].name,
-            ctx.runs[1].name,
+            "# Comparison: {}\n\nColours: {}. The 3D views and the plane of action show {}.\n\n",
+            who.join(", "),
+            colours.join("; "),
             ctx.runs[0].name
         );
     }

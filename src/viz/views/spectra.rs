@@ -397,7 +397,11 @@ fn overlay_title(ctx: &Ctx, kind: Kind) -> String {
         _ => format!(
             "{}, every condition{}",
             kind.title(),
-            if ctx.comparing() { " of both runs" } else { "" }
+            match ctx.runs.len() {
+                1 => "",
+                2 => " of both runs",
+                _ => " of every run (the darker shade healthy)",
+            }
         ),
     }
 }
@@ -405,9 +409,13 @@ fn overlay_title(ctx: &Ctx, kind: Kind) -> String {
 /// A curve: abscissae and ordinates.
 type Curve = (Vec<f64>, Vec<f64>);
 
-/// B − A of the acceleration levels (faulty, else healthy) on A's bins, dB:
-/// its axes, curve and view title.
-fn level_difference(ctx: &Ctx) -> Option<(Axes, Curve, String)> {
+/// A named curve in its colour.
+type Named = (String, [u8; 3], Curve);
+
+/// Each run − A of the acceleration levels (faulty, else healthy) on A's
+/// bins, dB: the axes, each run's curve with its name and colour (its
+/// faulty colour), and the view title.
+fn level_difference(ctx: &Ctx) -> Option<(Axes, Vec<Named>, String)> {
     if !ctx.comparing() {
         return None;
     }
@@ -415,45 +423,78 @@ fn level_difference(ctx: &Ctx) -> Option<(Axes, Curve, String)> {
         let r = ctx.runs[i].result;
         r.faulty.as_ref().unwrap_or(&r.healthy)
     };
-    let (a, b) = (pick(0), pick(1));
-    let (sa, sb) = (&a.spectrum_acc, &b.spectrum_acc);
+    let a = pick(0);
+    let sa = &a.spectrum_acc;
     let fmax = 3.5 * a.sidebands.mesh_frequency_hz;
     let n = sa.freq_hz.iter().take_while(|f| **f <= fmax).count();
-    if n < 2 || sb.freq_hz.len() < 2 {
+    if n < 2 {
         return None;
     }
-    // B's levels on A's bins (linear in dB between B's bins: the two runs'
-    // records need not share a sample rate or length).
-    let lb: Vec<f64> = sb.amplitude.iter().map(|v| db(*v)).collect();
-    let bv = super::resample(&sb.freq_hz, &lb, &sa.freq_hz[..n]);
-    let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
-        .filter(|&i| bv[i].is_finite())
-        .map(|i| (sa.freq_hz[i], bv[i] - db(sa.amplitude[i])))
-        .unzip();
-    if x.len() < 2 {
-        return None;
-    }
-    let top = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-    let top = (top / 10.0).ceil() * 10.0;
-    let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
-    let ax = Axes::new(
-        (0.0, x.last().copied().unwrap_or(1.0)),
-        (-top, top),
-        "frequency [Hz]",
-        "dB, B − A",
-    )
-    .in_panel(w, h);
-    let name = format!(
-        "Level difference {} − {} of the {} acceleration [dB vs Hz]",
-        ctx.runs[1].name,
-        ctx.runs[0].name,
-        if ctx.runs[1].result.faulty.is_some() {
-            "faulty"
-        } else {
-            "healthy"
+    let mut curves = Vec::new();
+    for (k, run) in ctx.runs.iter().enumerate().skip(1) {
+        let sb = &pick(k).spectrum_acc;
+        if sb.freq_hz.len() < 2 {
+            continue;
         }
-    );
-    Some((ax, (x, y), name))
+        // B's levels on A's bins (linear in dB between B's bins: the runs'
+        // records need not share a sample rate or length).
+        let lb: Vec<f64> = sb.amplitude.iter().map(|v| db(*v)).collect();
+        let bv = super::resample(&sb.freq_hz, &lb, &sa.freq_hz[..n]);
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+            .filter(|&i| bv[i].is_finite())
+            .map(|i| (sa.freq_hz[i], bv[i] - db(sa.amplitude[i])))
+            .unzip();
+        if x.len() >= 2 {
+            let colour = if ctx.runs.len() > 2 {
+                crate::viz::RUN_COLORS[k.min(crate::viz::MAX_RUNS - 1)][1]
+            } else {
+                crate::viz::DIFFERENCE_COLOR
+            };
+            curves.push((
+                format!("{} − {}", run.name, ctx.runs[0].name),
+                colour,
+                (x, y),
+            ));
+        }
+    }
+    if curves.is_empty() {
+        return None;
+    }
+    let top = curves
+        .iter()
+        .flat_map(|c| c.2.1.iter())
+        .fold(1.0f64, |m, v| m.max(v.abs()));
+    let top = (top / 10.0).ceil() * 10.0;
+    let x1 = curves
+        .iter()
+        .filter_map(|c| c.2.0.last().copied())
+        .fold(1.0, f64::max);
+    let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
+    let ax = Axes::new((0.0, x1), (-top, top), "frequency [Hz]", "dB, run − A")
+        .in_panel(w, h)
+        .with_legend(if ctx.runs.len() > 2 {
+            curves.iter().rev().map(|c| (c.0.clone(), c.1)).collect()
+        } else {
+            Vec::new()
+        });
+    let name = if ctx.runs.len() > 2 {
+        format!(
+            "Level difference from {} of each run's acceleration [dB vs Hz]",
+            ctx.runs[0].name
+        )
+    } else {
+        format!(
+            "Level difference {} − {} of the {} acceleration [dB vs Hz]",
+            ctx.runs[1].name,
+            ctx.runs[0].name,
+            if ctx.runs[1].result.faulty.is_some() {
+                "faulty"
+            } else {
+                "healthy"
+            }
+        )
+    };
+    Some((ax, curves, name))
 }
 
 pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
@@ -461,13 +502,28 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let ax = axes(ctx, kind);
         if kind.overlaid(ctx) {
             let base = format!("{}/{}", paths::SPECTRUM, kind.key());
-            let ax = ax.with_legend(
+            // One entry a condition, or, beyond two runs, one a run (in its
+            // faulty colour; its healthy one a darker shade of it).
+            let legend = if ctx.runs.len() > 2 {
+                ctx.runs
+                    .iter()
+                    .enumerate()
+                    .rev()
+                    .map(|(i, r)| {
+                        (
+                            r.name.clone(),
+                            crate::viz::RUN_COLORS[i.min(crate::viz::MAX_RUNS - 1)][1],
+                        )
+                    })
+                    .collect()
+            } else {
                 ctx.traces
                     .iter()
                     .rev()
                     .map(|t| (t.name.clone(), t.color))
-                    .collect(),
-            );
+                    .collect()
+            };
+            let ax = ax.with_legend(legend);
             ax.log(rec, &format!("{base}/axes"))?;
             // Every condition's line and marks; the labels of the last
             // (the faulty one, or B's).
@@ -483,7 +539,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             log_curve(rec, &ax, kind, t, &base, true)?;
         }
     }
-    if let Some((ax, (x, y), _)) = level_difference(ctx) {
+    if let Some((ax, curves, _)) = level_difference(ctx) {
         let base = format!("{}/level_difference", paths::SPECTRUM);
         ax.log(rec, &format!("{base}/axes"))?;
         rec.log_static(
@@ -493,13 +549,15 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 .with_radii([rerun::Radius::new_ui_points(0.7)])
                 .with_draw_order(1.5),
         )?;
-        rec.log_static(
-            format!("{base}/line"),
-            &rerun::LineStrips2D::new([ax.line(&x, &y)])
-                .with_colors([rgb(crate::viz::DIFFERENCE_COLOR)])
-                .with_radii([rerun::Radius::new_ui_points(1.0)])
-                .with_draw_order(2.0),
-        )?;
+        for (k, (_, colour, (x, y))) in curves.iter().enumerate() {
+            rec.log_static(
+                format!("{base}/line/{k}"),
+                &rerun::LineStrips2D::new([ax.line(x, y)])
+                    .with_colors([rgb(*colour)])
+                    .with_radii([rerun::Radius::new_ui_points(1.0)])
+                    .with_draw_order(2.0),
+            )?;
+        }
     }
     Ok(())
 }

@@ -43,75 +43,7 @@ fn ramp(i: usize, n: usize) -> [u8; 3] {
     [mix(70.0, 255.0), mix(150.0, 140.0), mix(255.0, 30.0)]
 }
 
-/// A figure in a person's words with its display unit: (name with unit,
-/// factor from SI). The indicators take their names from the registry.
-pub fn figure_words(id: &str) -> (String, f64) {
-    let known: &[(&str, &str, f64)] = &[
-        ("mean_stiffness_n_per_m", "mean mesh stiffness [N/µm]", 1e-6),
-        ("max_dte_m", "max DTE [µm]", 1e6),
-        ("max_velocity_m_s", "max velocity [mm/s]", 1e3),
-        ("max_acceleration_m_s2", "max acceleration [m/s²]", 1.0),
-        ("sideband_spacing_hz", "sideband spacing [Hz]", 1.0),
-        ("settle_change", "settling change per revolution [-]", 1.0),
-        (
-            "separated_fraction",
-            "fraction of samples out of contact [-]",
-            1.0,
-        ),
-        ("max_static_lte_m", "max static LTE [µm]", 1e6),
-        ("extended_contact_m", "extended contact [mm]", 1e3),
-    ];
-    if let Some((_, w, k)) = known.iter().find(|(i, _, _)| *i == id) {
-        return (w.to_string(), *k);
-    }
-    match crate::signal::INDICATORS.iter().find(|d| d.id == id) {
-        Some(d) if d.unit.is_empty() => (d.label.to_string(), 1.0),
-        Some(d) => (format!("{} [{}]", d.label, d.unit), 1.0),
-        None => (id.replace('_', " "), 1.0),
-    }
-}
-
-/// A swept key in a person's words, with the unit of its values as the
-/// run file gives them (a multi-key axis: its first key).
-pub fn axis_words(axis: &str) -> String {
-    let first = axis.split('+').next().unwrap_or(axis).trim();
-    let leaf = first.rsplit('.').next().unwrap_or(first);
-    let known: &[(&str, &str)] = &[
-        (
-            "remaining_height_at_start",
-            "remaining height at the break (fraction of the tooth, 0 = broken at the root)",
-        ),
-        (
-            "remaining_height_at_end",
-            "remaining height at the break's far end (fraction of the tooth)",
-        ),
-        ("speed_rpm", "pinion speed [rpm]"),
-        ("pinion_torque_nm", "pinion torque [N·m]"),
-        ("torque_nm", "torque [N·m]"),
-        ("depth_mm", "crack depth [mm]"),
-        ("mesh_damping_ratio", "mesh damping ratio [-]"),
-        ("friction_coefficient", "friction coefficient [-]"),
-        ("face_width_mm", "face width [mm]"),
-    ];
-    if let Some((_, w)) = known.iter().find(|(k, _)| *k == leaf) {
-        return w.to_string();
-    }
-    // Otherwise the key's last part in words, its unit suffix as a unit.
-    let units = [
-        ("_rpm", "rpm"),
-        ("_nm", "N·m"),
-        ("_mm", "mm"),
-        ("_um", "µm"),
-        ("_deg", "°"),
-        ("_hz", "Hz"),
-    ];
-    for (suffix, unit) in units {
-        if let Some(stem) = leaf.strip_suffix(suffix) {
-            return format!("{} [{unit}]", stem.replace('_', " "));
-        }
-    }
-    leaf.replace('_', " ")
-}
+pub use crate::sweep::{axis_words, figure_words};
 
 /// A short name of an axis for a title: its words up to the first bracket or parenthesis.
 fn short(axis: &str) -> String {

@@ -103,16 +103,7 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
         TimeSeriesView::new(zoom_name.clone()).with_origin(origin(q.group)),
         series_props(z, Some(range)),
     );
-    let whole_name = format!("{}, whole record", q.title);
-    let whole = b.view(
-        &whole_name,
-        TimeSeriesView::new(whole_name.clone()).with_origin(format!(
-            "/{}/{}",
-            paths::WHOLE,
-            q.key()
-        )),
-        series_props(None, Some(range)),
-    );
+    let whole = whole_view(b, q, range);
     // Side by side: each condition (single run) or each run (comparison) on
     // the same value range, then their difference.
     let mut side: Vec<ContainerLike> = Vec::new();
@@ -139,18 +130,9 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
             );
         }
     }
-    let diff_name = format!("{}, {}", q.title, difference_label(ctx));
     let any_difference = ctx.comparing() || ctx.main().result.faulty.is_some();
     if any_difference {
-        side.push(b.view(
-            &diff_name,
-            TimeSeriesView::new(diff_name.clone()).with_origin(format!(
-                "/{}/{}",
-                paths::DIFFERENCE,
-                q.key()
-            )),
-            series_props(z, Some(difference_range(ctx, q, height))),
-        ));
+        side.push(difference_view(ctx, b, q, height));
     }
     let side: ContainerLike = Horizontal::new(side)
         .with_name(format!("{}: side by side and difference", q.title))
@@ -164,6 +146,33 @@ fn quantity_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
     };
     tabs.push(whole);
     b.tabs(tabs)
+}
+
+/// The whole record of `q` (min–max decimated) on the value range `range`.
+fn whole_view(b: &mut Board, q: &Quantity, range: (f64, f64)) -> ContainerLike {
+    let name = format!("{}, whole record", q.title);
+    b.view(
+        &name,
+        TimeSeriesView::new(name.clone()).with_origin(format!("/{}/{}", paths::WHOLE, q.key())),
+        series_props(None, Some(range)),
+    )
+}
+
+/// The difference view of `q` (B − A, or faulty − healthy) on the zoom window.
+fn difference_view(ctx: &Ctx, b: &mut Board, q: &Quantity, height: f64) -> ContainerLike {
+    let name = format!("{}, {}", q.title, difference_label(ctx));
+    b.view(
+        &name,
+        TimeSeriesView::new(name.clone()).with_origin(format!(
+            "/{}/{}",
+            paths::DIFFERENCE,
+            q.key()
+        )),
+        series_props(
+            Some(zoom_window(ctx)),
+            Some(difference_range(ctx, q, height)),
+        ),
+    )
 }
 
 /// Peaks of two ranges further apart than this ratio open the comparison on
@@ -312,27 +321,9 @@ fn compare_views(ctx: &Ctx, b: &mut Board, q: &Quantity) -> ContainerLike {
         );
     }
     if ctx.comparing() {
-        let n = format!("{}, {}", q.title, difference_label(ctx));
-        tabs.push(b.view(
-            &n,
-            TimeSeriesView::new(n.clone()).with_origin(format!(
-                "/{}/{}",
-                paths::DIFFERENCE,
-                q.key()
-            )),
-            series_props(z, Some(difference_range(ctx, q, height))),
-        ));
+        tabs.push(difference_view(ctx, b, q, height));
     }
-    let whole_name = format!("{}, whole record", q.title);
-    tabs.push(b.view(
-        &whole_name,
-        TimeSeriesView::new(whole_name.clone()).with_origin(format!(
-            "/{}/{}",
-            paths::WHOLE,
-            q.key()
-        )),
-        series_props(None, Some(range)),
-    ));
+    tabs.push(whole_view(b, q, range));
     let peaks: Vec<f64> = groups.iter().map(|g| peak(&g.2)).collect();
     let (lo, hi) = peaks
         .iter()
@@ -352,7 +343,12 @@ fn zoom_label(ctx: &Ctx) -> &'static str {
 }
 
 fn difference_label(ctx: &Ctx) -> String {
-    if ctx.comparing() {
+    if ctx.runs.len() > 2 {
+        format!(
+            "difference from {} (each run − {})",
+            ctx.runs[0].name, ctx.runs[0].name
+        )
+    } else if ctx.comparing() {
         format!("difference {} − {}", ctx.runs[1].name, ctx.runs[0].name)
     } else {
         "difference faulty − healthy".into()
@@ -440,8 +436,9 @@ type DiffPair<'a> = (
 /// own faulty − healthy and B − A per condition in a comparison.
 fn difference_pairs<'a>(ctx: &'a Ctx) -> Vec<DiffPair<'a>> {
     if ctx.comparing() {
-        let (a, b) = (&ctx.runs[0].result, &ctx.runs[1].result);
-        // Each run's own faulty − healthy (shown with its run), then B − A.
+        let a = &ctx.runs[0];
+        // Each run's own faulty − healthy (shown with its run), then each
+        // run − A per condition.
         let mut v: Vec<_> = ctx
             .runs
             .iter()
@@ -458,21 +455,23 @@ fn difference_pairs<'a>(ctx: &'a Ctx) -> Vec<DiffPair<'a>> {
                 })
             })
             .collect();
-        v.push((
-            "healthy".to_string(),
-            format!("{} − {}, healthy", ctx.runs[1].name, ctx.runs[0].name),
-            &a.healthy.response,
-            &b.healthy.response,
-            0,
-        ));
-        if let (Some(fa), Some(fb)) = (&a.faulty, &b.faulty) {
+        for b in &ctx.runs[1..] {
             v.push((
-                "faulty".to_string(),
-                format!("{} − {}, faulty", ctx.runs[1].name, ctx.runs[0].name),
-                &fa.response,
-                &fb.response,
+                format!("{}/healthy", b.key),
+                format!("{} − {}, healthy", b.name, a.name),
+                &a.result.healthy.response,
+                &b.result.healthy.response,
                 0,
             ));
+            if let (Some(fa), Some(fb)) = (&a.result.faulty, &b.result.faulty) {
+                v.push((
+                    format!("{}/faulty", b.key),
+                    format!("{} − {}, faulty", b.name, a.name),
+                    &fa.response,
+                    &fb.response,
+                    0,
+                ));
+            }
         }
         v
     } else {
@@ -531,10 +530,19 @@ fn log_differences(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             } else {
                 format!("{}/{}/{}", paths::DIFFERENCE, q.key(), key)
             };
-            let color = if key == "healthy" {
-                [150, 200, 255]
-            } else {
-                DIFFERENCE_COLOR
+            // B − A in B's colours when there are more runs than two.
+            let run_of = ctx
+                .runs
+                .iter()
+                .position(|r| key.starts_with(&format!("{}/", r.key)));
+            let color = match (run_of, key.ends_with("/healthy")) {
+                (Some(i), healthy)
+                    if ctx.runs.len() > 2 && !key.ends_with("faulty_minus_healthy") =>
+                {
+                    crate::viz::RUN_COLORS[i.min(crate::viz::MAX_RUNS - 1)][usize::from(!healthy)]
+                }
+                (_, true) => [150, 200, 255],
+                _ => DIFFERENCE_COLOR,
             };
             series_style(rec, &path, &p.1, color, 1.2)?;
             let (tt, dv) = difference(ctx, q, p);
