@@ -34,6 +34,9 @@ shot "$out/run.png" "$out/run.rrd" \
   --view "Dynamic transmission error [µm], 2 rev=$out/run-dte.png" \
   --view "Vibration acceleration [m/s²], 2 rev=$out/run-acc.png" \
   --view "Vibration velocity [mm/s], 2 rev=$out/run-vel.png" \
+  --view "Acceleration spectrum [dB re 1 µm/s² vs Hz], faulty=$out/run-spectrum.png" \
+  --view "Spectrogram=$out/run-spectrogram.png" \
+  --view "What to look at=$out/run-guide.png" \
   --require-views "Gears,Mesh zone,Plane of action,Spectrogram,Acceleration spectrum,Sidebands of 1f_m,Order spectrum,Envelope spectrum,Cepstrum,whole record,difference"
 ticks "$out"/run-{stiffness,dte,acc,vel}.png
 

@@ -47,20 +47,23 @@ impl ConsistencyReport {
     pub fn to_markdown(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
+        // Three columns (the unit with the quantity): a fourth is cut off
+        // in the notes panel, whose tables do not wrap.
         let _ = writeln!(
             s,
-            "**{}**\n\n| quantity | pinion | gear | unit |\n|---|---|---|---|",
+            "**{}**\n\n| quantity | pinion | gear |\n|---|---|---|",
             self.title
         );
         for r in &self.rows {
             let v = sig4;
+            let q = if r.unit.is_empty() {
+                r.quantity.clone()
+            } else {
+                format!("{} [{}]", r.quantity, r.unit)
+            };
             let _ = match (r.pinion, r.gear, r.pair) {
-                (Some(a), Some(b), _) => {
-                    writeln!(s, "| {} | {} | {} | {} |", r.quantity, v(a), v(b), r.unit)
-                }
-                (_, _, Some(x)) => {
-                    writeln!(s, "| {} | {} (pair) | | {} |", r.quantity, v(x), r.unit)
-                }
+                (Some(a), Some(b), _) => writeln!(s, "| {q} | {} | {} |", v(a), v(b)),
+                (_, _, Some(x)) => writeln!(s, "| {q} | {} (pair) | |", v(x)),
                 _ => Ok(()),
             };
         }
@@ -118,6 +121,9 @@ pub fn sig4(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
         "0".into()
+    } else if v.fract() == 0.0 && a < 1e5 {
+        // A whole number (teeth, a round tick) without trailing zeros.
+        format!("{v:.0}")
     } else if !(1e-3..1e5).contains(&a) {
         format!("{v:.3e}")
     } else {
@@ -455,5 +461,35 @@ impl std::fmt::Display for ConsistencyReport {
             writeln!(f, "{tag}: {}: {}", x.topic, x.message)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn four_significant_digits_and_whole_numbers_plain() {
+        assert_eq!(sig4(165.349), "165.3");
+        assert_eq!(sig4(0.584_32), "0.5843");
+        assert_eq!(sig4(11_431.2), "11431");
+        assert_eq!(sig4(19.0), "19");
+        assert_eq!(sig4(1.142_3e7), "1.142e7");
+        assert_eq!(sig4(8.778e-4), "8.778e-4");
+        assert_eq!(sig4(f64::NAN), "–");
+    }
+
+    /// Three columns: the notes panel does not wrap a table's cells, so a
+    /// fourth (the unit) was cut off; the unit goes with the quantity.
+    #[test]
+    fn the_markdown_report_is_a_three_column_table() {
+        let case = crate::config::Case::from_preset("seed").unwrap();
+        let md = consistency(&case).to_markdown();
+        let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+        assert!(rows.len() > 10, "{md}");
+        for r in &rows {
+            assert_eq!(r.matches('|').count(), 4, "{r}");
+        }
+        assert!(md.contains("helix angle β [deg] | 14.00 (pair)"), "{md}");
     }
 }
