@@ -149,18 +149,24 @@ impl Sweep {
         }
         let s = Sweep { base, axes };
         if s.len() > 1_000_000 {
+            // The product in floating point: four axes of 65 536 values are
+            // 2⁶⁴ points, which no usize holds (it wrapped to 0 points).
+            let points: f64 = s.axes.iter().map(|a| a.values.len() as f64).product();
             return Err(bad(
                 "axis",
-                s.len(),
+                format!("{points:.3e} points"),
                 "a sweep may have at most 1 000 000 points",
             ));
         }
         Ok(s)
     }
 
-    /// Number of points.
+    /// Number of points (`usize::MAX` where the product overflows).
     pub fn len(&self) -> usize {
-        self.axes.iter().map(|a| a.values.len()).product()
+        self.axes
+            .iter()
+            .try_fold(1usize, |p, a| p.checked_mul(a.values.len()))
+            .unwrap_or(usize::MAX)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -623,6 +629,30 @@ pub fn read_jsonl(text: &str) -> Result<(Vec<String>, Vec<Row>), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Four axes of 65 536 values are 2⁶⁴ points: refused in one line
+    /// (the product wrapped to 0 points, and the sweep exited 0 having run none).
+    #[test]
+    fn a_sweep_of_two_to_the_64_points_is_refused() {
+        let mut text = String::from("base = \"seed\"\n");
+        for key in [
+            "operating.speed_rpm",
+            "operating.torque_nm",
+            "dynamics.mesh_damping_ratio",
+            "material.youngs_modulus_gpa",
+        ] {
+            text += &format!(
+                "[[axis]]\nkey = \"{key}\"\nrange = {{ start = 1.0, stop = 2.0, count = 65536 }}\n"
+            );
+        }
+        let e = Sweep::from_toml(&text, Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1.845e19 points") && e.contains("at most 1 000 000"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn csv_headers_are_words_with_the_units_of_their_values() {

@@ -25,41 +25,80 @@ use crate::views::SHOWN_REVOLUTIONS;
 /// `--show` names no view.
 pub fn blueprint(ctx: &Ctx) -> Result<(Blueprint, Board)> {
     let mut b = Board::focused(ctx.look.show.as_deref());
-    let mut slots: Vec<(Slot, ContainerLike)> = vec![
-        (Slot::Gears, gears::view(ctx, &mut b)),
-        (Slot::Plane, plane::view(ctx, &mut b)),
-        (Slot::Notes, notes::view(ctx, &mut b)),
-        (Slot::Stiffness, stiffness::view(ctx, &mut b)),
-    ];
-    let [dte, acc, vel] = time::views(ctx, &mut b);
-    slots.extend([(Slot::Dte, dte), (Slot::Acc, acc), (Slot::Velocity, vel)]);
-    slots.push((Slot::Spectra, spectra::view(ctx, &mut b)));
-    slots.push((Slot::Spectrogram, spectrogram::view(ctx, &mut b)));
+    // Each slot's views, and whether the `--show` view is among them (its
+    // tab then opens first where a cell holds several slots).
+    fn built(
+        b: &mut Board,
+        build: impl FnOnce(&mut Board) -> ContainerLike,
+    ) -> (ContainerLike, bool) {
+        let before = b.names().count();
+        let v = build(b);
+        let focused = b.names().skip(before).any(|n| b.is_focus(n));
+        (v, focused)
+    }
+    let mut slots: Vec<(Slot, ContainerLike, bool)> = Vec::new();
+    for (slot, (v, f)) in [
+        (Slot::Gears, built(&mut b, |b| gears::view(ctx, b))),
+        (Slot::Plane, built(&mut b, |b| plane::view(ctx, b))),
+        (Slot::Notes, built(&mut b, |b| notes::view(ctx, b))),
+        (Slot::Stiffness, built(&mut b, |b| stiffness::view(ctx, b))),
+    ] {
+        slots.push((slot, v, f));
+    }
+    // The three time slots are built together: each says whether the focus
+    // is one of the time views (enough to open its cell's tab).
+    let ([dte, acc, vel], time_focus) = {
+        let before = b.names().count();
+        let views = time::views(ctx, &mut b);
+        (views, b.names().skip(before).any(|n| b.is_focus(n)))
+    };
+    slots.extend([
+        (Slot::Dte, dte, time_focus),
+        (Slot::Acc, acc, time_focus),
+        (Slot::Velocity, vel, time_focus),
+    ]);
+    for (slot, (v, f)) in [
+        (Slot::Spectra, built(&mut b, |b| spectra::view(ctx, b))),
+        (
+            Slot::Spectrogram,
+            built(&mut b, |b| spectrogram::view(ctx, b)),
+        ),
+    ] {
+        slots.push((slot, v, f));
+    }
     let mut take = |s: Slot| {
-        let i = slots.iter().position(|(k, _)| *k == s);
-        i.map(|i| slots.swap_remove(i).1)
+        let i = slots.iter().position(|(k, _, _)| *k == s);
+        i.map(|i| {
+            let (_, v, f) = slots.swap_remove(i);
+            (v, f)
+        })
     };
     let mut rows: Vec<ContainerLike> = Vec::new();
     for (_, row) in layout_of(ctx.look.layout) {
         let mut views = Vec::new();
         let mut shares = Vec::new();
         for (cell, share) in row.iter() {
-            // A cell of several slots shows them as tabs, each named.
-            let mut here: Vec<ContainerLike> = cell
-                .iter()
-                .filter_map(|s| {
-                    let v = take(*s)?;
-                    Some(if cell.len() > 1 {
-                        Vertical::new([v]).with_name(s.name()).into()
-                    } else {
-                        v
-                    })
-                })
-                .collect();
+            // A cell of several slots shows them as tabs, each named, the
+            // one holding the `--show` view first.
+            let mut focus = 0;
+            let mut here: Vec<ContainerLike> = Vec::new();
+            for s in cell.iter() {
+                let Some((v, focused)) = take(*s) else {
+                    continue;
+                };
+                if focused && focus == 0 {
+                    focus = here.len();
+                }
+                here.push(if cell.len() > 1 {
+                    Vertical::new([v]).with_name(s.name()).into()
+                } else {
+                    v
+                });
+            }
             let v = match here.len() {
                 0 => continue,
                 1 => here.remove(0),
-                _ => b.tabs(here),
+                _ => b.tabs_opening(here, focus),
             };
             views.push(v);
             shares.push(*share as f32);
