@@ -668,7 +668,15 @@ mod tests {
         );
         assert_eq!(figure_header("extended_contact_m"), "extended contact [m]");
         assert_eq!(figure_header("fm4"), "FM4");
+        assert_eq!(figure_words("max_dte_m"), ("max DTE [µm]".to_string(), 1e6));
+        assert_eq!(figure_words("fm4").0, "FM4");
         assert_eq!(axis_words("operating.speed_rpm"), "pinion speed [rpm]");
+        assert_eq!(
+            axis_words("fault[0].remaining_height_at_start+fault[0].remaining_height_at_end"),
+            "remaining height at the break (fraction of the tooth, 0 = broken at the root)"
+        );
+        assert_eq!(axis_words("model.slice_count"), "slice count");
+        assert_eq!(axis_words("dynamics.backlash_um"), "backlash [µm]");
         let mut out = Vec::new();
         write_csv(&mut out, &["operating.speed_rpm".to_string()], &[]).unwrap();
         let head = String::from_utf8(out).unwrap();

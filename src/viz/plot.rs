@@ -92,8 +92,6 @@ pub struct Axes {
     pub y: (f64, f64),
     pub x_title: String,
     pub y_title: String,
-    /// The panel's drawing area at [`DESIGN_WINDOW`], px.
-    panel: (f64, f64),
     /// Frame size (scene units = px) and the margins left, right.
     w: f64,
     h: f64,
@@ -122,7 +120,6 @@ impl Axes {
             y: widen(y),
             x_title: x_title.into(),
             y_title: y_title.into(),
-            panel: (0.0, 0.0),
             w: 0.0,
             h: 0.0,
             left: 0.0,
@@ -160,7 +157,6 @@ impl Axes {
 
     /// Ticks that fit the frame, then the margins their labels need.
     fn lay_out(&mut self, panel: (f64, f64)) {
-        self.panel = panel;
         self.h = panel.1 - TOP - BOTTOM;
         self.y = widened_for_ticks(self.y, self.h, Y_TICK_GAP);
         self.yt = fitting_ticks(self.y.0, self.y.1, self.h, |_| Y_TICK_GAP);
@@ -333,46 +329,21 @@ impl Axes {
     }
 }
 
-/// Labels over points, placed without covering one another or the axes'
-/// labels: each (in the order given, so the first are the most important)
-/// at the lowest of a few heights above its point where its box lies clear
-/// and inside the bounds; one with no room is left out (its point keeps its
-/// hover text). Returns the index and anchor of each label placed, and
-/// whether it was lifted off its point (it then wants a leader line).
-pub fn place_labels(ax: &Axes, items: &[([f32; 2], String)]) -> Vec<(usize, [f32; 2], bool)> {
-    let dots = items.iter().map(|(p, _)| dot_box(*p)).collect();
-    place_labels_among(ax, items, dots)
-}
-
-/// [`place_labels`] clear of the axes' labels and of the boxes `dots` (the
-/// marked points, labelled or not).
-pub fn place_labels_among(
+/// Labels over points, placed without covering one another, the axes'
+/// labels or the boxes `dots` (the marked points, labelled or not): each (in
+/// the order given, so the first are the most important) at the lowest of a
+/// few heights above its point where its box lies clear and inside the
+/// bounds; one with no room is left out (its point keeps its hover text).
+/// Returns the index and anchor of each label placed, and whether it was
+/// lifted off its point (it then wants a leader line).
+pub fn place_labels(
     ax: &Axes,
     items: &[([f32; 2], String)],
     dots: Vec<[f64; 4]>,
 ) -> Vec<(usize, [f32; 2], bool)> {
+    let b = ax.bounds_rect();
     let mut taken = ax.label_boxes();
     taken.extend(dots);
-    place_clear(ax.bounds_rect(), taken, items)
-}
-
-/// The box a marked point's dot covers.
-pub fn dot_box(p: [f32; 2]) -> [f64; 4] {
-    let (x, y) = (f64::from(p[0]), f64::from(p[1]));
-    [x - DOT_PX, y - DOT_PX, x + DOT_PX, y + DOT_PX]
-}
-
-/// Half the size of a marked point's dot, px.
-const DOT_PX: f64 = 4.0;
-
-/// [`place_labels`] inside `bounds` `[x0, y0, x1, y1]`, clear of the boxes
-/// `taken` (which it extends by each label placed).
-pub fn place_clear(
-    bounds: [f64; 4],
-    mut taken: Vec<[f64; 4]>,
-    items: &[([f32; 2], String)],
-) -> Vec<(usize, [f32; 2], bool)> {
-    let b = bounds;
     let mut out = Vec::new();
     for (i, (p, text)) in items.iter().enumerate() {
         for lift in 0..6 {
@@ -389,6 +360,15 @@ pub fn place_clear(
     }
     out
 }
+
+/// The box a marked point's dot covers.
+pub fn dot_box(p: [f32; 2]) -> [f64; 4] {
+    let (x, y) = (f64::from(p[0]), f64::from(p[1]));
+    [x - DOT_PX, y - DOT_PX, x + DOT_PX, y + DOT_PX]
+}
+
+/// Half the size of a marked point's dot, px.
+const DOT_PX: f64 = 4.0;
 
 /// Anchors of a legend, one label per name: in the top margin right of the
 /// value axis' title, right-aligned at the frame's right edge; when the row
@@ -513,25 +493,6 @@ pub fn rgb(c: [u8; 3]) -> rerun::Color {
     rerun::Color::from_rgb(c[0], c[1], c[2])
 }
 
-/// Ticks inside `[lo, hi]` at the smallest step of 1, 2 or 5 × 10^k that
-/// gives at most `n` intervals (after Heckbert, "Nice numbers for graph
-/// labels", Graphics Gems, 1990).
-pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if hi <= lo || !lo.is_finite() || !hi.is_finite() {
-        return Vec::new();
-    }
-    let raw = (hi - lo) / n.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
 /// A tick's text with as many decimals as the tick spacing needs.
 fn tick_label(t: f64, ticks: &[f64]) -> String {
     let step = match ticks {
@@ -551,19 +512,6 @@ fn tick_label(t: f64, ticks: &[f64]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn nice_ticks_are_round_and_cover_the_range() {
-        // (4200 − 0) / 8 = 525: the next nice step is 1000.
-        assert_eq!(
-            nice_ticks(0.0, 4200.0, 8),
-            vec![0.0, 1000.0, 2000.0, 3000.0, 4000.0]
-        );
-        // 24 / 8 = 3: step 5.
-        assert_eq!(nice_ticks(-1.0, 23.0, 8), vec![0.0, 5.0, 10.0, 15.0, 20.0]);
-        assert_eq!(nice_ticks(-0.3, 0.3, 5), vec![-0.2, 0.0, 0.2]);
-        assert!(nice_ticks(1.0, 1.0, 5).is_empty());
-    }
 
     #[test]
     fn tick_labels_tell_neighbours_apart() {

@@ -54,6 +54,9 @@ struct Frame {
     k: f64,
     /// Left margin (face tick labels), px.
     left: f64,
+    /// Ticks of the roll (mm) under the zone and of the face (mm) at its left.
+    roll_ticks: Vec<f64>,
+    face_ticks: Vec<f64>,
 }
 
 /// Ticks across the face width (mm) over `h` px: round ones a label apart,
@@ -78,12 +81,16 @@ impl Frame {
         let k = ((pw - left - LEGEND_PX - 16.0) / (hi - lo))
             .min((ph - ABOVE - plot::BOTTOM) / width_mm)
             .max(1.0);
+        let roll_ticks =
+            plot::fitting_ticks(lo, hi, (hi - lo) * k, |_| plot::label_width("00") + 10.0);
         Frame {
             lo,
             hi,
             width_mm,
             k,
             left,
+            roll_ticks,
+            face_ticks: face_ticks(width_mm, width_mm * k),
         }
     }
 
@@ -119,15 +126,14 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
 /// Every static label of the diagram: (anchor, text).
 fn static_labels(ctx: &Ctx, f: &Frame) -> Vec<([f32; 2], String)> {
     let pair = &ctx.main().case.pair;
-    let (w, h) = f.size();
+    let h = f.size().1;
     let mut v = Vec::new();
     // Ticks: roll under the zone, face width at its left.
-    let xt = plot::fitting_ticks(f.lo, f.hi, w, |_| plot::label_width("00") + 10.0);
-    for t in &xt {
+    for t in &f.roll_ticks {
         let [x, _] = f.at(*t, 0.0);
         v.push(([x, (h + plot::X_TICK_DROP) as f32], format!("{t:.0}")));
     }
-    for t in face_ticks(f.width_mm, h) {
+    for &t in &f.face_ticks {
         let [_, y] = f.at(f.lo, t);
         let text = if t.fract().abs() < 1e-9 {
             format!("{t:.0}")
@@ -194,7 +200,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let [s0, _] = f.at(pair.roll_start_m * 1e3, 0.0);
     let [e0, _] = f.at(pair.roll_end_m * 1e3, 0.0);
     let [pitch, _] = f.at(pair.roll_pitch_m * 1e3, 0.0);
-    let (wf, hf) = f.size();
+    let hf = f.size().1;
     let h = hf as f32;
     rec.log_static(
         p("active_zone"),
@@ -209,11 +215,11 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             .with_radii([rerun::Radius::new_ui_points(1.0)]),
     )?;
     let mut ticks: Vec<[[f32; 2]; 2]> = Vec::new();
-    for t in plot::fitting_ticks(f.lo, f.hi, wf, |_| plot::label_width("00") + 10.0) {
+    for &t in &f.roll_ticks {
         let [x, _] = f.at(t, 0.0);
         ticks.push([[x, h], [x, h + 5.0]]);
     }
-    for t in face_ticks(f.width_mm, hf) {
+    for &t in &f.face_ticks {
         let [_, y] = f.at(f.lo, t);
         ticks.push([[-4.0, y], [0.0, y]]);
     }

@@ -586,9 +586,10 @@ fn log_curve(
     }
     // By rank, then from the left: the harmonics get their labels first.
     marks.sort_by(|a, b| a.rank.cmp(&b.rank).then(a.x.total_cmp(&b.x)));
+    let at: Vec<[f32; 2]> = marks.iter().map(|m| ax.map(m.x, m.y)).collect();
     rec.log_static(
         format!("{base}/marks/all"),
-        &rerun::Points2D::new(marks.iter().map(|m| ax.map(m.x, m.y)))
+        &rerun::Points2D::new(at.iter().copied())
             .with_labels(marks.iter().map(|m| m.full.clone()))
             .with_show_labels(false)
             .with_colors(marks.iter().map(|m| rgb(m.colour)))
@@ -599,51 +600,40 @@ fn log_curve(
         return Ok(());
     }
     // The whole spectra label the harmonics and first sidebands (the
-    // close-ups every sideband); each where it finds room.
+    // close-ups every sideband), each where it finds room: the marks are
+    // sorted by rank, so those are the first ones.
     let top_rank = match kind {
         Kind::Acceleration | Kind::Order => 1,
         _ => u32::MAX,
     };
-    let items: Vec<([f32; 2], String)> = marks
+    let n = marks.iter().take_while(|m| m.rank <= top_rank).count();
+    let candidates: Vec<([f32; 2], String)> = marks[..n]
         .iter()
-        .map(|m| (ax.map(m.x, m.y), m.short.clone()))
-        .collect();
-    let candidates: Vec<([f32; 2], String)> = marks
-        .iter()
-        .zip(&items)
-        .filter(|(m, _)| m.rank <= top_rank)
-        .map(|(_, i)| i.clone())
+        .zip(&at)
+        .map(|(m, p)| (*p, m.short.clone()))
         .collect();
     // Placed clear of every dot, labelled or not.
-    let dots: Vec<[f64; 4]> = items
-        .iter()
-        .map(|(p, _)| crate::viz::plot::dot_box(*p))
-        .collect();
-    let placed = crate::viz::plot::place_labels_among(ax, &candidates, dots);
+    let dots = at.iter().map(|p| crate::viz::plot::dot_box(*p)).collect();
+    let placed = crate::viz::plot::place_labels(ax, &candidates, dots);
     if placed.is_empty() {
         return Ok(());
     }
     rec.log_static(
         format!("{base}/marks/labelled"),
-        &rerun::Points2D::new(placed.iter().map(|(_, at, _)| *at))
+        &rerun::Points2D::new(placed.iter().map(|(_, a, _)| *a))
             .with_labels(placed.iter().map(|(i, _, _)| candidates[*i].1.clone()))
             .with_show_labels(true)
-            .with_colors(placed.iter().map(|(i, _, _)| {
-                let m = marks.iter().filter(|m| m.rank <= top_rank).nth(*i);
-                rgb(m.map_or(SIDEBAND_MARK, |m| m.colour))
-            }))
+            .with_colors(placed.iter().map(|(i, _, _)| rgb(marks[*i].colour)))
             .with_radii([rerun::Radius::new_ui_points(0.0)]),
     )?;
-    // A leader from each lifted label down to its mark.
+    // A leader from the bottom of each lifted label's box down to its mark.
     let leaders: Vec<[[f32; 2]; 2]> = placed
         .iter()
         .filter(|(_, _, lifted)| *lifted)
-        .map(|(i, at, _)| {
-            let p = candidates[*i].0;
-            [
-                [at[0], at[1] + (crate::viz::plot::LABEL_H + 1.0) as f32],
-                [p[0], p[1] - 3.0],
-            ]
+        .map(|(i, a, _)| {
+            let (p, text) = &candidates[*i];
+            let bottom = crate::viz::plot::label_box(*a, text)[3] as f32;
+            [[a[0], bottom], [p[0], p[1] - 3.0]]
         })
         .collect();
     if !leaders.is_empty() {

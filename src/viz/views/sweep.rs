@@ -305,18 +305,11 @@ fn round4(v: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The titles' short names and the table's rounding (the words
+    /// themselves are tested with the core's `sweep`).
     #[test]
-    fn keys_and_figures_read_as_words_with_units() {
-        assert_eq!(
-            axis_words("fault[0].remaining_height_at_start+fault[0].remaining_height_at_end"),
-            "remaining height at the break (fraction of the tooth, 0 = broken at the root)"
-        );
-        assert_eq!(axis_words("operating.speed_rpm"), "pinion speed [rpm]");
-        assert_eq!(axis_words("model.slice_count"), "slice count");
-        assert_eq!(axis_words("dynamics.backlash_um"), "backlash [µm]");
+    fn titles_cut_at_the_unit_and_the_table_rounds_to_four_digits() {
         assert_eq!(short("operating.speed_rpm"), "pinion speed");
-        assert_eq!(figure_words("max_dte_m"), ("max DTE [µm]".to_string(), 1e6));
-        assert_eq!(figure_words("fm4").0, "FM4");
         assert_eq!(round4(0.000_123_456), 0.000_123_5);
         assert_eq!(round4(165_349.0), 165_300.0);
     }
