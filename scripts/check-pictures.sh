@@ -64,4 +64,13 @@ shot "$out/analyze.png" "$out/analyze.rrd" \
   --view "NA4 per revolution, base.csv=$out/analyze-na4-base.png" \
   --require-views "Order spectrum,Envelope spectrum,Cepstrum,NA4 per revolution"
 ticks "$out"/analyze-na4.png "$out"/analyze-na4-base.png
+
+echo "-- the measured-signal dashboard in its trend layout (the indicators large)"
+"$gs" analyze "$out/meas.csv" --rpm 3785 --teeth 19 --column accel --mesh 19:47 \
+  --baseline "$out/base.csv" --layout trend --out "$out/analyze-trend.rrd" > /dev/null
+shot "$out/analyze-trend.png" "$out/analyze-trend.rrd" \
+  --view "NA4 per revolution, meas.csv=$out/analyze-trend-na4.png" \
+  --view "meas.csv (accel) [signal units vs time]=$out/analyze-trend-raw.png" \
+  --require-views "Order spectrum,Envelope spectrum,Cepstrum,NA4 per revolution,Kurtosis per revolution"
+ticks "$out"/analyze-trend-na4.png "$out"/analyze-trend-raw.png
 echo "pictures: all views drawn, every time-series value axis with three or more labelled ticks"

@@ -47,4 +47,7 @@ python3 scripts/synthetic-measurement.py "$tmp/base.csv" --healthy
 "$gs" analyze "$tmp/meas.csv" --rpm 3785 --teeth 19 --column accel --mesh 19:47 \
   --baseline "$tmp/base.csv" --simulate seed --out "$tmp/analyze.rrd" > /dev/null
 shot "$g/analyze.png" "$tmp/analyze.rrd"
+"$gs" analyze "$tmp/meas.csv" --rpm 3785 --teeth 19 --column accel --mesh 19:47 \
+  --baseline "$tmp/base.csv" --layout trend --out "$tmp/analyze-trend.rrd" > /dev/null
+shot "$g/analyze-trend.png" "$tmp/analyze-trend.rrd"
 ls -la "$g"

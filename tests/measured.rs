@@ -697,7 +697,7 @@ fn the_dashboard_holds_the_measurement_its_baseline_and_the_model() {
     let (rec, storage) = rerun::RecordingStreamBuilder::new("gearscope-test")
         .memory()
         .unwrap();
-    gearscope::viz::log_measured(&rec, &traces, Z).unwrap();
+    gearscope::viz::log_measured(&rec, &traces, Z, Default::default()).unwrap();
     rec.flush_blocking().unwrap();
     let mut paths = std::collections::BTreeMap::new();
     for msg in storage.take() {

@@ -530,7 +530,26 @@ fn every_label_lies_inside_its_view_and_clear_of_the_others() {
     ];
     for ctx in &contexts {
         let d = drawn(ctx);
-        assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
+        if ctx.look.layout == viz::Layout::Compare {
+            // Every spectrum one view with every condition overlaid (the
+            // acceleration and order spectra, envelope, cepstrum, DTE
+            // spectrum, the two sideband close-ups), the level difference,
+            // the plane of action and the spectrogram.
+            let overlays = d
+                .views
+                .iter()
+                .filter(|(v, _, _)| v.contains("every condition"))
+                .count();
+            assert_eq!(
+                overlays,
+                7,
+                "{:?}",
+                d.views.iter().map(|v| &v.0).collect::<Vec<_>>()
+            );
+            assert!(d.views.len() >= 10, "{} 2D views", d.views.len());
+        } else {
+            assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
+        }
         labels_inside_and_apart(&d);
         assert!(d.series.len() >= 10, "{:?}", d.series);
         for s in &d.series {
@@ -575,14 +594,27 @@ fn the_measured_dashboard_keeps_its_labels_inside_and_apart() {
             m: &m,
         })
         .collect();
-    let d = drawn_by(|rec| viz::send_measured(rec, &traces, z, None).unwrap());
-    assert!(d.views.len() >= 12, "{} 2D views", d.views.len());
-    labels_inside_and_apart(&d);
+    // Every layout lays its plots out for its own panels.
+    for layout in [
+        viz::MeasuredLayout::Dashboard,
+        viz::MeasuredLayout::Spectra,
+        viz::MeasuredLayout::Trend,
+    ] {
+        let d = drawn_by(|rec| viz::send_measured(rec, &traces, z, None, layout).unwrap());
+        assert!(
+            d.views.len() >= 12,
+            "{layout:?}: {} 2D views",
+            d.views.len()
+        );
+        labels_inside_and_apart(&d);
+    }
     // Asking for a view that is not there is refused.
     let (rec, _s) = rerun::RecordingStreamBuilder::new(viz::board::APP)
         .memory()
         .unwrap();
-    assert!(viz::send_measured(&rec, &traces, z, Some("no such view")).is_err());
+    assert!(
+        viz::send_measured(&rec, &traces, z, Some("no such view"), Default::default()).is_err()
+    );
 }
 
 /// Every shown label of each 2D view of `d` inside the view's bounds and

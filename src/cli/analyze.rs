@@ -77,11 +77,36 @@ pub(crate) struct AnalyzeArgs {
     /// name, case-insensitive, e.g. "NA4", "cepstrum", "envelope").
     #[arg(long, value_name = "VIEW")]
     pub show: Option<String>,
+    /// Dashboard layout stored in the recording.
+    #[arg(long, value_enum, default_value_t = DashboardArg::Dashboard)]
+    pub layout: DashboardArg,
     /// Model beside measurement: simulate this run file or preset (its faulty
     /// condition's acceleration, resampled to the measurement's rate) and put
     /// it in the dashboard on the same order axis.
     #[arg(long, value_name = "CONFIG|PRESET")]
     pub simulate: Option<String>,
+}
+
+/// The measured dashboard's layouts, one question each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DashboardArg {
+    /// Everything at a glance: signals, spectra across the middle, indicators and notes.
+    Dashboard,
+    /// Is there a fault, on which shaft: the spectra large across the top.
+    Spectra,
+    /// How it develops: the indicators per revolution large across the top.
+    Trend,
+}
+
+#[cfg(feature = "viz")]
+impl From<DashboardArg> for gearscope::viz::MeasuredLayout {
+    fn from(l: DashboardArg) -> Self {
+        match l {
+            DashboardArg::Dashboard => gearscope::viz::MeasuredLayout::Dashboard,
+            DashboardArg::Spectra => gearscope::viz::MeasuredLayout::Spectra,
+            DashboardArg::Trend => gearscope::viz::MeasuredLayout::Trend,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -380,7 +405,13 @@ fn dashboard(
                 m: &s.measured,
             });
         }
-        gearscope::viz::record_measured(&traces, a.teeth as usize, a.show.as_deref(), &sink)
+        gearscope::viz::record_measured(
+            &traces,
+            a.teeth as usize,
+            a.show.as_deref(),
+            a.layout.into(),
+            &sink,
+        )
     }
 }
 

@@ -150,7 +150,76 @@ const STACKS: [&[(&str, &str, &str, bool)]; 4] = [
     ],
 ];
 
-fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Board)> {
+/// The dashboard's layouts (`analyze --layout`), each for one question.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MeasuredLayout {
+    /// Everything at a glance: signals and envelope/cepstrum/spectrogram
+    /// on top, the spectra across the middle, the indicators and the notes below.
+    #[default]
+    Dashboard,
+    /// Is there a fault, and on which shaft: the spectra large across the
+    /// top, envelope spectra, cepstra and spectrograms below.
+    Spectra,
+    /// How it develops: the indicators per revolution large across the top.
+    Trend,
+}
+
+/// A group of views: each holds one view per trace, side by side, and, but
+/// for the notes, tabs (`STACKS`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Group {
+    Signals,
+    Spectra,
+    Other,
+    Indicators,
+    Notes,
+}
+
+/// A layout: rows (height share) of cells (group, width share).
+type LayoutTable = [(f64, &'static [(Group, f64)]); 3];
+
+#[rustfmt::skip]
+const DASHBOARD: LayoutTable = [
+    (0.36, &[(Group::Signals, 0.5), (Group::Other, 0.5)]),
+    (0.34, &[(Group::Spectra, 1.0)]),
+    (0.30, &[(Group::Indicators, 0.55), (Group::Notes, 0.45)]),
+];
+#[rustfmt::skip]
+const SPECTRA: LayoutTable = [
+    (0.46, &[(Group::Spectra, 1.0)]),
+    (0.30, &[(Group::Other, 0.62), (Group::Signals, 0.38)]),
+    (0.24, &[(Group::Indicators, 0.55), (Group::Notes, 0.45)]),
+];
+#[rustfmt::skip]
+const TREND: LayoutTable = [
+    (0.40, &[(Group::Indicators, 1.0)]),
+    (0.30, &[(Group::Signals, 0.5), (Group::Other, 0.5)]),
+    (0.30, &[(Group::Spectra, 0.62), (Group::Notes, 0.38)]),
+];
+
+impl MeasuredLayout {
+    fn table(self) -> &'static LayoutTable {
+        match self {
+            MeasuredLayout::Dashboard => &DASHBOARD,
+            MeasuredLayout::Spectra => &SPECTRA,
+            MeasuredLayout::Trend => &TREND,
+        }
+    }
+
+    /// The (width, height) shares of `group`'s cell.
+    fn share(self, group: Group) -> (f64, f64) {
+        self.table()
+            .iter()
+            .find_map(|(r, row)| row.iter().find(|(g, _)| *g == group).map(|(_, c)| (*c, *r)))
+            .unwrap_or((0.5, 0.3))
+    }
+}
+
+fn blueprint(
+    all: &[MeasuredTrace],
+    show: Option<&str>,
+    layout: MeasuredLayout,
+) -> Result<(Blueprint, Board)> {
     let traces = shown(all);
     let mut board = Board::focused(show);
     let dbn = format!("dB re its strongest line, {DB_RANGE:.0} dB shown");
@@ -193,7 +262,8 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
                                         .skip(skip),
                                 );
                             }
-                            let (_, h) = super::views::area_px(0.55 / n, 0.3);
+                            let (c, r) = layout.share(Group::Indicators);
+                            let (_, h) = super::views::area_px(c / n, r);
                             super::views::series_props(
                                 None,
                                 Some(super::views::legible_range(
@@ -220,7 +290,7 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
                     // A spectrum: a line plot with its axes (the same as a
                     // simulation's spectra), its bounds stored in the blueprint.
                     let props = Spec::of(kind)
-                        .map(|sp| vec![prop(&sp.axes(t, traces.len()).bounds())])
+                        .map(|sp| vec![prop(&sp.axes(t, traces.len(), layout).bounds())])
                         .unwrap_or_default();
                     board.view(
                         &title,
@@ -268,18 +338,38 @@ fn blueprint(all: &[MeasuredTrace], show: Option<&str>) -> Result<(Blueprint, Bo
         }
         .into());
     }
+    // Each group once, where its layout puts it.
+    let mut groups = [
+        Some(signals),
+        Some(spectra),
+        Some(other),
+        Some(indicators),
+        Some(TextDocumentView::new("Notes").with_origin("/notes").into()),
+    ];
+    let mut cell = |g: Group| -> ContainerLike {
+        let i = match g {
+            Group::Signals => 0,
+            Group::Spectra => 1,
+            Group::Other => 2,
+            Group::Indicators => 3,
+            Group::Notes => 4,
+        };
+        groups[i]
+            .take()
+            .unwrap_or_else(|| Vertical::new(Vec::<ContainerLike>::new()).into())
+    };
+    let table = layout.table();
+    let rows: Vec<ContainerLike> = table
+        .iter()
+        .map(|(_, row)| {
+            Horizontal::new(row.iter().map(|(g, _)| cell(*g)).collect::<Vec<_>>())
+                .with_column_shares(row.iter().map(|(_, c)| *c as f32).collect::<Vec<_>>())
+                .into()
+        })
+        .collect();
     let bp = dashboard_blueprint(
-        Vertical::new([
-            Horizontal::new([signals, other]).into(),
-            spectra,
-            Horizontal::new([
-                indicators,
-                TextDocumentView::new("Notes").with_origin("/notes").into(),
-            ])
-            .with_column_shares([0.55, 0.45])
-            .into(),
-        ])
-        .with_row_shares([0.36, 0.34, 0.3]),
+        Vertical::new(rows)
+            .with_row_shares(table.iter().map(|(r, _)| *r as f32).collect::<Vec<_>>()),
     );
     Ok((bp, board))
 }
@@ -307,10 +397,13 @@ pub fn record_measured(
     traces: &[MeasuredTrace],
     teeth: usize,
     show: Option<&str>,
+    layout: MeasuredLayout,
     sink: &Sink,
 ) -> Result<()> {
-    let (bp, board) = blueprint(traces, show)?;
-    board::send(bp, &board, sink, |rec| log_measured(rec, traces, teeth))
+    let (bp, board) = blueprint(traces, show, layout)?;
+    board::send(bp, &board, sink, |rec| {
+        log_measured(rec, traces, teeth, layout)
+    })
 }
 
 /// The whole dashboard of `traces`, blueprint and entities, into `rec`
@@ -320,17 +413,20 @@ pub fn send_measured(
     traces: &[MeasuredTrace],
     teeth: usize,
     show: Option<&str>,
+    layout: MeasuredLayout,
 ) -> Result<()> {
-    let (bp, board) = blueprint(traces, show)?;
+    let (bp, board) = blueprint(traces, show, layout)?;
     board::send_blueprint(rec, &bp, &board)?;
-    log_measured(rec, traces, teeth)
+    log_measured(rec, traces, teeth, layout)
 }
 
-/// Log the dashboard's entities of `traces` into `rec` (no blueprint).
+/// Log the dashboard's entities of `traces` into `rec` (no blueprint), the
+/// drawn plots laid out for their panels in `layout`.
 pub fn log_measured(
     rec: &rerun::RecordingStream,
     traces: &[MeasuredTrace],
     teeth: usize,
+    layout: MeasuredLayout,
 ) -> Result<()> {
     let stacked = shown(traces).len();
     for t in traces {
@@ -340,7 +436,7 @@ pub fn log_measured(
                 .amplitude
                 .iter()
                 .fold(1e-300f64, |m, a| m.max(*a));
-        log_trace(rec, t, top, stacked)?;
+        log_trace(rec, t, top, stacked, layout)?;
     }
     if let (Some(b), Some(m)) = (
         traces.iter().find(|t| t.key == "baseline"),
@@ -370,6 +466,7 @@ fn log_trace(
     t: &MeasuredTrace,
     top: f64,
     stacked: usize,
+    layout: MeasuredLayout,
 ) -> Result<()> {
     let (key, c, m) = (&t.key, color(&t.key), t.m);
     let d = &m.diagnosis;
@@ -393,7 +490,7 @@ fn log_trace(
         send_series(rec, &path, &tt, y.iter().copied())?;
     }
     for sp in [Spec::Frequency, Spec::Order, Spec::Envelope, Spec::Cepstrum] {
-        sp.log(rec, t, top, c, stacked)?;
+        sp.log(rec, t, top, c, stacked, layout)?;
     }
     log_spectrogram(rec, &format!("spectrogram/{key}"), m, 3.5 * fm)?;
     // Indicators per revolution, at the end of each.
@@ -508,7 +605,7 @@ impl Spec {
     }
 
     /// The axes of `t` in a row of `stacked` views side by side.
-    fn axes(self, t: &MeasuredTrace, stacked: usize) -> Axes {
+    fn axes(self, t: &MeasuredTrace, stacked: usize, layout: MeasuredLayout) -> Axes {
         let (x, y) = self.curve(t, Self::top(t));
         let x1 = x.last().copied().unwrap_or(1.0);
         let (lo, hi) = y
@@ -517,14 +614,13 @@ impl Spec {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(*v), b.max(*v))
             });
-        // The spectra side by side across the middle row (0.34 of the
-        // height), the envelope spectra and cepstra in the right half of
-        // the top row (0.36): each view a share of its row's width.
+        // Each view a share of its group's cell: the spectra side by side
+        // in theirs, the envelope spectra and cepstra in theirs.
         let n = stacked.max(1) as f64;
-        let (col, row) = match self {
-            Spec::Frequency | Spec::Order => (1.0, 0.34),
-            _ => (0.5, 0.36),
-        };
+        let (col, row) = layout.share(match self {
+            Spec::Frequency | Spec::Order => Group::Spectra,
+            _ => Group::Other,
+        });
         let (w, h) = crate::viz::views::area_px(col / n, row);
         let ax = match self {
             Spec::Frequency => Axes::new(
@@ -650,9 +746,10 @@ impl Spec {
         top: f64,
         c: [u8; 3],
         stacked: usize,
+        layout: MeasuredLayout,
     ) -> Result<()> {
         let base = format!("{}/{}", self.kind(), t.key);
-        let ax = self.axes(t, stacked);
+        let ax = self.axes(t, stacked, layout);
         ax.log(rec, &format!("{base}/axes"))?;
         let (x, y) = self.curve(t, top);
         rec.log_static(
@@ -784,4 +881,42 @@ fn notes(traces: &[MeasuredTrace], teeth: usize) -> String {
     }
     s += "\nSpectra: white dots mark the mesh harmonics found, yellow their sidebands at the shaft rate, cyan the other stages' mesh harmonics; the envelope spectrum marks each shaft's rate and its first harmonics.\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each layout fills the window (its shares sum to one) and shows every
+    /// group exactly once (a group left out would drop its views).
+    #[test]
+    fn every_layout_fills_the_window_with_every_group_once() {
+        for layout in [
+            MeasuredLayout::Dashboard,
+            MeasuredLayout::Spectra,
+            MeasuredLayout::Trend,
+        ] {
+            let t = layout.table();
+            let rows: f64 = t.iter().map(|(r, _)| r).sum();
+            assert!((rows - 1.0).abs() < 1e-9, "{layout:?}");
+            for (_, row) in t {
+                let cols: f64 = row.iter().map(|(_, c)| c).sum();
+                assert!((cols - 1.0).abs() < 1e-9, "{layout:?}");
+            }
+            for g in [
+                Group::Signals,
+                Group::Spectra,
+                Group::Other,
+                Group::Indicators,
+                Group::Notes,
+            ] {
+                let n = t
+                    .iter()
+                    .flat_map(|(_, r)| r.iter())
+                    .filter(|(x, _)| *x == g)
+                    .count();
+                assert_eq!(n, 1, "{layout:?}: {g:?}");
+            }
+        }
+    }
 }

@@ -26,7 +26,7 @@ use crate::config::Case;
 use crate::gear::mesh::GearMesh;
 
 pub use board::Sink;
-pub use measured::{MeasuredTrace, log_measured, record_measured, send_measured};
+pub use measured::{MeasuredLayout, MeasuredTrace, log_measured, record_measured, send_measured};
 pub use views::sweep::record_sweep;
 pub use views::zoom_window;
 

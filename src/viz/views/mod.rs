@@ -256,7 +256,7 @@ fn layout_of(l: Layout) -> &'static LayoutTable {
 /// The viewer's chrome at the top and bottom of the window (menu bar, the
 /// collapsed time panel) and each view's tab bar, px.
 const WINDOW_CHROME_PX: f64 = 70.0;
-const TAB_BAR_PX: f64 = 26.0;
+pub(crate) const TAB_BAR_PX: f64 = 26.0;
 
 /// The drawing area of a view of width share `col` in a row of height
 /// share `row`, px at [`crate::viz::plot::DESIGN_WINDOW`] (a little on the

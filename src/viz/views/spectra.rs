@@ -214,11 +214,11 @@ impl Kind {
     }
 
     /// Whether one view overlays every condition (else one view per
-    /// condition): the close-ups always, the spectra in the comparison layout.
+    /// condition): the close-ups always, every spectrum in the comparison
+    /// layout (two spectra of a comparison are read on one axis, never as
+    /// two tabs that cannot be seen together).
     fn overlaid(self, ctx: &Ctx) -> bool {
-        matches!(self, Kind::Sidebands(_))
-            || (ctx.look.layout == crate::viz::Layout::Compare
-                && matches!(self, Kind::Acceleration | Kind::Order))
+        matches!(self, Kind::Sidebands(_)) || ctx.look.layout == crate::viz::Layout::Compare
     }
 
     fn x_title(self) -> &'static str {
@@ -655,7 +655,12 @@ pub fn guide(ctx: &Ctx) -> String {
     let (fm, fr) = (r.mesh_frequency_hz, r.rotation_frequency_hz);
     let j = crate::signal::MESH_BAND_ORDERS;
     format!(
-        "**Spectra** (tabs, the faulty run first; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, j up to {j}); hover a dot for its order and frequency; the tabs *Sidebands of 1f_m* and *of 2f_m* overlay every condition around a mesh harmonic, each sideband labelled by its order j. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against pinion orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
+        "**Spectra** ({}; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, j up to {j}); hover a dot for its order and frequency; the tabs *Sidebands of 1f_m* and *of 2f_m* overlay every condition around a mesh harmonic, each sideband labelled by its order j. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against pinion orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
+        if ctx.look.layout == crate::viz::Layout::Compare {
+            "tabs, each kind with every condition of every run overlaid on one axis, the level difference from A beside the acceleration spectra"
+        } else {
+            "tabs, the faulty run first"
+        },
         fm - fr,
         fm + fr,
         1e3 / fr,

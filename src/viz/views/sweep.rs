@@ -7,7 +7,7 @@
 use anyhow::Result;
 use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    DataframeView, Grid, Horizontal, Spatial2DView, TextDocumentView, TimePanel, Vertical,
+    DataframeView, Grid, Horizontal, Spatial2DView, TextDocumentView, TimePanel,
 };
 use rerun::external::re_sdk_types::blueprint::archetypes::DataframeQuery;
 
@@ -105,7 +105,10 @@ fn plot_axes(axes: &[String], f: &str, ys: &[Vec<f64>], xs: &[f64], plots: usize
             (a.min(*v), b.max(*v))
         });
     let pad = 0.08 * (hi - lo).abs().max(1e-9 * hi.abs().max(1e-30));
-    let (w, h) = crate::viz::views::area_px(0.34, 1.0 / plots.div_ceil(2).max(1) as f64);
+    let rows = plots.div_ceil(2).max(1) as f64;
+    let (w, h) = crate::viz::views::area_px(0.34, 1.0 / rows);
+    // The window's tab bar (figures | table) shared by the grid's rows.
+    let h = h - crate::viz::views::TAB_BAR_PX / rows;
     Axes::new(
         (
             xs.first().copied().unwrap_or(0.0),
@@ -162,13 +165,13 @@ pub fn record_sweep(axes: &[String], rows: &[Row], sink: &Sink) -> Result<()> {
         TextDocumentView::new(point_name).with_origin(format!("/{}/point", paths::SWEEP)),
         Vec::new(),
     );
-    let root = Horizontal::new([
-        Grid::new(plots).with_grid_columns(2).into(),
-        Vertical::new([point, table])
-            .with_row_shares([0.3, 0.7])
-            .into(),
-    ])
-    .with_column_shares([0.68, 0.32]);
+    // Two tabs: the figures with the point at the cursor beside them, and
+    // the table across the whole window (in the figures' right-hand column
+    // it showed two of its columns).
+    let figures = Horizontal::new([Grid::new(plots).with_grid_columns(2).into(), point])
+        .with_column_shares([0.68, 0.32])
+        .with_name("Figures against the swept keys");
+    let root = b.tabs(vec![figures.into(), table]);
     let bp = board::dashboard(
         root,
         TimePanel::new()
