@@ -13,7 +13,40 @@ use crate::gear::mesh::{self, GearMesh, MeshResolution};
 use crate::signal::{self, Indicators, Sidebands, Spectrum, Window};
 use crate::stiffness::{self, StiffnessReport};
 
+/// One condition's acceleration analysed against one shaft: the TSA over
+/// that shaft's revolutions (McFadden 1987: only features locked to the
+/// averaged shaft survive the average), the sidebands around the mesh
+/// harmonics at that shaft's rate, the impulse interval found one impulse a
+/// revolution of it, and the indicators of its TSA. A broken gear tooth
+/// repeats once per gear revolution: its impulses, its ±f_r,gear sidebands
+/// and its TSA feature show against the gear shaft, and are averaged away
+/// against the pinion's (issue 24).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ShaftAnalysis {
+    pub shaft: Member,
+    /// Teeth of the wheel on this shaft (the mesh is order `teeth` of it).
+    pub teeth: u32,
+    pub rotation_frequency_hz: f64,
+    /// Whole revolutions of this shaft analysed.
+    pub revolutions: usize,
+    pub sidebands: Sidebands,
+    pub indicators: Indicators,
+    /// Mean interval between the largest impulse of each revolution of this shaft, s.
+    pub impulse_spacing_s: Option<f64>,
+    /// Residual moments of each revolution of this shaft (the NA4 records).
+    #[serde(skip)]
+    pub residual_moments: Vec<signal::ResidualMoments>,
+    /// NA4 with the running baseline carried across the runs (healthy, then faulty).
+    pub na4_trend: Vec<f64>,
+    /// NA4* of the last revolution against the healthy run's variance.
+    pub na4_star: f64,
+}
+
 /// One simulated condition (healthy or faulty).
+///
+/// `sidebands`, `indicators`, `impulse_spacing_s`, `residual_moments`,
+/// `na4_trend` and `na4_star` are those of the first shaft of [`Self::shafts`]:
+/// the faulty shaft (the first fault's), the pinion without a fault.
 #[derive(Debug, Clone)]
 pub struct Condition {
     pub label: &'static str,
@@ -35,6 +68,15 @@ pub struct Condition {
     pub na4_trend: Vec<f64>,
     /// NA4* of the last revolution against the healthy run's variance.
     pub na4_star: f64,
+    /// The analysis against each shaft, the faulty shaft first.
+    pub shafts: Vec<ShaftAnalysis>,
+}
+
+impl Condition {
+    /// The analysis against `shaft`.
+    pub fn shaft(&self, shaft: Member) -> Option<&ShaftAnalysis> {
+        self.shafts.iter().find(|s| s.shaft == shaft)
+    }
 }
 
 /// Result of a run.
@@ -55,7 +97,13 @@ pub struct RunResult {
     pub healthy: Condition,
     pub faulty: Option<Condition>,
     pub mesh_frequency_hz: f64,
+    /// Pinion rotation frequency, Hz.
     pub rotation_frequency_hz: f64,
+    /// The shafts in the order the conditions analyse them (the faulty shaft first).
+    pub shafts: [Member; 2],
+    /// Rotation frequency of the first of [`Self::shafts`], Hz: the rate the
+    /// fault repeats at (one faulty tooth).
+    pub fault_rotation_frequency_hz: f64,
     /// ISO 6336-2 nominal contact stress at the configured torque, Pa.
     pub contact_stress_pa: f64,
     /// Load and model warnings (torque beyond what the teeth carry, contact loss, ...).
@@ -223,17 +271,65 @@ pub fn diagnose_with(
     }
 }
 
+/// Rotation frequency of `shaft`, Hz: the pinion's `Ω / 2π`, the gear's
+/// `Ω z1 / (2π z2)` (the mesh frequency `z1 f_r1 = z2 f_r2`).
+pub fn shaft_frequency_hz(case: &Case, shaft: Member) -> f64 {
+    let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
+    match shaft {
+        Member::Pinion => fr,
+        Member::Gear => {
+            fr * f64::from(case.pair.gears[0].teeth) / f64::from(case.pair.gears[1].teeth)
+        }
+    }
+}
+
+/// The order the conditions of `case` analyse the shafts in: the first
+/// fault's shaft first ([`FaultMap::shafts`]).
+pub fn shaft_order(case: &Case) -> [Member; 2] {
+    FaultMap::new(&case.faults).shafts()
+}
+
+fn shaft_analysis(shaft: Member, teeth: u32, d: &Diagnosis, r: &Response) -> ShaftAnalysis {
+    let fr = d.rotation_frequency_hz;
+    ShaftAnalysis {
+        shaft,
+        teeth,
+        rotation_frequency_hz: fr,
+        revolutions: d.revolutions,
+        sidebands: d.sidebands.clone(),
+        indicators: d.indicators,
+        impulse_spacing_s: r.impulse_spacing_over(1.0 / fr),
+        residual_moments: d.residual_moments.clone(),
+        na4_trend: Vec::new(),
+        na4_star: f64::NAN,
+    }
+}
+
 fn analyse(label: &'static str, r: Response, case: &Case, detail: Detail) -> Condition {
     let fs = r.sample_rate_hz();
-    let fr = case.operating.pinion_speed_rad_s / (2.0 * std::f64::consts::PI);
+    let order = shaft_order(case);
+    let teeth = order.map(|m| case.pair.gears[m.index()].teeth);
     let d = diagnose_with(
         &r.acceleration_m_s2,
         fs,
-        fr,
-        case.pair.gears[0].teeth as usize,
+        shaft_frequency_hz(case, order[0]),
+        teeth[0] as usize,
         Window::Hann,
         detail,
     );
+    // The other shaft: its figures only (the spectra shown are the first's).
+    let other = diagnose_with(
+        &r.acceleration_m_s2,
+        fs,
+        shaft_frequency_hz(case, order[1]),
+        teeth[1] as usize,
+        Window::Hann,
+        Detail::Figures,
+    );
+    let shafts = vec![
+        shaft_analysis(order[0], teeth[0], &d, &r),
+        shaft_analysis(order[1], teeth[1], &other, &r),
+    ];
     let full = detail == Detail::Full;
     let spectrum_dte = if full {
         signal::amplitude_spectrum(&r.dte_m, fs, Window::Hann)
@@ -245,7 +341,7 @@ fn analyse(label: &'static str, r: Response, case: &Case, detail: Detail) -> Con
         .as_ref()
         .filter(|_| full)
         .map(|b| signal::amplitude_spectrum(&b.acceleration_m_s2, fs, Window::Hann));
-    let impulse_spacing_s = r.impulse_spacing(case.operating.pinion_speed_rad_s);
+    let impulse_spacing_s = shafts[0].impulse_spacing_s;
     Condition {
         label,
         peaks: r.peaks(),
@@ -261,30 +357,52 @@ fn analyse(label: &'static str, r: Response, case: &Case, detail: Detail) -> Con
         residual_moments: d.residual_moments,
         na4_trend: Vec::new(),
         na4_star: f64::NAN,
+        shafts,
     }
 }
 
 /// Fill the running-baseline NA4 trend and NA4* of conditions in run order:
 /// the baseline accumulates over every revolution of every condition so far;
 /// NA4* is against the first condition (the healthy run).
+/// Each shaft's analysis ([`Condition::shafts`]) is carried the same way,
+/// shaft by shaft.
 pub fn na4_across_runs(conds: &mut [&mut Condition]) {
-    let mut running = signal::Na4Baseline::default();
-    let mut healthy = signal::Na4Baseline::default();
-    if let Some(first) = conds.first() {
-        for m in &first.residual_moments {
+    /// The trend and NA4* of records in run order.
+    fn carried(records: &[&[signal::ResidualMoments]]) -> Vec<(Vec<f64>, f64)> {
+        let mut running = signal::Na4Baseline::default();
+        let mut healthy = signal::Na4Baseline::default();
+        for m in records.first().copied().unwrap_or_default() {
             healthy.push(*m);
         }
-    }
-    for c in conds.iter_mut() {
-        c.na4_trend = c
-            .residual_moments
+        records
             .iter()
-            .map(|m| running.push(*m))
+            .map(|rs| {
+                let trend = rs.iter().map(|m| running.push(*m)).collect();
+                let star = rs.last().map_or(f64::NAN, |m| healthy.na4_star(*m));
+                (trend, star)
+            })
+            .collect()
+    }
+    let records: Vec<&[signal::ResidualMoments]> =
+        conds.iter().map(|c| &c.residual_moments[..]).collect();
+    let out = carried(&records);
+    for (c, (trend, star)) in conds.iter_mut().zip(out) {
+        c.na4_trend = trend;
+        c.na4_star = star;
+    }
+    let shafts = conds.first().map_or(0, |c| c.shafts.len());
+    for k in 0..shafts {
+        let records: Vec<&[signal::ResidualMoments]> = conds
+            .iter()
+            .map(|c| c.shafts.get(k).map_or(&[][..], |s| &s.residual_moments[..]))
             .collect();
-        c.na4_star = c
-            .residual_moments
-            .last()
-            .map_or(f64::NAN, |m| healthy.na4_star(*m));
+        let out = carried(&records);
+        for (c, (trend, star)) in conds.iter_mut().zip(out) {
+            if let Some(s) = c.shafts.get_mut(k) {
+                s.na4_trend = trend;
+                s.na4_star = star;
+            }
+        }
     }
 }
 
@@ -492,6 +610,9 @@ pub struct Prepared {
     pub drivetrain: Drivetrain,
     pub inertia_source: &'static str,
     pub solver: SolverOptions,
+    /// Mesh periods after which the faulty response repeats
+    /// ([`FaultMap::repeat_mesh_periods`]): the faulty run's settling span.
+    pub repeat_mesh_periods: u64,
     /// Seconds spent in each stage so far.
     pub stage_seconds: Vec<(&'static str, f64)>,
 }
@@ -561,6 +682,8 @@ pub fn prepare(case: &Case, opts: &RunOptions, progress: &dyn Fn(&str)) -> Prepa
         contact,
         meshes,
         inertia_source,
+        repeat_mesh_periods: FaultMap::new(&case.faults)
+            .repeat_mesh_periods([case.pair.gears[0].teeth, case.pair.gears[1].teeth]),
         stage_seconds: times,
     }
 }
@@ -577,16 +700,36 @@ impl Prepared {
             (Some(t), true) => t,
             _ => &c.healthy,
         });
+        // The faulty response repeats once per revolution of the faulty
+        // wheel (the hunting period with faults on both); the healthy one
+        // once per pinion revolution.
+        let period_rad = match faulty && st.faulty.is_some() {
+            true => {
+                let z = [0, 1].map(|i| st.model.pair.gears[i].teeth);
+                self.repeat_mesh_periods as f64 * 2.0 * std::f64::consts::PI / f64::from(z[0])
+            }
+            false => 2.0 * std::f64::consts::PI,
+        };
         match table {
             Some(gaps) => dynamics::simulate(
                 &self.drivetrain,
-                &dynamics::LoadedMesh {
-                    nominal: curve,
-                    gaps,
+                &dynamics::Repeating {
+                    mesh: &dynamics::LoadedMesh {
+                        nominal: curve,
+                        gaps,
+                    },
+                    period_rad,
                 },
                 &self.solver,
             ),
-            None => dynamics::simulate(&self.drivetrain, curve, &self.solver),
+            None => dynamics::simulate(
+                &self.drivetrain,
+                &dynamics::Repeating {
+                    mesh: curve,
+                    period_rad,
+                },
+                &self.solver,
+            ),
         }
     }
 
@@ -701,6 +844,8 @@ pub fn run(
         stage_seconds: p.stage_seconds,
         mesh_frequency_hz: fm,
         rotation_frequency_hz: fr,
+        shafts: shaft_order(case),
+        fault_rotation_frequency_hz: shaft_frequency_hz(case, shaft_order(case)[0]),
     };
     if opts.recording {
         progress("animation frames");
@@ -824,22 +969,38 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
     s
 }
 
-/// The indicators as CSV: `indicator,healthy,faulty` (the `csv` crate quotes
-/// a name with a comma).
+/// The indicators as CSV: `indicator,shaft,healthy,faulty`, the faulty
+/// shaft's rows first, then the other shaft's (the `csv` crate quotes a
+/// name with a comma).
 pub fn indicator_csv(r: &RunResult) -> String {
     let mut out = csv::Writer::from_writer(Vec::new());
-    let mut rows: Vec<[String; 3]> = vec![["indicator", "healthy", "faulty"].map(String::from)];
-    for d in &signal::INDICATORS {
-        let f = d.get;
-        let faulty = r.faulty.as_ref().map_or(f64::NAN, |c| f(&c.indicators));
-        rows.push([
-            d.label_with_unit(),
-            format!("{:e}", f(&r.healthy.indicators)),
-            format!("{faulty:e}"),
-        ]);
-    }
-    for (name, a, b) in na4_rows(r) {
-        rows.push([name.to_string(), format!("{a:e}"), format!("{b:e}")]);
+    let mut rows: Vec<[String; 4]> =
+        vec![["indicator", "shaft", "healthy", "faulty"].map(String::from)];
+    for shaft in r.shafts {
+        let (Some(h), f) = (
+            r.healthy.shaft(shaft),
+            r.faulty.as_ref().and_then(|c| c.shaft(shaft)),
+        ) else {
+            continue;
+        };
+        for d in &signal::INDICATORS {
+            let get = d.get;
+            let faulty = f.map_or(f64::NAN, |c| get(&c.indicators));
+            rows.push([
+                d.label_with_unit(),
+                shaft.name().to_string(),
+                format!("{:e}", get(&h.indicators)),
+                format!("{faulty:e}"),
+            ]);
+        }
+        for (name, a, b) in na4_rows(h, f) {
+            rows.push([
+                name.to_string(),
+                shaft.name().to_string(),
+                format!("{a:e}"),
+                format!("{b:e}"),
+            ]);
+        }
     }
     for row in rows {
         // Writing to a Vec cannot fail.
@@ -850,54 +1011,68 @@ pub fn indicator_csv(r: &RunResult) -> String {
         .unwrap_or_default()
 }
 
-/// Indicator table (healthy vs faulty) as markdown.
+/// Indicator tables (healthy vs faulty) as markdown, one per shaft, the
+/// faulty shaft's first.
 pub fn indicator_table(r: &RunResult) -> String {
     use std::fmt::Write;
-    let h = &r.healthy.indicators;
-    // Narrow enough for the notes panel: the signal is said above the table.
-    let mut s = String::from(
-        "Of the acceleration (TSA over pinion revolutions):\n\n| indicator | healthy | faulty | ratio |\n|---|---|---|---|\n",
-    );
-    for d in &signal::INDICATORS {
-        let (name, f) = (d.label_with_unit(), d.get);
-        match &r.faulty {
-            Some(c) => {
-                let (a, b) = (f(h), f(&c.indicators));
-                let _ = writeln!(
-                    s,
-                    "| {name} | {} | {} | {} |",
-                    sig4(a),
-                    sig4(b),
-                    sig4(b / a)
-                );
-            }
-            None => {
-                let _ = writeln!(s, "| {name} | {} | – | – |", sig4(f(h)));
+    let mut s = String::new();
+    for (i, shaft) in r.shafts.into_iter().enumerate() {
+        let Some(h) = r.healthy.shaft(shaft) else {
+            continue;
+        };
+        let f = r.faulty.as_ref().and_then(|c| c.shaft(shaft));
+        let whose = match (i, r.faulty.is_some()) {
+            (0, true) => ", the faulty shaft",
+            _ => "",
+        };
+        // Narrow enough for the notes panel: the signal is said above the table.
+        let _ = write!(
+            s,
+            "{}Of the acceleration (TSA over {} revolutions{whose}):\n\n| indicator | healthy | faulty | ratio |\n|---|---|---|---|\n",
+            if i > 0 { "\n" } else { "" },
+            shaft.name()
+        );
+        for d in &signal::INDICATORS {
+            let (name, get) = (d.label_with_unit(), d.get);
+            match f {
+                Some(c) => {
+                    let (a, b) = (get(&h.indicators), get(&c.indicators));
+                    let _ = writeln!(
+                        s,
+                        "| {name} | {} | {} | {} |",
+                        sig4(a),
+                        sig4(b),
+                        sig4(b / a)
+                    );
+                }
+                None => {
+                    let _ = writeln!(s, "| {name} | {} | – | – |", sig4(get(&h.indicators)));
+                }
             }
         }
-    }
-    for (name, a, b) in na4_rows(r) {
-        let _ = writeln!(
-            s,
-            "| {name} | {} | {} | {} |",
-            sig4(a),
-            sig4(b),
-            sig4(b / a)
-        );
+        for (name, a, b) in na4_rows(h, f) {
+            let _ = writeln!(
+                s,
+                "| {name} | {} | {} | {} |",
+                sig4(a),
+                sig4(b),
+                sig4(b / a)
+            );
+        }
     }
     s
 }
 
 /// NA4 with the running baseline carried from the healthy run into the
 /// faulty one, and NA4* against the healthy baseline: (name, healthy, faulty).
-fn na4_rows(r: &RunResult) -> Vec<(&'static str, f64, f64)> {
-    let Some(f) = &r.faulty else {
+fn na4_rows(h: &ShaftAnalysis, f: Option<&ShaftAnalysis>) -> Vec<(&'static str, f64, f64)> {
+    let Some(f) = f else {
         return Vec::new();
     };
-    let last = |c: &Condition| c.na4_trend.last().copied().unwrap_or(f64::NAN);
+    let last = |c: &ShaftAnalysis| c.na4_trend.last().copied().unwrap_or(f64::NAN);
     vec![
-        ("NA4, baseline carried", last(&r.healthy), last(f)),
-        ("NA4*", r.healthy.na4_star, f.na4_star),
+        ("NA4, baseline carried", last(h), last(f)),
+        ("NA4*", h.na4_star, f.na4_star),
     ]
 }
 
@@ -953,7 +1128,8 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
     };
     let _ = writeln!(
         g,
-        "3. **Stiffness**: once per pinion revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape (loaded law: the tangent stiffness of the slices in contact at the actual deflection). The load-share tab shows each tooth pair's share of the load (static, at the run torque)."
+        "3. **Stiffness**: once per {} revolution the faulty curve (red) drops below the single-contact level while the healthy one (green) keeps its mesh-periodic shape (loaded law: the tangent stiffness of the slices in contact at the actual deflection). The load-share tab shows each tooth pair's share of the load (static, at the run torque).",
+        r.shafts[0].name()
     );
     if let Some(l) = &r.loaded {
         let f = l.faulty.as_ref();
@@ -967,19 +1143,20 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
             case.pair.contact_ratio_total()
         );
     }
+    let (shaft, fr_fault) = (r.shafts[0].name(), r.fault_rotation_frequency_hz);
     let _ = writeln!(
         g,
-        "4. **Responses**: an impulse every pinion revolution ({:.4} s).",
-        1.0 / r.rotation_frequency_hz
+        "4. **Responses**: an impulse every {shaft} revolution ({:.4} s).",
+        1.0 / fr_fault
     );
     let _ = writeln!(
         g,
-        "5. **Spectra**: the mesh harmonics k·f_m (f_m = {:.1} Hz) with sidebands spaced f_r = {:.2} Hz: in the order spectrum order {z} ± 1 … {k} and their multiples, the first-order lines at {:.1} and {:.1} Hz; the envelope spectrum shows f_r and its harmonics.\n",
+        "5. **Spectra**: the mesh harmonics k·f_m (f_m = {:.1} Hz) with sidebands spaced at the {shaft} rate f_r = {:.2} Hz: in the order spectrum ({shaft} orders) order {z} ± 1 … {k} and their multiples, the first-order lines at {:.1} and {:.1} Hz; the envelope spectrum shows f_r and its harmonics.\n",
         r.mesh_frequency_hz,
-        r.rotation_frequency_hz,
-        r.mesh_frequency_hz - r.rotation_frequency_hz,
-        r.mesh_frequency_hz + r.rotation_frequency_hz,
-        z = case.pair.gears[0].teeth,
+        fr_fault,
+        r.mesh_frequency_hz - fr_fault,
+        r.mesh_frequency_hz + fr_fault,
+        z = case.pair.gears[r.shafts[0].index()].teeth,
         k = signal::MESH_BAND_ORDERS,
     );
     let _ = writeln!(g, "## Headline figures\n\n{}", headline_table(case, r));
@@ -1036,9 +1213,10 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
         };
         let _ = writeln!(
             ind,
-            "\n*NA4, baseline carried*: NA4 with the running baseline carried from the healthy run into the faulty one; *NA4\\**: against the healthy baseline.\n\nMeasured sideband spacing: **{:.2} Hz** (pinion rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {}; faulty {}.",
+            "\n*NA4, baseline carried*: NA4 with the running baseline carried from the healthy run into the faulty one; *NA4\\**: against the healthy baseline.\n\nMeasured sideband spacing: **{:.2} Hz** ({} rotation {:.2} Hz). Sideband/carrier ratio around the first three mesh harmonics: healthy {}; faulty {}.",
             f.sidebands.measured_spacing_hz,
-            r.rotation_frequency_hz,
+            r.shafts[0].name(),
+            r.fault_rotation_frequency_hz,
             ratios(&r.healthy),
             ratios(f),
         );

@@ -1065,9 +1065,9 @@ fn an_argument_with_a_newline_still_gives_one_line() {
 /// J mod z1, gear tooth J mod z2) is in contact over the mesh positions
 /// `θ z1 / 2π ∈ [J, J + ε_α + ε_β)` (the kinematics of `gearscope::stiffness`:
 /// `s = r_b1 θ − J p_bt − lead(z) tan β_b`, `0 ≤ s < g_α`, `p_bt = 2π r_b1 / z1`);
-/// a tooth broken at the root carries nothing there. The 0.7° step does not
-/// split 48 revolutions into whole healthy ones (the healthy columns are then
-/// computed on the faulty angles); the pinion fault is the case that worked.
+/// a tooth broken at the root carries nothing there. The 0.7° step is
+/// rounded to 27 steps a tooth (the healthy curve then repeats once per mesh
+/// period); the pinion fault is the case that worked.
 #[test]
 fn issue_24_stiffness_csv_of_a_gear_fault() {
     let (z1, z2) = (19usize, 48usize);
@@ -1104,7 +1104,11 @@ fn issue_24_stiffness_csv_of_a_gear_fault() {
             .records()
             .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
             .collect();
-        let n = (360.0 * revs as f64 / step).round() as usize;
+        // The step is rounded to a whole number of steps per tooth angle
+        // 360°/z1 (0.5°: 38 a tooth, 0.7°: 27), so the healthy curve repeats
+        // row for row once per mesh period.
+        let per_tooth = (360.0 / z1 as f64 / step).round() as usize;
+        let n = per_tooth * z1 * revs;
         assert_eq!(rows.len(), n, "{case}rows");
         assert!(
             rows.iter().flatten().all(|v| v.is_finite()),
@@ -1215,6 +1219,77 @@ fn issue_24_stiffness_csv_of_a_gear_fault() {
                 ["case.toml", "k.csv", "k_terms.csv"],
                 "{case}"
             );
+        }
+    }
+}
+
+/// Issue 24: every command takes a fault on the gear (and one on each wheel)
+/// without a panic. `run` analyses it against the gear shaft first: its
+/// JSON names the shaft, gives both shafts' figures, and the gear's impulse
+/// interval is one gear revolution, `z2 / (z1 f_r1)` = 48 / (19 × 3785 / 60) s.
+/// `compare` writes a recording, so a build without `viz` refuses it in one
+/// line (exit code 1, no panic: 101).
+#[test]
+fn issue_24_every_command_takes_a_gear_fault() {
+    let gear_rev = 48.0 / (19.0 * 3785.0 / 60.0);
+    let gear = seed_with(|t| {
+        t.replace("on = \"pinion\"\ntooth = 0", "on = \"gear\"\ntooth = 5")
+            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5")
+            .replace("[dynamics]", "[dynamics]\nrecord_revolutions = 8")
+    });
+    assert!(gear.contains("on = \"gear\"\ntooth = 5"));
+    let both = gear.clone()
+        + "\n[[fault]]\nname = \"pinion\"\nkind = \"breakage\"\non = \"pinion\"\ntooth = 0\n";
+    for (name, text) in [("gear", gear), ("both", both)] {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = written(dir.path(), "case.toml", text);
+        let summary = dir.path().join("s.json");
+        let csv = dir.path().join("csv");
+        gs_ok!(
+            "run",
+            &cfg,
+            "--no-recording",
+            "--summary",
+            &summary,
+            "--csv",
+            &csv
+        );
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+        let faulty = &v["conditions"][1];
+        assert_eq!(v["fault_shaft"], "gear", "{name}");
+        assert_eq!(faulty["shaft"], "gear", "{name}");
+        let shafts = faulty["shafts"].as_array().unwrap();
+        assert_eq!(shafts.len(), 2, "{name}");
+        assert_eq!(
+            (&shafts[0]["shaft"], &shafts[1]["shaft"]),
+            (&"gear".into(), &"pinion".into())
+        );
+        let fr = shafts[0]["rotation_frequency_hz"].as_f64().unwrap();
+        assert!((fr * gear_rev - 1.0).abs() < 1e-12, "{name}: f_r {fr}");
+        if name == "gear" {
+            let s = shafts[0]["impulse_spacing_s"].as_f64().unwrap();
+            assert!(
+                (s / gear_rev - 1.0).abs() < 1e-9,
+                "{name}: impulse {s} vs {gear_rev}"
+            );
+        }
+        let ind = std::fs::read_to_string(csv.join("indicators.csv")).unwrap();
+        assert!(ind.starts_with("indicator,shaft,healthy,faulty"), "{ind}");
+        assert!(ind.contains(",gear,") && ind.contains(",pinion,"), "{ind}");
+        let k = dir.path().join("k.csv");
+        let lines = dir.path().join("lines.csv");
+        gs_ok!("stiffness", &cfg, "--csv", &k, "--contact-lines", &lines);
+        let o = gs_ok!("stiffness", &cfg, "--json");
+        let _: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        gs_ok!("contact", &cfg, "--torque-nm", "100,500");
+        let o = gs_ok!("contact", &cfg, "--json");
+        let _: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let o = gs!("compare", &cfg, "seed", "--out", dir.path().join("c.rrd"));
+        if cfg!(feature = "viz") {
+            assert_success(&o);
+        } else {
+            assert_one_line_refusal_of(name, &o, "without the `viz` feature");
         }
     }
 }

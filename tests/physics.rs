@@ -1319,3 +1319,139 @@ fn a_recording_run_carries_its_frames_and_spectrogram() {
     let plain = gearscope::analysis::run(&case, &Default::default(), &|_| {}).unwrap();
     assert!(plain.views.is_none() && plain.meshes.is_none());
 }
+
+// ---------- issue 24: either wheel; a table that repeats per mesh period ----------
+
+/// A fault on gear tooth 5 of the seed pair (19/48), analysed against the
+/// gear shaft: it meets the pinion once per gear revolution,
+/// `T_g = z2 / (z1 f_r1)`, so the gear-referenced impulse interval is `T_g`
+/// and the sidebands around the mesh harmonics are spaced `f_r2 = z1 f_r1 / z2`.
+/// The record is a whole number `z2 × steps` of samples per gear revolution
+/// and the spectrum of whole gear revolutions has its lines on bins, so both
+/// are exact to rounding. Against the pinion shaft the same signal's TSA
+/// averages the gear's impulse away (19 pinion revolutions hold 48/19 of
+/// them at different phases): its kurtosis stays near the healthy one.
+/// The faulty run settles over gear revolutions (it was compared pinion
+/// revolution by pinion revolution).
+#[test]
+fn issue_24_a_gear_fault_is_analysed_against_the_gear_shaft() {
+    let c = with("seed", |t| {
+        *t = t
+            .replace("on = \"pinion\"\ntooth = 0", "on = \"gear\"\ntooth = 5")
+            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.25")
+            .replace("[dynamics]", "[dynamics]\nrecord_revolutions = 20")
+    });
+    assert_eq!(c.faults[0].on, Member::Gear);
+    let r = gearscope::analysis::run(&c, &Default::default(), &|_| {}).unwrap();
+    let fr1 = 3785.0 / 60.0;
+    let fr2 = fr1 * 19.0 / 48.0;
+    assert_eq!(r.shafts, [Member::Gear, Member::Pinion]);
+    assert!((r.fault_rotation_frequency_hz / fr2 - 1.0).abs() < 1e-12);
+    let f = r.faulty.as_ref().unwrap();
+    assert!(f.response.settled, "change {}", f.response.settle_change);
+    let g = f.shaft(Member::Gear).unwrap();
+    let p = f.shaft(Member::Pinion).unwrap();
+    assert_eq!(f.shafts[0].shaft, Member::Gear);
+    let s = g.impulse_spacing_s.unwrap();
+    assert!(
+        (s * fr2 - 1.0).abs() < 1e-9,
+        "impulse {s} s vs {} s",
+        1.0 / fr2
+    );
+    let sb = g.sidebands.measured_spacing_hz;
+    assert!(
+        (sb / fr2 - 1.0).abs() < 1e-9,
+        "sidebands {sb} Hz vs {fr2} Hz"
+    );
+    // The condition's own figures are the gear shaft's.
+    assert_eq!(f.impulse_spacing_s, g.impulse_spacing_s);
+    assert_eq!(f.indicators.kurtosis, g.indicators.kurtosis);
+    let h = r.healthy.shaft(Member::Gear).unwrap();
+    assert!(
+        g.indicators.kurtosis > 3.0 * h.indicators.kurtosis,
+        "gear-referenced kurtosis {} vs healthy {}",
+        g.indicators.kurtosis,
+        h.indicators.kurtosis
+    );
+    assert!(
+        g.indicators.kurtosis > 3.0 * p.indicators.kurtosis,
+        "gear-referenced kurtosis {} vs pinion-referenced {}",
+        g.indicators.kurtosis,
+        p.indicators.kurtosis
+    );
+    let guide = gearscope::analysis::markdown_summary(&c, &r).guide;
+    assert!(
+        guide.contains("an impulse every gear revolution"),
+        "{guide}"
+    );
+}
+
+/// A spur 17/38 pinion (17 is prime: 360°/17 = 21.18° is no multiple of the
+/// 0.1° default step) with the nominal-path law: the healthy stiffness table
+/// must repeat once per tooth angle, so the healthy spectrum has no shaft-rate
+/// sidebands: each of `k f_m ± j f_r` (k, j = 1..3) below 0.1 % of its mesh
+/// line (issue 24: 1.8–2.1 % at ±f_r at this load before the step was rounded
+/// to 212 steps a tooth).
+#[test]
+fn issue_24_a_healthy_prime_tooth_pinion_has_no_sampling_sidebands() {
+    let text = r#"
+title = "17/38 spur, healthy"
+[pair]
+pinion_teeth = 17
+gear_teeth = 38
+normal_module_mm = 3.0
+normal_pressure_angle_deg = 20.0
+helix_angle_rad = 0.0
+face_width_mm = 15.0
+pinion_bore_radius_mm = 8.0
+gear_bore_radius_mm = 15.0
+[material]
+youngs_modulus_gpa = 206.0
+poisson_ratio = 0.3
+density_kg_m3 = 7850.0
+[operating]
+speed_rpm = 2400.0
+torque_nm = 100.0
+[dynamics]
+friction_coefficient = 0.0
+record_revolutions = 10
+[model]
+contact = "nominal-path"
+angle_step_deg = 0.1
+slices = 8
+"#;
+    let c = Case::from_toml(text).unwrap();
+    let st = gearscope::stiffness::report(&c);
+    let h = &st.healthy;
+    let n = h.total_n_per_m.len();
+    assert_eq!(n % 17, 0, "{n} samples a revolution");
+    let per_tooth = n / 17;
+    assert_eq!(per_tooth, (360.0f64 / 17.0 / 0.1).round() as usize);
+    for i in 0..n - per_tooth {
+        let (a, b) = (h.total_n_per_m[i], h.total_n_per_m[i + per_tooth]);
+        assert!(
+            (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+            "sample {i}: {a} vs {b}"
+        );
+    }
+    let r = gearscope::analysis::run(&c, &Default::default(), &|_| {}).unwrap();
+    assert!(r.faulty.is_none());
+    let sb = &r.healthy.sidebands;
+    assert!((sb.rotation_frequency_hz - 40.0).abs() < 1e-12);
+    for k in 1..=3 {
+        let carrier = sb
+            .lines
+            .iter()
+            .find(|l| l.harmonic == k && l.order == 0)
+            .unwrap()
+            .amplitude;
+        for l in sb.lines.iter().filter(|l| l.harmonic == k && l.order != 0) {
+            assert!(
+                l.amplitude < 1e-3 * carrier,
+                "k = {k}, j = {}: {} of the mesh line",
+                l.order,
+                l.amplitude / carrier
+            );
+        }
+    }
+}

@@ -64,13 +64,16 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
             eprintln!("warning: {w}");
         }
         if let Some(f) = &result.faulty {
-            println!(
-                "impulse spacing {:.5} s (one pinion revolution {:.5} s); sideband spacing {:.2} Hz (f_r {:.2} Hz)",
-                f.impulse_spacing_s.unwrap_or(f64::NAN),
-                1.0 / result.rotation_frequency_hz,
-                f.sidebands.measured_spacing_hz,
-                result.rotation_frequency_hz
-            );
+            for s in &f.shafts {
+                let shaft = s.shaft.name();
+                println!(
+                    "{shaft}: impulse spacing {:.5} s (one {shaft} revolution {:.5} s); sideband spacing {:.2} Hz (f_r {:.2} Hz)",
+                    s.impulse_spacing_s.unwrap_or(f64::NAN),
+                    1.0 / s.rotation_frequency_hz,
+                    s.sidebands.measured_spacing_hz,
+                    s.rotation_frequency_hz
+                );
+            }
         }
         if a.no_recording {
             eprintln!(
@@ -96,6 +99,8 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
         let v = serde_json::json!({
             "mesh_frequency_hz": result.mesh_frequency_hz,
             "rotation_frequency_hz": result.rotation_frequency_hz,
+            "fault_shaft": result.shafts[0].name(),
+            "fault_rotation_frequency_hz": result.fault_rotation_frequency_hz,
             "paper_faulty": gearscope::analysis::paper_row(&case),
             "contact_stress_mpa": result.contact_stress_pa / 1e6,
             "warnings": result.warnings,
@@ -106,6 +111,18 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
                 "sideband_spacing_hz": c.sidebands.measured_spacing_hz,
                 "sideband_ratio": c.sidebands.sideband_ratio,
                 "impulse_spacing_s": c.impulse_spacing_s,
+                "shaft": c.shafts.first().map(|s| s.shaft.name()),
+                "shafts": c.shafts.iter().map(|s| serde_json::json!({
+                    "shaft": s.shaft.name(),
+                    "rotation_frequency_hz": s.rotation_frequency_hz,
+                    "revolutions": s.revolutions,
+                    "indicators": s.indicators,
+                    "sideband_spacing_hz": s.sidebands.measured_spacing_hz,
+                    "sideband_ratio": s.sidebands.sideband_ratio,
+                    "impulse_spacing_s": s.impulse_spacing_s,
+                    "na4_carried": s.na4_trend.last(),
+                    "na4_star": s.na4_star,
+                })).collect::<Vec<_>>(),
                 "model": c.response.model,
                 "solver": c.response.solver,
                 "steps_per_mesh": c.response.steps_per_mesh,

@@ -273,20 +273,22 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         }
     }
 
-    /// Settle: compare one revolution of DTE with the previous one, until the
-    /// change is below [`SETTLE_TOLERANCE`] or `max_revolutions` have run.
-    /// Returns the last change; `step` is the grid point reached.
+    /// Settle: compare one period of DTE (`steps_per_rev` steps: a pinion
+    /// revolution, or the excitation's [`MeshExcitation::settle_period_rad`])
+    /// with the previous one, until the change is below [`SETTLE_TOLERANCE`]
+    /// or `max_periods` (at least two) have run. Returns the last change;
+    /// `step` is the grid point reached.
     fn settle(
         &mut self,
         y: &mut [f64; N],
         step: &mut u64,
         steps_per_rev: u64,
-        max_revolutions: u32,
+        max_periods: u32,
     ) -> Result<f64, DynamicsError> {
         let mut prev_rev: Vec<f64> = Vec::new();
         let mut settle_change = f64::INFINITY;
         let mut revs = 0;
-        while revs < max_revolutions.max(2) {
+        while revs < max_periods.max(2) {
             let mut this_rev = Vec::with_capacity(steps_per_rev as usize);
             for _ in 0..steps_per_rev {
                 self.advance(y, *step, None)?;
@@ -442,12 +444,15 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
         scale,
     };
     let mut step: u64 = 0;
-    let settle_change = run.settle(
-        &mut y,
-        &mut step,
-        g.steps_per_rev,
-        opts.max_settle_revolutions,
-    )?;
+    // The settling span: the response's repeat period on the step grid (one
+    // pinion revolution is `z1 × steps`, a gear revolution `z2 × steps`), and
+    // as many of them as fit in `max_settle_revolutions` pinion revolutions.
+    let revs_per_period = mesh.settle_period_rad() / (2.0 * PI);
+    let steps_per_period = (revs_per_period * g.steps_per_rev as f64).round().max(1.0) as u64;
+    let max_periods = (f64::from(opts.max_settle_revolutions) / revs_per_period)
+        .ceil()
+        .clamp(2.0, f64::from(u32::MAX)) as u32;
+    let settle_change = run.settle(&mut y, &mut step, steps_per_period, max_periods)?;
     let n = g.samples as usize;
     let mut r = Response {
         model: model.model.name(),

@@ -22,6 +22,12 @@ pub trait MeshExcitation {
     fn period_rad(&self) -> f64 {
         2.0 * PI
     }
+    /// Pinion angle after which the steady response repeats, the span the
+    /// settling check compares with the one before ([`Repeating`] sets it):
+    /// one pinion revolution unless told otherwise.
+    fn settle_period_rad(&self) -> f64 {
+        2.0 * PI
+    }
     /// The loaded mesh law's gap table, if the mesh has one: the force is then
     /// the sum over the slices in contact at the actual pinion angle
     /// (gear-physics.md §9.4) instead of `k(Ω t) δ`.
@@ -87,5 +93,37 @@ impl<F: Fn(f64) -> Excitation> MeshExcitation for FnExcitation<F> {
     }
     fn max_stiffness(&self) -> f64 {
         self.max
+    }
+}
+
+/// A mesh excitation with the span its steady response repeats over: a fault
+/// on a gear tooth repeats once per gear revolution, `2π z2 / z1` of pinion
+/// angle, features on both wheels after the hunting period `lcm(z1, z2)`
+/// mesh periods ([`crate::gear::fault::FaultMap::repeat_mesh_periods`]);
+/// comparing pinion revolutions would call such a response "not periodic".
+pub struct Repeating<'a, M> {
+    pub mesh: &'a M,
+    /// [`MeshExcitation::settle_period_rad`].
+    pub period_rad: f64,
+}
+
+impl<M: MeshExcitation> MeshExcitation for Repeating<'_, M> {
+    fn at(&self, theta: f64) -> Excitation {
+        self.mesh.at(theta)
+    }
+    fn mean_stiffness(&self) -> f64 {
+        self.mesh.mean_stiffness()
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.mesh.max_stiffness()
+    }
+    fn period_rad(&self) -> f64 {
+        self.mesh.period_rad()
+    }
+    fn settle_period_rad(&self) -> f64 {
+        self.period_rad
+    }
+    fn gaps(&self) -> Option<&GapTable> {
+        self.mesh.gaps()
     }
 }

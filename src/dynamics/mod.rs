@@ -77,7 +77,7 @@ mod models;
 use std::f64::consts::PI;
 
 pub use drive::{auto_steps, auto_steps_f64};
-pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation};
+pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation, Repeating};
 pub use mesh_law::{FrictionModel, FrictionName, benedict_kelley};
 pub use models::DynamicModel;
 
@@ -394,7 +394,20 @@ impl Response {
     /// Times of the largest |acceleration| in each pinion revolution, and the
     /// mean spacing between them (the impulse period).
     pub fn impulse_spacing(&self, pinion_speed_rad_s: f64) -> Option<f64> {
-        let per_rev = (2.0 * PI / pinion_speed_rad_s / self.dt_s).round() as usize;
+        self.impulse_spacing_over(2.0 * PI / pinion_speed_rad_s)
+    }
+
+    /// Times of the largest |acceleration| in each interval of `period_s`
+    /// from the start of recording (a revolution of the shaft a fault sits
+    /// on: the gear's is `z2 / z1` pinion revolutions, a whole number
+    /// `z2 × steps` of samples), and the mean spacing between them; `None`
+    /// with fewer than two whole intervals recorded.
+    pub fn impulse_spacing_over(&self, period_s: f64) -> Option<f64> {
+        let per_rev = (period_s / self.dt_s).round();
+        if !per_rev.is_finite() || per_rev < 1.0 {
+            return None;
+        }
+        let per_rev = per_rev as usize;
         if per_rev == 0 || self.acceleration_m_s2.len() < 2 * per_rev {
             return None;
         }

@@ -194,6 +194,91 @@ impl FaultMap {
     pub fn has_gear_faults(&self) -> bool {
         self.faults.iter().any(|f| f.on == Member::Gear)
     }
+
+    pub fn has_pinion_faults(&self) -> bool {
+        self.faults.iter().any(|f| f.on == Member::Pinion)
+    }
+
+    /// The shafts in the order a run analyses them: the first fault's shaft
+    /// first (the pinion when there is no fault), then the other.
+    pub fn shafts(&self) -> [Member; 2] {
+        match self.faults.first().map(|f| f.on) {
+            Some(Member::Gear) => [Member::Gear, Member::Pinion],
+            _ => [Member::Pinion, Member::Gear],
+        }
+    }
+
+    /// Mesh periods after which the faulty mesh repeats, for a pair of
+    /// `teeth` = [z1, z2]: a feature on one pinion tooth meets the same
+    /// contact again after one pinion revolution (z1 mesh periods), one on a
+    /// gear tooth after one gear revolution (z2); with features on both
+    /// wheels the pattern repeats after the hunting period lcm(z1, z2) mesh
+    /// periods (the same pinion tooth meets the same gear tooth again; e.g.
+    /// Randall, *Vibration-based Condition Monitoring*, Wiley 2011, §2.2.1).
+    /// Without faults: one pinion revolution.
+    pub fn repeat_mesh_periods(&self, teeth: [u32; 2]) -> u64 {
+        let [z1, z2] = teeth.map(u64::from);
+        match (self.has_pinion_faults(), self.has_gear_faults()) {
+            (_, false) => z1,
+            (false, true) => z2,
+            (true, true) => lcm(z1, z2),
+        }
+    }
+}
+
+/// Greatest common divisor (Euclid).
+pub fn gcd(a: u64, b: u64) -> u64 {
+    let (mut a, mut b) = (a, b);
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+/// Least common multiple (0 if either is 0).
+pub fn lcm(a: u64, b: u64) -> u64 {
+    match gcd(a, b) {
+        0 => 0,
+        g => a / g * b,
+    }
+}
+
+#[cfg(test)]
+mod repeat_tests {
+    use super::*;
+
+    fn spec(on: Member) -> FaultSpec {
+        FaultSpec {
+            name: "f".into(),
+            on,
+            tooth: 0,
+            kind: FaultKind::Breakage(BreakLine {
+                start_axial: 0.0,
+                end_axial: 1.0,
+                remaining_height_at_start: 0.0,
+                remaining_height_at_end: 0.0,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_fault_repeats_once_per_revolution_of_its_wheel_and_both_at_the_hunting_period() {
+        let z = [17, 38];
+        assert_eq!(FaultMap::default().repeat_mesh_periods(z), 17);
+        assert_eq!(
+            FaultMap::new(&[spec(Member::Pinion)]).repeat_mesh_periods(z),
+            17
+        );
+        assert_eq!(
+            FaultMap::new(&[spec(Member::Gear)]).repeat_mesh_periods(z),
+            38
+        );
+        let both = FaultMap::new(&[spec(Member::Gear), spec(Member::Pinion)]);
+        assert_eq!(both.repeat_mesh_periods(z), 17 * 38);
+        assert_eq!(both.repeat_mesh_periods([19, 38]), 38);
+        assert_eq!(both.shafts(), [Member::Gear, Member::Pinion]);
+        assert_eq!(FaultMap::default().shafts(), [Member::Pinion, Member::Gear]);
+    }
 }
 
 /// The fault in words, from its fields (the guide and the reports).

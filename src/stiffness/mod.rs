@@ -404,13 +404,15 @@ impl MeshModel {
             .collect()
     }
 
-    /// The stiffness curve over `revolutions` pinion revolutions at step `dtheta`.
+    /// The stiffness curve over `revolutions` pinion revolutions at about the
+    /// model's angle step, adjusted to a whole number of steps per tooth
+    /// angle ([`steps_per_pitch`]).
     pub fn curve(&self, faulty: bool, revolutions: u32) -> StiffnessCurve {
         /// One angle: total stiffness, stiffness per pair slot, contact length,
         /// and on each side of the pitch point the summed stiffness and stiffness × roll.
         type AngleRow = (f64, Vec<f64>, f64, [[f64; 2]; 2]);
-        let dtheta = self.opts.angle_step_rad;
-        let n = ((2.0 * std::f64::consts::PI * revolutions as f64) / dtheta).round() as usize;
+        let z1 = self.pair.gears[0].teeth as usize;
+        let n = steps_per_pitch(z1, self.opts.angle_step_rad) * z1 * revolutions as usize;
         let dtheta = 2.0 * std::f64::consts::PI * revolutions as f64 / n as f64;
         let slots = (self.pair.contact_ratio_total().ceil() as usize + 1).max(2);
         let mut c = StiffnessCurve {
@@ -502,6 +504,24 @@ impl StiffnessCurve {
             l(&self.friction_share[1]),
             l(&self.friction_arm_m[1]),
         ]
+    }
+}
+
+/// Angle steps per tooth angle `2π / z1` closest to the step `dtheta` (at
+/// least one): a healthy pinion's stiffness repeats every tooth angle, so a
+/// table whose step divides it repeats exactly once per mesh period. A step
+/// that does not (0.1° and z1 = 17: 211.76 steps a tooth) samples each
+/// tooth's stiffness jumps at another phase, and the table, read by linear
+/// interpolation, repeats only once per revolution: a healthy run then
+/// shows spurious shaft-rate sidebands (26 % of the mesh line for the
+/// nominal-path law in issue 24).
+pub fn steps_per_pitch(z1: usize, dtheta: f64) -> usize {
+    let pitch = 2.0 * std::f64::consts::PI / z1.max(1) as f64;
+    let n = (pitch / dtheta).round();
+    if n.is_finite() && n >= 1.0 {
+        n as usize
+    } else {
+        1
     }
 }
 
@@ -671,9 +691,5 @@ pub fn hunting_revolutions(pair: &GearPair, faults: &FaultMap) -> u32 {
         return 1;
     }
     let (a, b) = (pair.gears[0].teeth, pair.gears[1].teeth);
-    let mut g = (a, b);
-    while g.1 != 0 {
-        g = (g.1, g.0 % g.1);
-    }
-    b / g.0
+    b / (crate::gear::fault::gcd(u64::from(a), u64::from(b)) as u32).max(1)
 }
