@@ -129,8 +129,13 @@ pub const PAPER_TABLE: [(f64, f64, f64, f64, f64); 3] = [
     (5785.0, 50000.0, 0.012, 0.2604, 5017.0),
 ];
 
-/// The paper's figures for this operating point, if it is one of the three.
+/// The paper's figures for this operating point, if it is one of the three
+/// and the faults are the paper's side (pinion teeth; a broken gear tooth is
+/// another experiment).
 pub fn paper_row(case: &Case) -> Option<(f64, f64, f64)> {
+    if case.faults.iter().any(|f| f.on != Member::Pinion) {
+        return None;
+    }
     let rpm = case.operating.speed_rpm();
     let tq = case.operating.pinion_torque_nm;
     PAPER_TABLE

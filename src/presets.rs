@@ -37,6 +37,11 @@ pub const PRESETS: &[(&str, &str, &str)] = &[
         "the seed pair with a 1.5 mm root crack (parabolic front) instead of a break",
         include_str!("../assets/presets/seed-crack.toml"),
     ),
+    (
+        "seed-gear-break",
+        "the seed pair with the break on a gear tooth instead: analysed against the gear shaft",
+        include_str!("../assets/presets/seed-gear-break.toml"),
+    ),
 ];
 
 /// The TOML text of a preset.

@@ -35,7 +35,8 @@ pub struct FrameContact {
     /// `Δb / cos β_b` long (ISO 21771: inclined at β_b on the base plane), so
     /// w = F_bt,s / Δb.
     pub load_n_per_m: f64,
-    /// On a faulty pinion tooth (faulty run only; the recording's faults are the pinion's).
+    /// On a faulty tooth of either wheel (faulty run only): pair J meets
+    /// pinion tooth J mod z1 and gear tooth J mod z2.
     pub on_fault: bool,
     /// The nominal contact point lies in missing material (a broken tooth
     /// where it should carry): drawn, carrying nothing.
@@ -87,13 +88,13 @@ pub fn frames(case: &Case, result: &RunResult) -> Frames {
         .as_ref()
         .map(|l| (crate::analysis::gap_model(case, &result.stiffness), l));
     let mut buf = Vec::new();
-    let z1i = z1 as i64;
+    let teeth = [z1 as i64, pair.gears[1].teeth as i64];
     let on_fault = |j: i64| {
         faulty
             && case
                 .faults
                 .iter()
-                .any(|f| f.on == crate::gear::Member::Pinion && j.rem_euclid(z1i) == f.tooth as i64)
+                .any(|f| j.rem_euclid(teeth[f.on.index()]) == f.tooth as i64)
     };
     let force = case.operating.pinion_torque_nm.abs() / pair.gears[0].base_radius_m;
     let contacts = thetas
@@ -204,7 +205,14 @@ const SPECTROGRAM_PADDING: usize = 4;
 pub fn spectrogram(cond: &Condition, fmax_hz: f64) -> Spectrogram {
     let r = &cond.response;
     let fs = r.sample_rate_hz();
-    let fr = cond.sidebands.rotation_frequency_hz;
+    // Windows a quarter of a pinion revolution long whichever shaft the
+    // condition's figures refer to (a gear fault shows a stripe every z2 / z1
+    // pinion revolutions, twice in the shown span).
+    let fr = cond
+        .shaft(crate::gear::Member::Pinion)
+        .map_or(cond.sidebands.rotation_frequency_hz, |s| {
+            s.rotation_frequency_hz
+        });
     let t0 = r.time_s.first().copied().unwrap_or(0.0);
     spectrogram_of(&r.acceleration_m_s2, t0, fs, fr, fmax_hz)
 }

@@ -484,18 +484,27 @@ fn stiffness_csv_has_the_curves() {
     let mut reader = csv::Reader::from_path(&p).unwrap();
     let header = reader.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
-    assert_eq!(rows.len(), 3600);
+    // 0.1° rounded to a whole number of steps per tooth angle 360°/19: 189
+    // a tooth, 3591 a revolution (issue 24: the table repeats per mesh period).
+    let n = (360.0f64 / 19.0 / 0.1).round() as usize * 19;
+    assert_eq!((n, rows.len()), (3591, n));
     let column = |name: &str| -> Vec<f64> {
         let i = header.iter().position(|h| h == name).expect(name);
         rows.iter().map(|r| r[i].parse().unwrap()).collect()
     };
     let angle = column("pinion_angle_deg");
-    assert_eq!((angle[0], angle[3599]), (0.0, 359.9));
+    let last = 360.0 * (n - 1) as f64 / n as f64;
+    assert_eq!(angle[0], 0.0);
+    assert!(
+        (angle[n - 1] - last).abs() < 5e-5,
+        "{} vs {last}",
+        angle[n - 1]
+    );
     for condition in ["healthy", "faulty"] {
         let total = column(&format!("{condition}_n_per_m"));
         let figure = |k: &str| summary[condition][k].as_f64().unwrap();
         // The CSV keeps 7 significant digits ({:.6e}): each value within
-        // 5e-7 of the JSON's, and so is the mean of 3600 of them.
+        // 5e-7 of the JSON's, and so is the mean of 3591 of them.
         let close = |a: f64, b: f64| (a - b).abs() <= 5e-7 * b.abs().max(1.0);
         let mean = total.iter().sum::<f64>() / total.len() as f64;
         let min = total.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -1227,17 +1236,20 @@ fn issue_24_stiffness_csv_of_a_gear_fault() {
 /// without a panic. `run` analyses it against the gear shaft first: its
 /// JSON names the shaft, gives both shafts' figures, and the gear's impulse
 /// interval is one gear revolution, `z2 / (z1 f_r1)` = 48 / (19 × 3785 / 60) s.
+/// The broken gear tooth is tooth 30: pair J meets gear tooth J mod 48, so it
+/// meshes first at J = 30, in the pinion's second revolution, which the
+/// contact lines (once only over the first) now reach: some are unloaded.
 /// `compare` writes a recording, so a build without `viz` refuses it in one
 /// line (exit code 1, no panic: 101).
 #[test]
 fn issue_24_every_command_takes_a_gear_fault() {
     let gear_rev = 48.0 / (19.0 * 3785.0 / 60.0);
     let gear = seed_with(|t| {
-        t.replace("on = \"pinion\"\ntooth = 0", "on = \"gear\"\ntooth = 5")
+        t.replace("on = \"pinion\"\ntooth = 0", "on = \"gear\"\ntooth = 30")
             .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5")
             .replace("[dynamics]", "[dynamics]\nrecord_revolutions = 8")
     });
-    assert!(gear.contains("on = \"gear\"\ntooth = 5"));
+    assert!(gear.contains("on = \"gear\"\ntooth = 30"));
     let both = gear.clone()
         + "\n[[fault]]\nname = \"pinion\"\nkind = \"breakage\"\non = \"pinion\"\ntooth = 0\n";
     for (name, text) in [("gear", gear), ("both", both)] {
@@ -1280,6 +1292,18 @@ fn issue_24_every_command_takes_a_gear_fault() {
         let k = dir.path().join("k.csv");
         let lines = dir.path().join("lines.csv");
         gs_ok!("stiffness", &cfg, "--csv", &k, "--contact-lines", &lines);
+        let mut reader = csv::Reader::from_path(&lines).unwrap();
+        let loaded = reader
+            .headers()
+            .unwrap()
+            .iter()
+            .position(|h| h == "loaded")
+            .unwrap();
+        let unloaded = reader
+            .records()
+            .filter(|r| &r.as_ref().unwrap()[loaded] == "0")
+            .count();
+        assert!(unloaded > 0, "{name}: no line on the broken gear tooth");
         let o = gs_ok!("stiffness", &cfg, "--json");
         let _: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         gs_ok!("contact", &cfg, "--torque-nm", "100,500");

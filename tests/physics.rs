@@ -1455,3 +1455,37 @@ slices = 8
         }
     }
 }
+
+/// Issue 24: Coulomb friction (μ = 0.05) kept seed-spur at 3785 rpm and the
+/// faulty seed at 1000 rpm from settling (the sign of the sliding speed
+/// chattering at the pitch point: a revolution-to-revolution change of
+/// 5.7e-4 that never fell). With the regularised sign
+/// (`dynamics::SLIDING_REGULARISATION_M_S`) both repeat within the
+/// tolerance, and the friction still only dissipates.
+#[test]
+fn issue_24_friction_lets_the_run_settle() {
+    let slow = with("seed", |t| {
+        *t = t
+            .replace("speed_rpm = 3785.0", "speed_rpm = 1000.0")
+            .replace("[dynamics]", "[dynamics]\nrecord_revolutions = 2")
+    });
+    let spur = with("seed-spur", |t| {
+        *t = t.replace("[dynamics]", "[dynamics]\nrecord_revolutions = 2")
+    });
+    for (name, c) in [("seed at 1000 rpm", slow), ("seed-spur", spur)] {
+        assert_eq!(c.dynamics.friction_coefficient, 0.05, "{name}");
+        let r = gearscope::analysis::run(&c, &Default::default(), &|_| {}).unwrap();
+        for cond in std::iter::once(&r.healthy).chain(r.faulty.as_ref()) {
+            let resp = &cond.response;
+            assert!(
+                resp.settled && resp.settle_change < dynamics::SETTLE_TOLERANCE,
+                "{name}, {}: change {:.2e} after {:.1} s",
+                cond.label,
+                resp.settle_change,
+                resp.settle_time_s
+            );
+            assert!(resp.friction_power_w.iter().all(|p| *p <= 0.0), "{name}");
+            assert!(resp.friction_power_w.iter().any(|p| *p < 0.0), "{name}");
+        }
+    }
+}

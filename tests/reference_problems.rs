@@ -356,19 +356,22 @@ fn the_seed_case_pins_its_solver_statistics() {
         "dopri5: {} evaluations, {} rejected, {per_step:.2} per output sample",
         dp.rhs_evaluations, dp.rejected_steps
     );
-    // A pin of the measured statistics (±5 %): 256 381 evaluations, 21 984
+    // A pin of the measured statistics (±5 %): 318 163 evaluations, 27 298
     // rejected steps, about half of the attempted ones. The loaded law's force
     // has a kink wherever a slice enters contact, which the embedded error
     // estimate sees as a local error: the adaptive solver is a cross-check,
-    // RK4 on the mesh-synchronous grid the production solver.
+    // RK4 on the mesh-synchronous grid the production solver. (256 381 and
+    // 21 984 with the Coulomb sign of the friction; its regularised sign,
+    // issue 24, is smooth but steep within ±0.01 m/s of sliding at the
+    // pitch point, where the adaptive step now shortens.)
     let near = |x: u64, pin: f64| (x as f64 / pin - 1.0).abs() < 0.05;
     assert!(
-        near(dp.rhs_evaluations, 256_381.0),
+        near(dp.rhs_evaluations, 318_163.0),
         "{} evaluations",
         dp.rhs_evaluations
     );
     assert!(
-        near(dp.rejected_steps, 21_984.0),
+        near(dp.rejected_steps, 27_298.0),
         "{} rejected",
         dp.rejected_steps
     );

@@ -12,9 +12,11 @@ pub(crate) struct StiffnessArgs {
     /// pinion revolutions after which the fault pattern repeats.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Write the contact lines over one revolution (faulty when there is a
-    /// fault) as CSV: their end points on the plane of action, on both flanks
-    /// and in the transverse plane, in mm.
+    /// Write the contact lines (faulty when there is a fault) as CSV over the
+    /// span the fault repeats after: one pinion revolution, one gear
+    /// revolution (z2 / z1 pinion revolutions) for a fault on the gear, the
+    /// hunting period for faults on both; their end points on the plane of
+    /// action, on both flanks and in the transverse plane, in mm.
     #[arg(long, value_name = "PATH")]
     pub contact_lines: Option<PathBuf>,
 }
@@ -72,8 +74,16 @@ pub(crate) fn write_contact_lines_csv(
     r: &gearscope::stiffness::StiffnessReport,
 ) -> Result<()> {
     let faulty = r.faulty.is_some();
-    let step = case.model.angle_step_rad;
-    let n = (std::f64::consts::TAU / step).round() as usize;
+    // Every faulty tooth meets its mate within the fault's repeat period,
+    // `repeat` mesh periods of 2π / z1 each, at the stiffness curve's
+    // whole number of steps per mesh period (pair J is gear tooth J mod z2:
+    // gear tooth k ≥ z1 is first met in the pinion's second revolution, which
+    // the first revolution alone left out).
+    let z = [0, 1].map(|i| case.pair.gears[i].teeth);
+    let repeat = gearscope::gear::fault::FaultMap::new(&case.faults).repeat_mesh_periods(z);
+    let per_mesh = gearscope::stiffness::steps_per_pitch(z[0] as usize, case.model.angle_step_rad);
+    let n = per_mesh * repeat as usize;
+    let span = std::f64::consts::TAU * repeat as f64 / f64::from(z[0]);
     /// One contact line at one pinion angle, mm.
     #[derive(serde::Serialize)]
     struct Line {
@@ -97,7 +107,7 @@ pub(crate) fn write_contact_lines_csv(
     let mm = |v: f64| Fixed(v * 1e3);
     gearscope::io::write_atomic(path, |w| {
         let rows = (0..n).flat_map(|i| {
-            let th = i as f64 * std::f64::consts::TAU / n as f64;
+            let th = i as f64 * span / n as f64;
             r.model
                 .contact_lines(th, faulty)
                 .into_iter()

@@ -425,6 +425,7 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
         law.friction = super::FrictionModel::Constant;
     }
     let table = excitation_table(mesh, omega, dt);
+    law.regularise_for_step(dt);
     law.balance_load(&table, model.pinion_torque_nm);
     let law = law;
     let static_dte = static_deflection(model, mesh, gaps, law.f_mean);

@@ -65,6 +65,9 @@ pub(crate) struct MeshLaw<'a> {
     pub(crate) normal_per_transverse: f64,
     /// Active-set count of the last gap-table evaluation (a search hint).
     pub(crate) hint: std::cell::Cell<usize>,
+    /// `1 / v_0`: the inverse of the sliding speed of the regularised sign
+    /// ([`SLIDING_REGULARISATION_M_S`]).
+    pub(crate) inv_v0: f64,
 }
 
 /// Per friction group (0 approach, 1 recess): the transverse load `P` it
@@ -128,6 +131,7 @@ impl<'a> MeshLaw<'a> {
             pinion_share: me * rb1 / model.pinion_inertia_kg_m2,
             normal_per_transverse: 1.0 / model.base_helix_angle_rad.cos(),
             hint: Default::default(),
+            inv_v0: 1.0 / SLIDING_REGULARISATION_M_S,
         }
     }
 
@@ -247,6 +251,29 @@ impl MeshLaw<'_> {
         }
     }
 
+    /// Set the sliding speed of the regularised sign for the time step `dt`:
+    /// [`SLIDING_REGULARISATION_M_S`], or more where the friction's linear
+    /// band would be too steep for the explicit step. Within the band the
+    /// friction acts on the mesh as a damping rate: near the pitch point
+    /// `v_s ≈ tan α_w δ̇` and the moments `μ F_n λ X_i` with `X_i ≈ r_bi tan α_w`
+    /// give `δ̈ ≈ −μ F_n tan² α_w / (m_e v_0) δ̇`; that rate times `dt` is
+    /// kept at most ½ (RK4's real-axis stability limit is 2.79), so
+    /// `v_0 ≥ 2 μ F̄_n tan² α_w dt / m_e` (F̄_n = |T_p| / (r_b1 cos β_b); with
+    /// Benedict–Kelley μ at its 0.15 clip). With `tan α_w = T1T2 / (r_b1 + r_b2)`.
+    pub(crate) fn regularise_for_step(&mut self, dt: f64) {
+        let mu = match self.friction {
+            FrictionModel::Constant => self.mu.abs(),
+            FrictionModel::BenedictKelley { .. } => 0.15,
+        };
+        let tan_w = self.loa / (self.rb[0] + self.rb[1]);
+        let f_n = (self.tp / self.rb[0]).abs() * self.normal_per_transverse;
+        let steep = 2.0 * mu * f_n * tan_w * tan_w * dt * self.inv_i[2];
+        let v0 = SLIDING_REGULARISATION_M_S.max(steep);
+        if v0.is_finite() && v0 > 0.0 {
+            self.inv_v0 = 1.0 / v0;
+        }
+    }
+
     /// Friction coefficient of a contact group carrying the transverse load
     /// `f_abs` (normal load per length from it and the mean contact length).
     #[inline(always)]
@@ -297,14 +324,41 @@ impl MeshLaw<'_> {
             } else {
                 0.0
             };
-            let ml = mu * pvs.signum();
+            // The regularised sign tanh(v_s / v_0): P_n v_s / (P_n v_0), an
+            // empty group (P_n = 0, P_n v_s = 0) gives 0.
+            let ml = mu * (pvs * self.inv_v0 / pn.max(f64::MIN_POSITIVE)).tanh();
             m1 += ml * pxn;
             m2 += ml * px2;
-            p -= mu * pvs.abs();
+            // The friction power −Σ μ P_n v_s tanh(v_s / v_0) ≤ 0: dissipative.
+            p -= ml * pvs;
         }
         (m1, m2, p)
     }
 }
+
+/// Sliding speed `v_0` of the regularised sign of the friction force,
+/// `λ = tanh(v_s / v_0)` in place of `sgn(v_s)`, m/s.
+///
+/// The Coulomb direction `sgn(v_s)` (gear-physics.md §7) switches where the
+/// sliding speed passes through zero, at the pitch point; there the
+/// vibration's own speed (`Δω1 X1 − Δω2 X2`) exceeds the nominal sliding
+/// speed of a contact point close to the pitch point and flips the sign back
+/// and forth, so the friction moments chatter, and the response does not
+/// repeat from one revolution to the next (seed-spur: change 2e-3, issue 24).
+/// The smoothened Coulomb law of gear-dynamics models with sliding friction
+/// (Vaishya & Singh, JSV 248 (2001) 671–694, and He, Gunda & Singh, JSV 301
+/// (2007) 927–949, use a hyperbolic-tangent smoothing of the sign) makes the
+/// force continuous in the speed: it is the Coulomb one wherever
+/// |v_s| ≫ v_0 and linear (viscous, `μ F_n v_s / v_0`) within ±v_0. With
+/// v_0 = 0.01 m/s the band is ±v_0 / (ω1 + ω2) of roll distance around the
+/// pitch point: ±0.018 mm at the seed's 3785 rpm, ±0.07 mm at 1000 rpm (a
+/// path of contact of about 15 mm); the friction power stays ≤ 0
+/// (`v_s tanh(v_s / v_0) ≥ 0`). At a load where that band would be too steep
+/// for the time step the driver widens it (`MeshLaw::regularise_for_step`).
+/// The Coulomb sign did not become periodic (seed-spur: a change of 5.7e-4
+/// from one revolution to the next, unchanged over 60 revolutions), so a
+/// settling criterion that accepts a limit cycle would not have helped.
+pub const SLIDING_REGULARISATION_M_S: f64 = 0.01;
 
 /// Benedict & Kelley (1961), ASLE Trans. 4: 59–70, in the SI form of
 /// gear-physics.md §7: `μ = 0.0127 C_R log10(29.66 W' / (η0 V_s V_e²))`, with

@@ -78,7 +78,7 @@ use std::f64::consts::PI;
 
 pub use drive::{auto_steps, auto_steps_f64};
 pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation, Repeating};
-pub use mesh_law::{FrictionModel, FrictionName, benedict_kelley};
+pub use mesh_law::{FrictionModel, FrictionName, SLIDING_REGULARISATION_M_S, benedict_kelley};
 pub use models::DynamicModel;
 
 /// Time integrator.
@@ -213,7 +213,13 @@ pub struct SolverOptions {
     pub steps_per_mesh: Option<u32>,
     /// Pinion revolutions to record after the transient; `None`: enough for 1 Hz resolution.
     pub record_revolutions: Option<u32>,
-    /// Largest number of revolutions spent settling.
+    /// Pinion revolutions spent settling at most: 120 by default (it was
+    /// 40). With friction seed-spur repeats within [`SETTLE_TOLERANCE`] after
+    /// 67 (healthy) and 53 (faulty) revolutions: its revolution-to-revolution
+    /// change grows from 7e-4 to 1.7e-3 over the first 40 and then falls by
+    /// four decades in the next 30, a slow drift of the mesh phase (the
+    /// loaded law reads the actual pinion angle) while the mean friction
+    /// moments come into balance, not a decay a shorter window could extrapolate.
     pub max_settle_revolutions: u32,
     pub solver: SolverKind,
 }
@@ -223,7 +229,7 @@ impl Default for SolverOptions {
         SolverOptions {
             steps_per_mesh: None,
             record_revolutions: None,
-            max_settle_revolutions: 40,
+            max_settle_revolutions: 120,
             solver: SolverKind::Rk4,
         }
     }

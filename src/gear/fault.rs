@@ -243,44 +243,6 @@ pub fn lcm(a: u64, b: u64) -> u64 {
     }
 }
 
-#[cfg(test)]
-mod repeat_tests {
-    use super::*;
-
-    fn spec(on: Member) -> FaultSpec {
-        FaultSpec {
-            name: "f".into(),
-            on,
-            tooth: 0,
-            kind: FaultKind::Breakage(BreakLine {
-                start_axial: 0.0,
-                end_axial: 1.0,
-                remaining_height_at_start: 0.0,
-                remaining_height_at_end: 0.0,
-            }),
-        }
-    }
-
-    #[test]
-    fn a_fault_repeats_once_per_revolution_of_its_wheel_and_both_at_the_hunting_period() {
-        let z = [17, 38];
-        assert_eq!(FaultMap::default().repeat_mesh_periods(z), 17);
-        assert_eq!(
-            FaultMap::new(&[spec(Member::Pinion)]).repeat_mesh_periods(z),
-            17
-        );
-        assert_eq!(
-            FaultMap::new(&[spec(Member::Gear)]).repeat_mesh_periods(z),
-            38
-        );
-        let both = FaultMap::new(&[spec(Member::Gear), spec(Member::Pinion)]);
-        assert_eq!(both.repeat_mesh_periods(z), 17 * 38);
-        assert_eq!(both.repeat_mesh_periods([19, 38]), 38);
-        assert_eq!(both.shafts(), [Member::Gear, Member::Pinion]);
-        assert_eq!(FaultMap::default().shafts(), [Member::Pinion, Member::Gear]);
-    }
-}
-
 /// The fault in words, from its fields (the guide and the reports).
 impl std::fmt::Display for FaultKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -327,5 +289,43 @@ impl std::fmt::Display for FaultKind {
                 )
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod repeat_tests {
+    use super::*;
+
+    fn spec(on: Member) -> FaultSpec {
+        FaultSpec {
+            name: "f".into(),
+            on,
+            tooth: 0,
+            kind: FaultKind::Breakage(BreakLine {
+                start_axial: 0.0,
+                end_axial: 1.0,
+                remaining_height_at_start: 0.0,
+                remaining_height_at_end: 0.0,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_fault_repeats_once_per_revolution_of_its_wheel_and_both_at_the_hunting_period() {
+        let z = [17, 38];
+        assert_eq!(FaultMap::default().repeat_mesh_periods(z), 17);
+        assert_eq!(
+            FaultMap::new(&[spec(Member::Pinion)]).repeat_mesh_periods(z),
+            17
+        );
+        assert_eq!(
+            FaultMap::new(&[spec(Member::Gear)]).repeat_mesh_periods(z),
+            38
+        );
+        let both = FaultMap::new(&[spec(Member::Gear), spec(Member::Pinion)]);
+        assert_eq!(both.repeat_mesh_periods(z), 17 * 38);
+        assert_eq!(both.repeat_mesh_periods([19, 38]), 38);
+        assert_eq!(both.shafts(), [Member::Gear, Member::Pinion]);
+        assert_eq!(FaultMap::default().shafts(), [Member::Pinion, Member::Gear]);
     }
 }

@@ -431,7 +431,14 @@ impl MeshModel {
         let rows: Vec<AngleRow> = (0..n)
             .into_par_iter()
             .map_init(Vec::new, |pairs, i| {
-                let th = i as f64 * dtheta;
+                // A whole number of steps per tooth angle puts a sample on
+                // every tooth's entry, where the contact window `0 ≤ s` opens:
+                // rounding would put it inside for one tooth and outside for
+                // the next. The sample is the value just after its angle
+                // (the window's right-continuous side, 1e-6 of a step on:
+                // far above rounding, far below the table's resolution), the
+                // same for every tooth.
+                let th = (i as f64 + 1e-6) * dtheta;
                 let mut friction = [[0.0; 2]; 2];
                 let k = self.state(th, faulty, pairs, &mut friction);
                 let mut per_slot = vec![0.0; slots];
