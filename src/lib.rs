@@ -20,6 +20,7 @@ pub mod analysis;
 pub mod budget;
 pub mod config;
 pub mod contact;
+pub mod course;
 pub mod dynamics;
 pub mod gear;
 pub mod io;

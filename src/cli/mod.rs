@@ -15,6 +15,7 @@ mod compare;
 mod contact;
 mod geometry;
 mod merge;
+mod publish;
 mod run;
 mod stiffness;
 mod sweep;
@@ -26,6 +27,7 @@ use compare::*;
 use contact::*;
 use geometry::*;
 use merge::*;
+use publish::*;
 use run::*;
 use stiffness::*;
 use sweep::*;
@@ -148,6 +150,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Join the JSON Lines tables of sweep shards into one table.
     Merge(MergeArgs),
+    /// Write a course as a static site: lessons computed from runs, their recordings and the
+    /// version-matched web viewer (no internet needed); --serve serves it on the loopback.
+    Publish(PublishArgs),
     /// Diagnose a measured signal (CSV, WAV, MAT): speed refined or tracked, spectra, sidebands, envelope, cepstrum, indicators; the dashboard.
     Analyze(AnalyzeArgs),
     /// List the built-in presets.
@@ -334,6 +339,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => cmd_compare(a),
         Command::Sweep(a) => cmd_sweep(a),
         Command::Merge(a) => cmd_merge(a),
+        Command::Publish(a) => cmd_publish(a),
         Command::Presets => {
             for (name, desc, _) in gearscope::presets::PRESETS {
                 println!("{name:<15} {desc}");

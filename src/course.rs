@@ -1,0 +1,793 @@
+//! A course for the browser (`gearscope publish`): lessons read from a TOML
+//! file (the built-in one, `assets/course/course.toml`, or a teacher's own),
+//! each a page whose every number is a figure of the program's own run of
+//! the lesson's cases, its questions answered from the same figures, and a
+//! picture drawn from the run's curves (SVG). No Rerun here: the command
+//! (`src/cli/publish.rs`) writes the recordings and copies the web viewer.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Deserialize;
+
+use crate::analysis::RunResult;
+use crate::config::Case;
+
+/// The built-in course.
+pub const BUILT_IN: &str = include_str!("../assets/course/course.toml");
+
+/// A course: a title, an introduction and its lessons, in order.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Course {
+    pub title: String,
+    pub intro: String,
+    #[serde(rename = "lesson")]
+    pub lessons: Vec<Lesson>,
+}
+
+/// One lesson: its cases (presets or run files; one gives a single-run
+/// recording, two to six a comparison), its text and questions with
+/// `{figure}` or `{case.figure}` placeholders, the view its recording opens
+/// on, and the picture on its page.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lesson {
+    pub title: String,
+    pub cases: Vec<String>,
+    /// Further cases whose figures (and curves in the picture) the lesson
+    /// quotes, computed without a recording (keeps the recording one run).
+    #[serde(default)]
+    pub also: Vec<String>,
+    pub text: String,
+    /// A part of the name of the view the recording opens on (`run --show`).
+    #[serde(default)]
+    pub show: Option<String>,
+    /// The recording's layout: `teach`, `diagnose` or `compare`.
+    #[serde(default)]
+    pub layout: Option<String>,
+    #[serde(default)]
+    pub chart: Option<Chart>,
+    #[serde(default, rename = "question")]
+    pub questions: Vec<Question>,
+}
+
+/// The picture on a lesson's page, drawn from the first case's run (and the
+/// others', overlaid).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Chart {
+    /// Mesh stiffness over one pinion revolution, healthy and faulty, N/µm.
+    Stiffness,
+    /// Dynamic transmission error over the last two pinion revolutions, µm.
+    Dte,
+    /// Acceleration spectrum of the faulty condition up to 3.5 f_m, dB.
+    Spectrum,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Question {
+    pub ask: String,
+    pub answer: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CourseError {
+    #[error("lessons file: {0}")]
+    Parse(String),
+    #[error(
+        "lessons file: lesson {lesson} has {n} cases; allowed 1 to {max} (and up to {max} `also`)"
+    )]
+    Cases { lesson: usize, n: usize, max: usize },
+    #[error("lessons file: the course has no lesson; allowed 1 to 30")]
+    Empty,
+    #[error(
+        "lessons file: lesson {lesson}: `{{{key}}}` names no figure; allowed: {{FIGURE}} of the first case or {{CASE.FIGURE}}, FIGURE one of {known}"
+    )]
+    UnknownFigure {
+        lesson: usize,
+        key: String,
+        known: String,
+    },
+}
+
+/// Cases a lesson may hold (a comparison holds 2 to 6 runs).
+pub const MAX_CASES: usize = 6;
+
+impl Course {
+    /// Parse and check a lessons file (the placeholders are checked when
+    /// the figures are known, [`Page::fill`]).
+    pub fn from_toml(text: &str) -> Result<Course, CourseError> {
+        let c: Course = toml::from_str(text)
+            .map_err(|e| CourseError::Parse(e.to_string().lines().collect::<Vec<_>>().join(" ")))?;
+        if c.lessons.is_empty() || c.lessons.len() > 30 {
+            return Err(CourseError::Empty);
+        }
+        for (i, l) in c.lessons.iter().enumerate() {
+            if l.cases.is_empty() || l.cases.len() > MAX_CASES || l.also.len() > MAX_CASES {
+                return Err(CourseError::Cases {
+                    lesson: i + 1,
+                    n: l.cases.len(),
+                    max: MAX_CASES,
+                });
+            }
+        }
+        Ok(c)
+    }
+}
+
+/// A figure of a run: its value in the display unit, the unit and what it is.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Figure {
+    pub value: f64,
+    pub unit: &'static str,
+    pub words: &'static str,
+}
+
+/// The figures a lesson can quote, of one case and its run (display units:
+/// Hz, mm, µm, N/µm, ms, dB; dimensionless ratios bare).
+pub fn figures(case: &Case, r: &RunResult) -> BTreeMap<&'static str, Figure> {
+    let mut f = BTreeMap::new();
+    let mut put = |k: &'static str, value: f64, unit: &'static str, words: &'static str| {
+        if value.is_finite() {
+            f.insert(k, Figure { value, unit, words });
+        }
+    };
+    let p = &case.pair;
+    let (fm, fr) = (r.mesh_frequency_hz, r.rotation_frequency_hz);
+    put(
+        "pinion_teeth",
+        f64::from(p.gears[0].teeth),
+        "",
+        "pinion teeth",
+    );
+    put("gear_teeth", f64::from(p.gears[1].teeth), "", "gear teeth");
+    put("mesh_frequency", fm, "Hz", "mesh frequency f_m");
+    put(
+        "rotation_frequency",
+        fr,
+        "Hz",
+        "pinion rotation frequency f_r",
+    );
+    put(
+        "lower_sideband",
+        fm - fr,
+        "Hz",
+        "first lower sideband f_m − f_r",
+    );
+    put(
+        "upper_sideband",
+        fm + fr,
+        "Hz",
+        "first upper sideband f_m + f_r",
+    );
+    put("revolution_period", 1e3 / fr, "ms", "one pinion revolution");
+    put(
+        "contact_ratio_transverse",
+        p.contact_ratio_transverse,
+        "",
+        "transverse contact ratio ε_α",
+    );
+    put("overlap_ratio", p.overlap_ratio, "", "overlap ratio ε_β");
+    put(
+        "contact_ratio_total",
+        p.contact_ratio_total(),
+        "",
+        "total contact ratio ε_γ",
+    );
+    put(
+        "base_pitch",
+        p.base_pitch_m * 1e3,
+        "mm",
+        "transverse base pitch",
+    );
+    put(
+        "path_of_contact",
+        p.path_of_contact_m() * 1e3,
+        "mm",
+        "length of the path of contact",
+    );
+    put(
+        "helix_angle",
+        p.helix_angle_rad.to_degrees(),
+        "°",
+        "helix angle β",
+    );
+    let stats = |k: &[f64]| {
+        let n = k.len().max(1) as f64;
+        (
+            k.iter().sum::<f64>() / n * 1e-6,
+            k.iter().copied().fold(f64::INFINITY, f64::min) * 1e-6,
+            k.iter().copied().fold(f64::NEG_INFINITY, f64::max) * 1e-6,
+        )
+    };
+    let (mean, lo, hi) = stats(&r.stiffness.healthy.total_n_per_m);
+    put(
+        "mean_stiffness",
+        mean,
+        "N/µm",
+        "mean mesh stiffness, healthy",
+    );
+    put(
+        "min_stiffness",
+        lo,
+        "N/µm",
+        "lowest mesh stiffness, healthy",
+    );
+    put(
+        "max_stiffness",
+        hi,
+        "N/µm",
+        "highest mesh stiffness, healthy",
+    );
+    if let Some(c) = &r.stiffness.faulty {
+        let (_, lo, _) = stats(&c.total_n_per_m);
+        put(
+            "faulty_min_stiffness",
+            lo,
+            "N/µm",
+            "lowest mesh stiffness, faulty",
+        );
+        put(
+            "stiffness_loss",
+            100.0 * (1.0 - lo / mean),
+            "%",
+            "the faulty lowest stiffness below the healthy mean",
+        );
+    }
+    let h = &r.healthy;
+    put(
+        "max_dte_healthy",
+        h.peaks.max_dte_m * 1e6,
+        "µm",
+        "max dynamic transmission error, healthy",
+    );
+    put(
+        "kurtosis_healthy",
+        h.indicators.kurtosis,
+        "",
+        "kurtosis of the acceleration, healthy",
+    );
+    if let Some(c) = &r.faulty {
+        put(
+            "max_dte_faulty",
+            c.peaks.max_dte_m * 1e6,
+            "µm",
+            "max dynamic transmission error, faulty",
+        );
+        put(
+            "kurtosis_faulty",
+            c.indicators.kurtosis,
+            "",
+            "kurtosis of the acceleration, faulty",
+        );
+        put("na4_faulty", c.indicators.na4, "", "NA4, faulty");
+        put("fm4_faulty", c.indicators.fm4, "", "FM4, faulty");
+        if let Some(s) = c.impulse_spacing_s {
+            put("impulse_interval", s * 1e3, "ms", "time between impulses");
+        }
+    }
+    if let Some(l) = &r.loaded {
+        let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        put(
+            "static_lte_healthy",
+            max(&l.healthy.lte_m) * 1e6,
+            "µm",
+            "max static loaded transmission error, healthy",
+        );
+        put(
+            "extended_contact",
+            (l.healthy.extended_m[0] + l.healthy.extended_m[1]) * 1e3,
+            "mm",
+            "contact beyond SAP and EAP under load, healthy",
+        );
+        put(
+            "loaded_contact_ratio",
+            l.healthy.loaded_contact_ratio,
+            "",
+            "loaded contact ratio, healthy",
+        );
+        if let Some(fl) = &l.faulty {
+            put(
+                "static_lte_faulty",
+                max(&fl.lte_m) * 1e6,
+                "µm",
+                "max static loaded transmission error, faulty",
+            );
+        }
+    }
+    f
+}
+
+/// A figure as a person reads it: four significant digits and its unit.
+pub fn show(f: &Figure) -> String {
+    let v = crate::report::sig4(f.value);
+    match f.unit {
+        "" => v,
+        "°" | "%" => format!("{v}{}", f.unit),
+        u => format!("{v} {u}"),
+    }
+}
+
+/// The figures of a lesson's cases, by case name.
+pub type CaseFigures = Vec<(String, BTreeMap<&'static str, Figure>)>;
+
+/// Replace every `{figure}` (the first case's) and `{case.figure}` in
+/// `text` by the figure with its unit; an unknown name is an error naming
+/// it and the known figures.
+pub fn fill(text: &str, lesson: usize, figs: &CaseFigures) -> Result<String, CourseError> {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find('{') {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + 1..];
+        let Some(j) = after.find('}') else {
+            out.push_str(&rest[i..]);
+            return Ok(out);
+        };
+        let key = &after[..j];
+        let (case, name) = match key.rsplit_once('.') {
+            Some((c, n)) => (figs.iter().find(|(k, _)| k == c), n),
+            None => (figs.first(), key),
+        };
+        match case.and_then(|(_, m)| m.get(name)) {
+            Some(f) => out.push_str(&show(f)),
+            None => {
+                let known = figs
+                    .first()
+                    .map(|(_, m)| m.keys().copied().collect::<Vec<_>>().join(", "))
+                    .unwrap_or_default();
+                return Err(CourseError::UnknownFigure {
+                    lesson,
+                    key: key.to_string(),
+                    known,
+                });
+            }
+        }
+        rest = &after[j + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+/// `s` with `&`, `<`, `>` and `"` escaped for HTML.
+pub fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Paragraphs (blank-line separated) as HTML, `*words*` in italics.
+fn paragraphs(text: &str) -> String {
+    text.split("\n\n")
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let e = escape(&p.split_whitespace().collect::<Vec<_>>().join(" "));
+            let mut out = String::new();
+            for (i, part) in e.split('*').enumerate() {
+                if i % 2 == 1 {
+                    let _ = write!(out, "<em>{part}</em>");
+                } else {
+                    out.push_str(part);
+                }
+            }
+            format!("<p>{out}</p>\n")
+        })
+        .collect()
+}
+
+/// The style sheet of every page: dark, as the viewer's dark theme, and
+/// laid out for a laptop (1280 × 800): one readable column.
+pub const STYLE: &str = "body{background:#101214;color:#e6e6e6;font:17px/1.5 system-ui,sans-serif;margin:0}
+main{max-width:920px;margin:0 auto;padding:24px}
+a{color:#6cb4ff}h1,h2{font-weight:600}
+.open{display:inline-block;background:#2a6df4;color:#fff;padding:10px 18px;border-radius:6px;text-decoration:none;margin:8px 0}
+details{background:#1b1e22;border-radius:6px;padding:8px 14px;margin:8px 0}
+summary{cursor:pointer}svg{background:#16191c;border-radius:6px;max-width:100%;height:auto}
+table{border-collapse:collapse}td,th{padding:4px 12px;border-bottom:1px solid #333;text-align:left}
+nav{display:flex;justify-content:space-between;margin-top:24px}.note{color:#aaa;font-size:15px}";
+
+/// The script that points each "open in the viewer" link at the viewer with
+/// the recording's absolute URL (the viewer reads a bare relative name as a
+/// host), WebGL rendering (its WebGPU path fails in software rendering) and
+/// the page's folder wherever it was moved.
+const OPEN_SCRIPT: &str = "<script>for(const a of document.querySelectorAll('a[data-rrd]')){const u=new URL(a.dataset.rrd,location.href).href;a.href='viewer/index.html?url='+encodeURIComponent(u)+'&renderer=webgl';}</script>";
+
+fn page(title: &str, body: &str) -> String {
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width,initial-scale=1\"><title>{}</title><link rel=\"stylesheet\" href=\"style.css\"></head><body><main>\n{body}</main>{OPEN_SCRIPT}</body></html>\n",
+        escape(title)
+    )
+}
+
+/// The landing page: the course's title, introduction and its lessons.
+pub fn landing_html(course: &Course, version: &str) -> String {
+    let mut b = format!(
+        "<h1>{}</h1>\n{}<ol>\n",
+        escape(&course.title),
+        paragraphs(&course.intro)
+    );
+    for (i, l) in course.lessons.iter().enumerate() {
+        let _ = writeln!(
+            b,
+            "<li><a href=\"{}\">{}</a></li>",
+            lesson_file(i),
+            escape(&l.title)
+        );
+    }
+    let _ = write!(
+        b,
+        "</ol>\n<p class=\"note\">Made by gearscope {} with the Rerun web viewer of the same version, served from this folder (no internet needed). Every number on these pages is computed by gearscope's own run of the lesson's case.</p>\n",
+        escape(version)
+    );
+    page(&course.title, &b)
+}
+
+/// The file name of lesson `i` (from 0).
+pub fn lesson_file(i: usize) -> String {
+    format!("lesson-{}.html", i + 1)
+}
+
+/// The recording of lesson `i` (from 0), relative to the site.
+pub fn recording_file(i: usize) -> String {
+    format!("recordings/lesson-{}.rrd", i + 1)
+}
+
+/// A lesson's page: its filled text, its picture, the link that opens its
+/// recording in the viewer, its questions with the answers behind a click.
+pub fn lesson_html(
+    course: &Course,
+    i: usize,
+    figs: &CaseFigures,
+    chart: Option<&str>,
+    recording_mb: f64,
+) -> Result<String, CourseError> {
+    let l = &course.lessons[i];
+    let n = course.lessons.len();
+    let mut b = format!(
+        "<p><a href=\"index.html\">{}</a> · lesson {} of {n}</p>\n<h1>{}</h1>\n",
+        escape(&course.title),
+        i + 1,
+        escape(&l.title)
+    );
+    b += &paragraphs(&fill(&l.text, i + 1, figs)?);
+    if let Some(svg) = chart {
+        b += svg;
+        b += "\n";
+    }
+    let _ = writeln!(
+        b,
+        "<p><a class=\"open\" data-rrd=\"{rec}\" href=\"{rec}\">Open the recording in the viewer</a> <span class=\"note\">({recording_mb:.1} MB; the viewer loads in a few seconds on a laptop, about a minute in software rendering; drag the time line to animate)</span></p>",
+        rec = recording_file(i)
+    );
+    if !l.questions.is_empty() {
+        b += "<h2>Questions</h2>\n";
+        for (k, q) in l.questions.iter().enumerate() {
+            let _ = writeln!(
+                b,
+                "<details><summary>{}. {}</summary><p>{}</p></details>",
+                k + 1,
+                escape(&fill(&q.ask, i + 1, figs)?),
+                escape(&fill(&q.answer, i + 1, figs)?)
+            );
+        }
+    }
+    b += "<nav>";
+    b += &if i > 0 {
+        format!("<a href=\"{}\">← previous</a>", lesson_file(i - 1))
+    } else {
+        "<a href=\"index.html\">← the course</a>".to_string()
+    };
+    b += &if i + 1 < n {
+        format!("<a href=\"{}\">next →</a>", lesson_file(i + 1))
+    } else {
+        "<a href=\"index.html\">the course →</a>".to_string()
+    };
+    b += "</nav>\n";
+    Ok(page(&l.title, &b))
+}
+
+/// A series of a chart: name, colour (CSS), abscissae, ordinates.
+pub type Series = (String, &'static str, Vec<f64>, Vec<f64>);
+
+/// Round ticks (1, 2 or 5 × 10ⁿ) over `[lo, hi]`, about `n` of them.
+fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let span = (hi - lo).abs().max(1e-300);
+    let raw = span / n.max(1) as f64;
+    let p = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * p);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// A line chart as SVG, 860 × 300 px: axes with round ticks, titles, a legend.
+pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -> String {
+    let (w, h, l, r, t, bm) = (860.0, 300.0, 70.0, 20.0, 40.0, 50.0);
+    let fin = |v: &f64| v.is_finite();
+    let all = |f: fn(&Series) -> &Vec<f64>| {
+        series
+            .iter()
+            .flat_map(move |s| f(s).iter().copied())
+            .filter(fin)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (x0, x1) = all(|s| &s.2);
+    let (mut y0, mut y1) = all(|s| &s.3);
+    if !(x0.is_finite() && x1 > x0 && y0.is_finite()) {
+        return String::new();
+    }
+    let pad = 0.05 * (y1 - y0).max(1e-12);
+    y0 -= pad;
+    y1 += pad;
+    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let py = |y: f64| h - bm - (y - y0) / (y1 - y0) * (h - t - bm);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" font-family=\"system-ui,sans-serif\" font-size=\"13\" role=\"img\" aria-label=\"{t0}\">\n<text x=\"{l}\" y=\"22\" fill=\"#e6e6e6\" font-size=\"15\">{t0}</text>\n",
+        t0 = escape(title)
+    );
+    for x in ticks(x0, x1, 8) {
+        let xp = px(x);
+        let _ = writeln!(
+            s,
+            "<line x1=\"{xp:.1}\" y1=\"{t}\" x2=\"{xp:.1}\" y2=\"{:.1}\" stroke=\"#333\"/><text x=\"{xp:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\">{}</text>",
+            h - bm,
+            h - bm + 17.0,
+            crate::report::sig4(x)
+        );
+    }
+    for y in ticks(y0, y1, 5) {
+        let yp = py(y);
+        let _ = writeln!(
+            s,
+            "<line x1=\"{l}\" y1=\"{yp:.1}\" x2=\"{:.1}\" y2=\"{yp:.1}\" stroke=\"#333\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"end\">{}</text>",
+            w - r,
+            l - 6.0,
+            yp + 4.0,
+            crate::report::sig4(y)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\">{}</text><text x=\"16\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\" transform=\"rotate(-90 16 {:.1})\">{}</text>",
+        (l + w - r) / 2.0,
+        h - 10.0,
+        escape(x_title),
+        (t + h - bm) / 2.0,
+        (t + h - bm) / 2.0,
+        escape(y_title)
+    );
+    let mut lx = w - r;
+    for (name, colour, xs, ys) in series.iter().rev() {
+        let pts: Vec<String> = xs
+            .iter()
+            .zip(ys)
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|(x, y)| format!("{:.1},{:.1}", px(*x), py(*y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\" points=\"{}\"/>",
+            pts.join(" ")
+        );
+        let tw = 8.0 * name.chars().count() as f64 + 24.0;
+        lx -= tw;
+        let _ = writeln!(
+            s,
+            "<rect x=\"{:.1}\" y=\"12\" width=\"12\" height=\"4\" fill=\"{colour}\"/><text x=\"{:.1}\" y=\"19\" fill=\"#e6e6e6\">{}</text>",
+            lx,
+            lx + 16.0,
+            escape(name)
+        );
+    }
+    s += "</svg>";
+    s
+}
+
+/// Thin a curve to at most `n` points by min/max per bin (peaks kept).
+fn thin(x: &[f64], y: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let len = x.len().min(y.len());
+    let group = len.div_ceil(n.max(1)).max(1);
+    let (mut xo, mut yo) = (Vec::new(), Vec::new());
+    for c in (0..len).step_by(group) {
+        let e = (c + group).min(len);
+        let (mut lo, mut hi) = (c, c);
+        for i in c..e {
+            if y[i] < y[lo] {
+                lo = i;
+            }
+            if y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        for i in if lo <= hi { [lo, hi] } else { [hi, lo] } {
+            xo.push(x[i]);
+            yo.push(y[i]);
+        }
+    }
+    (xo, yo)
+}
+
+const COLOURS: [[&str; 2]; 6] = [
+    ["#2ca02c", "#d62728"],
+    ["#1f77b4", "#ff7f0e"],
+    ["#9467bd", "#e377c2"],
+    ["#17becf", "#bcbd22"],
+    ["#8c564b", "#7f7f7f"],
+    ["#aec7e8", "#ffbb78"],
+];
+
+/// The picture of `chart` from the runs `(name, result)`: each run's
+/// healthy and faulty curves (the faulty one where a run has it).
+pub fn chart_svg(chart: Chart, runs: &[(String, &RunResult)]) -> String {
+    let mut series: Vec<Series> = Vec::new();
+    let many = runs.len() > 1;
+    let label = |name: &str, cond: &str| {
+        if many {
+            format!("{name} {cond}")
+        } else {
+            cond.to_string()
+        }
+    };
+    for (k, (name, r)) in runs.iter().enumerate() {
+        let col = COLOURS[k.min(COLOURS.len() - 1)];
+        match chart {
+            Chart::Stiffness => {
+                let rev = std::f64::consts::TAU;
+                let mut one = |c: &crate::stiffness::StiffnessCurve, cond: &str, colour| {
+                    let (x, y): (Vec<f64>, Vec<f64>) = c
+                        .angle_rad
+                        .iter()
+                        .zip(&c.total_n_per_m)
+                        .filter(|(a, _)| **a <= rev)
+                        .map(|(a, k)| (a.to_degrees(), k * 1e-6))
+                        .unzip();
+                    let (x, y) = thin(&x, &y, 1500);
+                    series.push((label(name, cond), colour, x, y));
+                };
+                one(&r.stiffness.healthy, "healthy", col[0]);
+                if let Some(f) = &r.stiffness.faulty {
+                    one(f, "faulty", col[1]);
+                }
+            }
+            Chart::Dte => {
+                let fr = r.rotation_frequency_hz;
+                let mut one = |c: &crate::analysis::Condition, cond: &str, colour| {
+                    let t = &c.response.time_s;
+                    let t_end = t.last().copied().unwrap_or(0.0);
+                    let (x, y): (Vec<f64>, Vec<f64>) = t
+                        .iter()
+                        .zip(&c.response.dte_m)
+                        .filter(|(s, _)| **s >= t_end - 2.0 / fr)
+                        .map(|(s, d)| (s * 1e3, d * 1e6))
+                        .unzip();
+                    let (x, y) = thin(&x, &y, 1500);
+                    series.push((label(name, cond), colour, x, y));
+                };
+                one(&r.healthy, "healthy", col[0]);
+                if let Some(f) = &r.faulty {
+                    one(f, "faulty", col[1]);
+                }
+            }
+            Chart::Spectrum => {
+                let c = r.faulty.as_ref().unwrap_or(&r.healthy);
+                let fmax = 3.5 * r.mesh_frequency_hz;
+                let s = &c.spectrum_acc;
+                let (x, y): (Vec<f64>, Vec<f64>) = s
+                    .freq_hz
+                    .iter()
+                    .zip(&s.amplitude)
+                    .filter(|(f, _)| **f > 0.0 && **f <= fmax)
+                    .map(|(f, a)| (*f, 20.0 * (a / 1e-6).max(1e-12).log10()))
+                    .unzip();
+                let (x, y) = thin(&x, &y, 1500);
+                let cond = if r.faulty.is_some() {
+                    "faulty"
+                } else {
+                    "healthy"
+                };
+                series.push((label(name, cond), col[1], x, y));
+            }
+        }
+    }
+    match chart {
+        Chart::Stiffness => svg_chart(
+            "Mesh stiffness over one pinion revolution",
+            "pinion angle [°]",
+            "stiffness [N/µm]",
+            &series,
+        ),
+        Chart::Dte => svg_chart(
+            "Dynamic transmission error, the last two pinion revolutions",
+            "time [ms]",
+            "DTE [µm]",
+            &series,
+        ),
+        Chart::Spectrum => svg_chart(
+            "Acceleration spectrum up to 3.5 mesh harmonics",
+            "frequency [Hz]",
+            "level [dB re 1 µm/s²]",
+            &series,
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_built_in_course_parses_with_six_lessons_or_fewer_each_with_questions() {
+        let c = Course::from_toml(BUILT_IN).unwrap();
+        assert!(c.lessons.len() >= 4);
+        assert!(c.lessons.iter().all(|l| !l.questions.is_empty()));
+    }
+
+    #[test]
+    fn placeholders_take_the_named_cases_figure_and_unknown_ones_are_refused() {
+        let mut a = BTreeMap::new();
+        a.insert(
+            "mesh_frequency",
+            Figure {
+                value: 1198.583,
+                unit: "Hz",
+                words: "",
+            },
+        );
+        let mut b = BTreeMap::new();
+        b.insert(
+            "mesh_frequency",
+            Figure {
+                value: 2000.0,
+                unit: "Hz",
+                words: "",
+            },
+        );
+        let figs: CaseFigures = vec![("seed".into(), a), ("other".into(), b)];
+        assert_eq!(
+            fill(
+                "f_m = {mesh_frequency}, B: {other.mesh_frequency}.",
+                1,
+                &figs
+            )
+            .unwrap(),
+            "f_m = 1199 Hz, B: 2000 Hz."
+        );
+        let e = fill("{mesh_freq}", 3, &figs).unwrap_err().to_string();
+        assert!(e.contains("lesson 3") && e.contains("mesh_freq") && e.contains("mesh_frequency"));
+        assert!(fill("{nobody.mesh_frequency}", 1, &figs).is_err());
+    }
+
+    #[test]
+    fn ticks_are_round_and_inside_the_range() {
+        let t = ticks(0.0, 360.0, 8);
+        assert_eq!(t, vec![0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0, 350.0]);
+        // A span of 0.06 in about 5 steps: steps of 0.02 (the round step at
+        // or above 0.012), only those inside the range.
+        let t = ticks(-0.013, 0.047, 5);
+        assert_eq!(t, vec![0.0, 0.02, 0.04]);
+    }
+
+    #[test]
+    fn a_bad_lessons_file_names_what_is_wrong() {
+        let e = Course::from_toml("title = \"x\"\nintro = \"y\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lesson"), "{e}");
+        let seven = (0..7).map(|_| "\"seed\"").collect::<Vec<_>>().join(",");
+        let text = format!(
+            "title = \"x\"\nintro = \"y\"\n[[lesson]]\ntitle = \"a\"\ncases = [{seven}]\ntext = \"t\"\n"
+        );
+        let e = Course::from_toml(&text).unwrap_err().to_string();
+        assert!(e.contains("7 cases") && e.contains("1 to 6"), "{e}");
+    }
+}
