@@ -556,6 +556,14 @@ pub fn analyze(bytes: f64, bytes_per_sample: f64) -> Estimate {
     }
 }
 
+/// The largest measured file (bytes) whose [`analyze`] estimate fits
+/// `memory_bytes`: the limit of a reader for a stream without a size (a
+/// FIFO, a device) and for a file the estimate let through.
+pub fn analyze_max_bytes(memory_bytes: f64, bytes_per_sample: f64) -> u64 {
+    let per_byte = 1.0 + ANALYZE_BYTES_PER_SAMPLE / bytes_per_sample.max(1.0);
+    (memory_bytes.max(0.0) / per_byte) as u64
+}
+
 /// Reading sweep tables of `bytes` on disk (JSON Lines): the text and the
 /// rows parsed from it (a row of ~30 numbers is ~600 bytes of text, 300 in memory).
 pub fn tables(bytes: f64) -> Estimate {

@@ -77,6 +77,18 @@ pub enum OutputError {
     /// The folder of the output does not exist.
     #[error("output `{path}`: folder `{dir}` does not exist")]
     NoFolder { path: PathBuf, dir: PathBuf },
+    /// The output names a folder (or another thing no file can replace).
+    #[error("output `{path}`: is {what}; give a file name")]
+    NotAFile { path: PathBuf, what: &'static str },
+    /// The output's name leaves no room for its temporary name.
+    #[error(
+        "output `{path}`: its name has {len} bytes; allowed up to {max} (the temporary `.NAME.PID.part` written first must fit the file system's {NAME_MAX} bytes)"
+    )]
+    NameTooLong {
+        path: PathBuf,
+        len: usize,
+        max: usize,
+    },
     /// Creating, writing, syncing or renaming failed (permissions, full disk, ...).
     #[error("output `{path}`: {source}")]
     Io {
@@ -86,16 +98,88 @@ pub enum OutputError {
     },
 }
 
-/// Check that the folder of `path` exists, before any work is spent on it.
-pub fn check_writable_target(path: &Path) -> Result<(), OutputError> {
-    let dir = parent_dir(path);
-    if !dir.is_dir() {
-        return Err(OutputError::NoFolder {
-            path: path.to_path_buf(),
-            dir,
-        });
+/// The longest file name (bytes) of the usual file systems (ext4, XFS, btrfs, tmpfs, APFS).
+pub const NAME_MAX: usize = 255;
+
+/// Bytes the temporary name adds to the target's: `.`, `.`, the process id
+/// (at most 10 digits) and `.part`.
+const TEMP_EXTRA: usize = 1 + 1 + 10 + 5;
+
+/// How an output is written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Target {
+    /// A regular file (or none yet) at this path: temporary file and rename.
+    /// A symbolic link is followed: the file it points to is replaced, the link stays.
+    File(PathBuf),
+    /// A character device or a FIFO (`/dev/null`, `/dev/stdout`, a named
+    /// pipe): written through in place, never replaced by a rename.
+    Through(PathBuf),
+}
+
+/// Where and how `path` is written; a folder, a socket or a block device is refused.
+fn target(path: &Path) -> Result<Target, OutputError> {
+    let not_a_file = |what| OutputError::NotAFile {
+        path: path.to_path_buf(),
+        what,
+    };
+    // Follow symbolic links: the metadata of what the path finally names.
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        // Nothing there yet (or a dangling link: written as a new file beside it).
+        Err(_) => return Ok(Target::File(path.to_path_buf())),
+    };
+    let ft = meta.file_type();
+    if ft.is_dir() {
+        return Err(not_a_file("a folder"));
     }
-    Ok(())
+    if ft.is_file() {
+        let real = if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+        } else {
+            path.to_path_buf()
+        };
+        return Ok(Target::File(real));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_char_device() || ft.is_fifo() {
+            return Ok(Target::Through(path.to_path_buf()));
+        }
+        if ft.is_block_device() {
+            return Err(not_a_file("a block device"));
+        }
+        if ft.is_socket() {
+            return Err(not_a_file("a socket"));
+        }
+    }
+    Err(not_a_file("not a regular file"))
+}
+
+/// Check, before any work is spent on it, that `path` can be written: its
+/// folder exists, it is not a folder, and its name leaves room for the temporary.
+pub fn check_writable_target(path: &Path) -> Result<(), OutputError> {
+    match target(path)? {
+        Target::Through(_) => Ok(()),
+        Target::File(real) => {
+            let dir = parent_dir(&real);
+            if !dir.is_dir() {
+                return Err(OutputError::NoFolder {
+                    path: path.to_path_buf(),
+                    dir,
+                });
+            }
+            let len = real.file_name().map_or(0, |n| n.len());
+            if len + TEMP_EXTRA > NAME_MAX {
+                return Err(OutputError::NameTooLong {
+                    path: path.to_path_buf(),
+                    len,
+                    max: NAME_MAX - TEMP_EXTRA,
+                });
+            }
+            Ok(())
+        }
+    }
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
@@ -114,18 +198,62 @@ pub fn temp_path(path: &Path) -> PathBuf {
     parent_dir(path).join(format!(".{name}.{}.part", std::process::id()))
 }
 
+/// A registered temporary file, removed (and unregistered) when dropped
+/// unless it was renamed: an error or a panic inside the callback leaves no `.part`.
+struct Pending {
+    tmp: PathBuf,
+    renamed: bool,
+}
+
+impl Pending {
+    fn new(tmp: PathBuf) -> Pending {
+        register(&tmp, true);
+        Pending {
+            tmp,
+            renamed: false,
+        }
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        if !self.renamed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        register(&self.tmp, false);
+    }
+}
+
 /// Write `path` through `fill`, atomically (temporary file, fsync, rename).
+/// A symbolic link to a file replaces the file it points to (the link
+/// stays); a character device or FIFO (`/dev/null`, `/dev/stdout`, a named
+/// pipe) is written through in place, never replaced.
 pub fn write_atomic<F>(path: &Path, fill: F) -> Result<(), OutputError>
 where
     F: FnOnce(&mut Output) -> std::io::Result<()>,
 {
     check_writable_target(path)?;
-    let tmp = temp_path(path);
     let io_err = |source| OutputError::Io {
         path: path.to_path_buf(),
         source,
     };
-    register(&tmp, true);
+    let real = match target(path)? {
+        Target::Through(dev) => {
+            let result = (|| {
+                let file = std::fs::OpenOptions::new().write(true).open(&dev)?;
+                let mut w = Output {
+                    inner: std::io::BufWriter::new(file),
+                    budget: injected_budget(),
+                };
+                fill(&mut w)?;
+                w.flush()
+            })();
+            return result.map_err(io_err);
+        }
+        Target::File(real) => real,
+    };
+    let tmp = temp_path(&real);
+    let mut pending = Pending::new(tmp.clone());
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
         let mut w = Output {
@@ -136,14 +264,131 @@ where
         w.flush()?;
         let file = w.inner.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &real)?;
+        pending.renamed = true;
+        Ok(())
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    register(&tmp, false);
+    drop(pending);
     result.map_err(io_err)
 }
+
+/// An input could not be read within its bound.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("cannot read `{path}`: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot read `{path}`: it is a folder")]
+    Folder { path: PathBuf },
+    #[error("`{path}`: {kind} of {size}; allowed up to {limit} bytes ({why})")]
+    TooLarge {
+        path: PathBuf,
+        kind: &'static str,
+        /// `N bytes` for a file, `more than N bytes` where the reading stopped.
+        size: String,
+        limit: u64,
+        why: String,
+    },
+}
+
+/// What kind of thing `meta` describes, for a message.
+fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    let ft = meta.file_type();
+    if ft.is_file() {
+        return "a file";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_char_device() {
+            return "a character device";
+        }
+        if ft.is_block_device() {
+            return "a block device";
+        }
+        if ft.is_fifo() {
+            return "a FIFO or pipe";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+    }
+    "a stream"
+}
+
+/// The size of `path` where it is a regular file (`None` for a device, FIFO
+/// or pipe, whose metadata says nothing about what it will give).
+pub fn regular_size(path: &Path) -> Option<u64> {
+    std::fs::metadata(path)
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len())
+}
+
+/// Read all of `path`, at most `limit` bytes: a regular file larger than
+/// that is refused from its size before anything is read; anything else
+/// (`/dev/zero`, a FIFO, a pipe, `/dev/stdin`) is read up to the limit and
+/// refused beyond it. `why` says where the limit comes from (the message
+/// names it).
+pub fn read_bounded(path: &Path, limit: u64, why: &str) -> Result<Vec<u8>, ReadError> {
+    use std::io::Read;
+    let io = |source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        return Err(ReadError::Folder {
+            path: path.to_path_buf(),
+        });
+    }
+    let kind = kind_of(&meta);
+    let too_large = |size: String| ReadError::TooLarge {
+        path: path.to_path_buf(),
+        kind,
+        size,
+        limit,
+        why: why.to_string(),
+    };
+    if meta.is_file() && meta.len() > limit {
+        return Err(too_large(format!("{} bytes", meta.len())));
+    }
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    if meta.is_file() {
+        bytes.reserve_exact(meta.len() as usize);
+    }
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(format!("more than {limit} bytes")));
+    }
+    Ok(bytes)
+}
+
+/// [`read_bounded`] as UTF-8 text (a leading byte-order mark removed).
+pub fn read_text_bounded(path: &Path, limit: u64, why: &str) -> Result<String, ReadError> {
+    let bytes = read_bounded(path, limit, why)?;
+    let mut text = String::from_utf8(bytes).map_err(|e| ReadError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        ),
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..3);
+    }
+    Ok(text)
+}
+
+/// The largest run or sweep file read (they are a few kB; the TOML parser
+/// needs several times the text in memory).
+pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 
 /// Write bytes atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
@@ -172,6 +417,86 @@ mod tests {
         assert!(e.to_string().contains("No space left on device"), "{e}");
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "good\n");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-        assert!(PENDING.lock().unwrap().is_empty());
+        let pending = PENDING.lock().unwrap_or_else(|e| e.into_inner());
+        assert!(!pending.iter().any(|q| q.starts_with(dir.path())));
+    }
+
+    #[test]
+    fn a_panic_in_the_callback_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        let r = std::panic::catch_unwind(|| {
+            let _ = write_atomic(&p, |w| {
+                w.write_all(b"half")?;
+                panic!("callback panics");
+            });
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        assert!(
+            !PENDING
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .iter()
+                .any(|q| q.starts_with(dir.path()))
+        );
+    }
+
+    #[test]
+    fn a_folder_and_a_name_too_long_for_its_temporary_are_refused_before_writing() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = check_writable_target(dir.path()).unwrap_err();
+        assert!(matches!(e, OutputError::NotAFile { .. }), "{e}");
+        assert!(e.to_string().contains("a folder"), "{e}");
+        let long = dir.path().join("a".repeat(250));
+        let e = check_writable_target(&long).unwrap_err();
+        assert!(
+            e.to_string().contains("250 bytes; allowed up to 238"),
+            "{e}"
+        );
+        assert!(check_writable_target(&dir.path().join("a".repeat(238))).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_through_and_a_link_keeps_pointing_at_its_file() {
+        use std::os::unix::fs::FileTypeExt;
+        write_string_atomic(Path::new("/dev/null"), "through\n").unwrap();
+        let m = std::fs::symlink_metadata("/dev/null").unwrap();
+        assert!(m.file_type().is_char_device());
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real.json");
+        std::fs::write(&real, "old").unwrap();
+        let link = dir.path().join("link.json");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        write_string_atomic(&link, "new").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&real).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_stream_is_read_up_to_the_limit_and_refused_beyond() {
+        let e = read_bounded(Path::new("/dev/zero"), 1 << 20, "test limit").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("a character device of more than 1048576 bytes"),
+            "{e}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.toml");
+        std::fs::write(&p, "\u{feff}a = 1\n").unwrap();
+        assert_eq!(read_text_bounded(&p, 100, "t").unwrap(), "a = 1\n");
+        let e = read_bounded(&p, 4, "t").unwrap_err();
+        assert!(
+            e.to_string().contains("a file of 9 bytes; allowed up to 4"),
+            "{e}"
+        );
     }
 }

@@ -1,6 +1,7 @@
 //! gearscope command-line program: parses arguments, calls the library, prints.
 //! Exit codes: 0 success, 2 bad input (config, arguments, output path, full
-//! disk), 130 interrupted (Ctrl-C; temporary outputs removed), 1 other failures.
+//! disk), 130/143/129 interrupted by SIGINT/SIGTERM/SIGHUP (temporary outputs
+//! removed), 1 other failures.
 
 mod cli;
 
@@ -14,11 +15,15 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    // Ctrl-C: remove the temporary files being written, so an interrupted
-    // run leaves no half file (the targets are only ever replaced by rename).
+    // Ctrl-C, SIGTERM, SIGHUP: remove the temporary files being written, so
+    // an interrupted run leaves no half file (the targets are only ever
+    // replaced by rename), and exit with 130, 143, 129.
+    #[cfg(unix)]
+    cli::handle_termination_signals();
+    #[cfg(not(unix))]
     let _ = ctrlc::set_handler(|| {
         gearscope::io::remove_pending();
-        eprintln!("interrupted: no output written");
+        eprintln!("interrupted: the outputs being written were removed");
         std::process::exit(130);
     });
     let args = match cli::parse_args(std::env::args_os()) {

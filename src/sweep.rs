@@ -82,7 +82,12 @@ impl Sweep {
             .map_err(|e| ConfigError::Parse(crate::config::toml_message(&e)))?;
         let base_text = match crate::presets::get(&f.base) {
             Some(t) => t.to_string(),
-            None => std::fs::read_to_string(dir.join(&f.base)).map_err(|e| {
+            None => crate::io::read_text_bounded(
+                &dir.join(&f.base),
+                crate::io::MAX_TEXT_INPUT_BYTES,
+                "the largest run file read",
+            )
+            .map_err(|e| {
                 bad(
                     "base",
                     format!("\"{}\"", f.base),
@@ -95,7 +100,7 @@ impl Sweep {
         if f.axes.is_empty() {
             return Err(bad("axis", "none", "give at least one [[axis]]"));
         }
-        let mut axes = Vec::new();
+        let mut axes: Vec<Axis> = Vec::new();
         for (i, a) in f.axes.iter().enumerate() {
             let key = format!("axis[{i}]");
             let keys = match (&a.key, &a.keys) {
@@ -135,6 +140,22 @@ impl Sweep {
                     ));
                 }
             };
+            // A key on two axes (or twice on one): the later value would
+            // silently replace the earlier at every point.
+            for (n, k) in keys.iter().enumerate() {
+                let earlier = axes
+                    .iter()
+                    .position(|b| b.keys.contains(k))
+                    .map(|j| format!("axis[{j}]"))
+                    .or_else(|| keys[..n].contains(k).then(|| key.clone()));
+                if let Some(other) = earlier {
+                    return Err(bad(
+                        &format!("{key}.key"),
+                        k,
+                        &format!("already set by {other}; a key may be on one axis only"),
+                    ));
+                }
+            }
             // The key must exist in the base file (or be a known optional key that
             // deserializes): check by applying the first value.
             let mut probe = base.clone();
@@ -254,11 +275,24 @@ fn set_key(v: &mut toml::Value, key: &str, x: f64) -> Result<(), String> {
             .ok_or_else(|| format!("`{part}` is not inside a table"))?;
         let last = n == parts.len() - 1;
         if last && index.is_none() {
-            let is_int = matches!(table.get(name), Some(toml::Value::Integer(_)));
-            let known = table.contains_key(name) || is_optional_float(name);
-            if !known {
-                return Err(format!("no key `{name}` in the base run file"));
-            }
+            let is_int = match table.get(name) {
+                Some(toml::Value::Integer(_)) => true,
+                Some(toml::Value::Float(_)) => false,
+                Some(other) => {
+                    return Err(format!(
+                        "`{name}` is {} in the base run file; an axis sets numbers only",
+                        match other {
+                            toml::Value::String(_) => "a string",
+                            toml::Value::Boolean(_) => "a boolean",
+                            toml::Value::Datetime(_) => "a date",
+                            toml::Value::Array(_) => "a list",
+                            _ => "a table",
+                        }
+                    ));
+                }
+                None if is_optional_float(name) => false,
+                None => return Err(format!("no key `{name}` in the base run file")),
+            };
             table.insert(
                 name.to_string(),
                 if is_int {

@@ -424,8 +424,7 @@ fn mat_level_5_vectors_matrices_and_the_rate_read_back() {
 
 /// A MAT matrix whose declared size does not match its data (issue 25: 100 × 3
 /// declared, 250 values stored, read past its end) is one line and exit code
-/// 2, never a panic. (A dimension product that overflows still panics inside
-/// the `matfile` parser, before gearscope sees the array: issue 25 stays open.)
+/// 2, never a panic (negative and overflowing dimensions: `tests/hostile.rs`).
 #[test]
 fn a_mat_matrix_whose_size_does_not_match_its_data_is_one_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -14,6 +14,7 @@ fuzz_target!(|data: &[u8]| {
         let opts = ReadOptions {
             sample_rate: rate,
             max_values: 1_000_000,
+            max_bytes: 1 << 24,
         };
         for r in [
             input::parse_csv(data, &opts),

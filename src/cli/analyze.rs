@@ -101,22 +101,38 @@ pub(crate) struct Signal {
 }
 
 /// Read a measured file within the memory budget and pick its channels.
+/// With `--baseline` the budget covers both recordings: the estimate sums
+/// both files and each reader gets half of the limits.
 pub(crate) fn read_signal(path: &Path, a: &AnalyzeArgs) -> Result<Signal> {
     let bad = |m: String| UsageError(format!("{}: {m}", path.display()));
-    let size = std::fs::metadata(path)
-        .map_err(|e| bad(e.to_string()))?
-        .len();
-    within_budget(
-        &format!("analyze {}", path.display()),
-        &gearscope::budget::analyze(size as f64, gearscope::budget::file_bytes_per_sample(path)),
-    )?;
+    std::fs::metadata(path).map_err(|e| bad(e.to_string()))?;
+    let files: Vec<&Path> = std::iter::once(a.file.as_path())
+        .chain(a.baseline.as_deref())
+        .collect();
+    // Regular files are estimated from their size; a device, FIFO or pipe
+    // (size unknown) is read up to the bytes the budget allows below.
+    let mut e = gearscope::budget::Estimate::default();
+    for f in &files {
+        if let Some(size) = gearscope::io::regular_size(f) {
+            e = e.and(gearscope::budget::analyze(
+                size as f64,
+                gearscope::budget::file_bytes_per_sample(f),
+            ));
+        }
+    }
+    within_budget(&format!("analyze {}", path.display()), &e)?;
     // The reader also refuses more values than the memory budget holds at
     // the analysis' measured peak per sample (the estimate above guesses the
     // samples from the file size; a file packed tighter is caught here).
     let (budget, _) = BUDGET.get().copied().unwrap_or_default();
+    let share = budget.memory_bytes / files.len() as f64;
     let opts = input::ReadOptions {
         sample_rate: a.sample_rate,
-        max_values: (budget.memory_bytes / gearscope::budget::ANALYZE_BYTES_PER_SAMPLE) as usize,
+        max_values: (share / gearscope::budget::ANALYZE_BYTES_PER_SAMPLE) as usize,
+        max_bytes: gearscope::budget::analyze_max_bytes(
+            share,
+            gearscope::budget::file_bytes_per_sample(path),
+        ),
     };
     let rec = input::read(path, &opts).map_err(|e| bad(e.to_string()))?;
     let pick = |s: &str, what| {

@@ -22,9 +22,19 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
     within_budget("merge", &gearscope::budget::tables(bytes as f64))?;
     let mut axes: Option<Vec<String>> = None;
     let mut rows = Vec::new();
+    // A shard that is not a regular file (`/dev/zero`, a FIFO) has no size to
+    // estimate from: every shard is read within what the memory budget leaves
+    // (the rows take about as much again as their text).
+    let (budget, _) = BUDGET.get().copied().unwrap_or_default();
+    let mut left = (budget.memory_bytes / 2.0) as u64;
     for f in &a.shards {
-        let text = std::fs::read_to_string(f)
-            .map_err(|e| UsageError(format!("cannot read `{}`: {e}", f.display())))?;
+        let text = gearscope::io::read_text_bounded(
+            f,
+            left,
+            "what the memory budget leaves for the shards; raise it with --max-memory-gb",
+        )
+        .map_err(|e| UsageError(e.to_string()))?;
+        left = left.saturating_sub(text.len() as u64);
         let (ax, r) = gearscope::sweep::read_jsonl(&text)
             .map_err(|e| UsageError(format!("{}: {e}", f.display())))?;
         match &axes {

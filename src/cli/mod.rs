@@ -115,6 +115,61 @@ pub fn error_line(e: &anyhow::Error) -> String {
     printable(&format!("error: {e:#}"))
 }
 
+/// The exit code and words of a termination signal (128 + its number).
+#[cfg(unix)]
+pub fn signal_exit(sig: i32) -> (u8, &'static str) {
+    match sig {
+        libc::SIGTERM => (143, "terminated (SIGTERM)"),
+        libc::SIGHUP => (129, "hung up (SIGHUP)"),
+        _ => (130, "interrupted (SIGINT)"),
+    }
+}
+
+/// SIGINT, SIGTERM (Slurm's `scancel` and time limit) and SIGHUP (a closed
+/// terminal): every temporary output being written is removed and the
+/// program exits with 128 + the signal's number (130, 143, 129). The signals
+/// are blocked here, in the main thread before any other thread starts (so
+/// every thread inherits the mask; a spawned process gets a clear mask from
+/// the standard library), and one thread takes them with `sigwait`, where it
+/// may lock and remove files (a signal handler could not).
+#[cfg(unix)]
+pub fn handle_termination_signals() {
+    // SAFETY: plain libc calls on a local, zero-initialised signal set.
+    let set = unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        for s in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+            libc::sigaddset(&mut set, s);
+        }
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        set
+    };
+    let spawned = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            loop {
+                let mut sig = 0;
+                // SAFETY: `set` is a valid signal set, `sig` a valid out pointer.
+                if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
+                    continue;
+                }
+                gearscope::io::remove_pending();
+                let (code, words) = signal_exit(sig);
+                eprintln!("{words}: the outputs being written were removed (outputs completed before are kept)");
+                std::process::exit(i32::from(code));
+            }
+        });
+    if spawned.is_err() {
+        // No thread: take the default dispositions back rather than ignore the signals.
+        // SAFETY: unblocking the signals blocked above.
+        unsafe {
+            libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        }
+    }
+}
+
 /// The budget and the `--estimate` flag of this invocation.
 static BUDGET: std::sync::OnceLock<(gearscope::budget::Budget, bool)> = std::sync::OnceLock::new();
 
@@ -236,7 +291,9 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         }
         if let Some(o) = cause.downcast_ref::<OutputError>() {
             return match o {
-                OutputError::NoFolder { .. } => 2,
+                OutputError::NoFolder { .. }
+                | OutputError::NotAFile { .. }
+                | OutputError::NameTooLong { .. } => 2,
                 // The user's output location: missing, not writable, full.
                 OutputError::Io { source, .. } => match source.kind() {
                     std::io::ErrorKind::PermissionDenied
@@ -261,17 +318,30 @@ pub(crate) fn no_viz(what: &str) -> anyhow::Error {
     .into()
 }
 
+/// A run or sweep file's text, bounded ([`gearscope::io::MAX_TEXT_INPUT_BYTES`]:
+/// `/dev/zero` or a FIFO is refused at the limit, not read until memory runs out).
+pub(crate) fn read_text_input(path: &Path, what: &str) -> Result<String> {
+    gearscope::io::read_text_bounded(
+        path,
+        gearscope::io::MAX_TEXT_INPUT_BYTES,
+        &format!("the largest {what} read"),
+    )
+    .map_err(|e| UsageError(e.to_string()).into())
+}
+
 pub fn load(source: &Source) -> Result<Case> {
     match (&source.config, &source.preset) {
         (Some(path), _) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| UsageError(format!("cannot read `{}`: {e}", path.display())))?;
+            let text = read_text_input(path, "run file")?;
             Ok(Case::from_toml(&text).with_context(|| format!("{}", path.display()))?)
         }
         (None, Some(name)) => Ok(Case::from_preset(name)?),
         (None, None) => Ok(Case::from_preset("seed")?),
     }
 }
+
+/// The most `--mesh` stages of `analyze`.
+pub const MAX_STAGES: usize = 32;
 
 /// The numbers of a parsed command line, checked before any work: budgets,
 /// shards, torques, speeds, tooth counts (one line each, exit code 2).
@@ -301,6 +371,9 @@ pub fn check_numbers(cli: &Cli) -> Result<()> {
                 ("--teeth", f64::from(teeth), (2..=1000).contains(&teeth), "[2, 1000]"),
                 ("--rpm-search", search, (0.0..=20.0).contains(&search), "[0, 20] percent"),
                 ("--pulses-per-rev", pulses as f64, (1..=10_000).contains(&pulses), "[1, 10000]"),
+                // Each stage adds its lines to the speed comb and the marks: a
+                // train of more is no gearbox (40 000 stages ran for minutes).
+                ("--mesh (stages)", a.mesh.len() as f64, a.mesh.len() <= MAX_STAGES, "[0, 32] stages"),
             ]);
             if let Some(fs) = a.sample_rate {
                 checks.push(("--sample-rate", fs, fs > 0.0 && fs <= 1e9, "(0, 1e9] Hz"));

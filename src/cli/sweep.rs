@@ -20,29 +20,44 @@ pub(crate) struct SweepArgs {
     pub quiet: bool,
 }
 
-/// A sweep shard's work, estimated at the corners of the grid and its middle
-/// (the sizes grow monotonically along most axes).
+/// Points of a shard up to which its estimate is taken over every point
+/// (the estimate is arithmetic on each point's case: a few ms for these).
+pub(crate) const ESTIMATE_EVERY_POINT_UP_TO: usize = 20_000;
+
+/// A sweep shard's work, estimated over every point of the shard (the
+/// largest memory of any point, the mean time of all): a size that peaks in
+/// the middle of a non-monotone axis is seen, and a point that alone would
+/// be beyond the budget refuses the sweep even where the corners are invalid.
+/// A shard of more than [`ESTIMATE_EVERY_POINT_UP_TO`] points is estimated
+/// from its corners, its middle and that many points spread evenly over it.
 pub(crate) fn sweep_estimate(
     sweep: &gearscope::sweep::Sweep,
     points: &[gearscope::sweep::Point],
 ) -> gearscope::budget::Estimate {
     let total = sweep.len();
-    let axes = sweep.axes.len().min(10);
-    let mut probes: Vec<usize> = (0..1usize << axes)
-        .map(|corner| {
-            let mut index = 0;
-            for (k, a) in sweep.axes.iter().enumerate() {
-                let last = if k < axes && corner >> k & 1 == 1 {
-                    a.values.len() - 1
-                } else {
-                    0
-                };
-                index = index * a.values.len() + last;
-            }
-            index
-        })
-        .collect();
-    probes.push(total / 2);
+    let probes: Vec<usize> = if points.len() <= ESTIMATE_EVERY_POINT_UP_TO {
+        points.iter().map(|p| p.index).collect()
+    } else {
+        let axes = sweep.axes.len().min(10);
+        let mut probes: Vec<usize> = (0..1usize << axes)
+            .map(|corner| {
+                let mut index = 0;
+                for (k, a) in sweep.axes.iter().enumerate() {
+                    let last = if k < axes && corner >> k & 1 == 1 {
+                        a.values.len() - 1
+                    } else {
+                        0
+                    };
+                    index = index * a.values.len() + last;
+                }
+                index
+            })
+            .collect();
+        probes.push(total / 2);
+        let step = points.len() / ESTIMATE_EVERY_POINT_UP_TO;
+        probes.extend(points.iter().step_by(step.max(1)).map(|p| p.index));
+        probes
+    };
     let cases: Vec<Case> = probes
         .iter()
         .filter_map(|&k| sweep.case(&sweep.point(k)).ok())
@@ -93,8 +108,7 @@ pub(crate) fn write_tables(
 
 pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<()> {
     use rayon::prelude::*;
-    let text = std::fs::read_to_string(&a.file)
-        .map_err(|e| UsageError(format!("cannot read `{}`: {e}", a.file.display())))?;
+    let text = read_text_input(&a.file, "sweep file")?;
     let dir = a.file.parent().unwrap_or(Path::new("."));
     let sweep = gearscope::sweep::Sweep::from_toml(&text, dir)
         .with_context(|| a.file.display().to_string())?;

@@ -1,7 +1,8 @@
 //! Reading measured signals as data acquisition writes them: CSV/text with
 //! several channels and an optional (possibly jittered) time column, WAV
 //! (integer and float, any number of channels, via `hound`) and MATLAB
-//! level-5 `.mat` files (via `matfile`; v7.3/HDF5 files are refused).
+//! level-5 `.mat` files (read by [`super::mat`], sizes checked before
+//! anything is allocated or inflated; v7.3/HDF5 files are refused).
 //!
 //! Every failure is one line naming the field, the value and what is allowed
 //! ([`InputError`]). Text is read line by line and stored column by column,
@@ -81,6 +82,9 @@ pub struct ReadOptions {
     pub sample_rate: Option<f64>,
     /// Refuse a file with more values than this (all channels together).
     pub max_values: usize,
+    /// Refuse a file (or stream: a FIFO, a device) of more bytes than this,
+    /// and a MAT file whose compressed elements inflate to more.
+    pub max_bytes: u64,
 }
 
 impl Default for ReadOptions {
@@ -88,6 +92,7 @@ impl Default for ReadOptions {
         ReadOptions {
             sample_rate: None,
             max_values: usize::MAX,
+            max_bytes: u64::MAX,
         }
     }
 }
@@ -150,14 +155,38 @@ pub enum InputError {
     Wav(String),
     #[error("MAT: {0}")]
     Mat(String),
+    #[error("line {line}: {found} columns; allowed: 1 to {MAX_COLUMNS}")]
+    TooManyColumns { line: usize, found: usize },
     #[error("{0}")]
     Io(String),
 }
 
-/// Read `path` in the format its extension names.
+/// The most columns a CSV line may have (as WAV's channels).
+pub const MAX_COLUMNS: usize = 65_535;
+
+/// Read `path` in the format its extension names, at most
+/// `opts.max_bytes` of it (a device or FIFO is read up to that and refused beyond).
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Recording, InputError> {
-    let file = std::fs::File::open(path).map_err(|e| InputError::Io(e.to_string()))?;
-    let r = std::io::BufReader::new(file);
+    let bytes = crate::io::read_bounded(
+        path,
+        opts.max_bytes,
+        "from the memory budget; raise it with --max-memory-gb",
+    )
+    .map_err(|e| match e {
+        // The caller names the path.
+        crate::io::ReadError::TooLarge {
+            kind,
+            size,
+            limit,
+            why,
+            ..
+        } => InputError::Io(format!(
+            "{kind} of {size}; allowed up to {limit} bytes ({why})"
+        )),
+        crate::io::ReadError::Folder { .. } => InputError::Io("is a folder, not a file".into()),
+        crate::io::ReadError::Io { source, .. } => InputError::Io(source.to_string()),
+    })?;
+    let r = bytes.as_slice();
     match Format::of(path) {
         Format::Csv => parse_csv(r, opts),
         Format::Wav => parse_wav(r, opts),
@@ -210,9 +239,27 @@ pub fn parse_csv<R: BufRead>(mut r: R, opts: &ReadOptions) -> Result<Recording, 
             break;
         }
         line_no += 1;
-        let line = buf.trim();
+        // A UTF-8 byte-order mark (spreadsheet exports) is not part of the first field.
+        let line = if line_no == 1 {
+            buf.trim_start_matches('\u{feff}').trim()
+        } else {
+            buf.trim()
+        };
         if line.is_empty() || line.starts_with('#') {
             continue;
+        }
+        // Count before splitting: one huge line of separators must not become
+        // millions of fields and columns.
+        let found = line
+            .bytes()
+            .filter(|b| matches!(b, b',' | b';' | b'\t'))
+            .count()
+            + 1;
+        if found > MAX_COLUMNS {
+            return Err(InputError::TooManyColumns {
+                line: line_no,
+                found,
+            });
         }
         let fields: Vec<&str> = line.split([',', ';', '\t']).collect();
         if cols.is_empty() {
@@ -425,10 +472,17 @@ const MAT_RATE_NAMES: [&str; 5] = ["fs", "Fs", "FS", "sample_rate", "sr"];
 /// vector is a channel named by its variable, every matrix `n × c` (the
 /// longer side is time) gives channels `name:1 … name:c`; a scalar `fs`
 /// (`Fs`, `sample_rate`, `sr`) gives the sample rate, else `sample_rate`.
-pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, InputError> {
+pub fn parse_mat<R: Read>(r: R, opts: &ReadOptions) -> Result<Recording, InputError> {
     let mut bytes = Vec::new();
-    r.read_to_end(&mut bytes)
+    r.take(opts.max_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
         .map_err(|e| InputError::Io(e.to_string()))?;
+    if bytes.len() as u64 > opts.max_bytes {
+        return Err(InputError::Io(format!(
+            "more than {} bytes; allowed up to {} (from the memory budget)",
+            opts.max_bytes, opts.max_bytes
+        )));
+    }
     if bytes.len() < 128 {
         return Err(InputError::Mat(format!(
             "{} bytes: shorter than the 128-byte level-5 header",
@@ -440,57 +494,43 @@ pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, Inp
             "version 7.3 (HDF5) is not read; save with `save(..., '-v7')`".into(),
         ));
     }
-    let mat = matfile::MatFile::parse(bytes.as_slice())
-        .map_err(|e| InputError::Mat(format!("not a level-5 MAT file ({e})")))?;
+    let limits = super::mat::Limits {
+        max_values: opts.max_values,
+        // The values as `f64` are what the budget holds; the inflated bytes
+        // are at most that (a double stored as bytes inflates less than it converts).
+        max_inflated_bytes: (opts.max_values as u64)
+            .saturating_mul(8)
+            .min(opts.max_bytes.saturating_mul(8))
+            .saturating_add(1 << 16),
+    };
+    let arrays = super::mat::parse(&bytes, limits).map_err(|e| match e {
+        super::mat::Refusal::Bad(m) => InputError::Mat(m),
+        super::mat::Refusal::TooManyValues(limit) => InputError::TooLarge { limit },
+    })?;
+    drop(bytes);
     let mut channels = Vec::new();
     let mut rate = None;
-    let mut values = 0usize;
-    for a in mat.arrays() {
-        let Some(v) = mat_real(a.data()) else {
-            continue;
-        };
-        let size = a.size();
-        let rows = size.first().copied().unwrap_or(0);
-        let cols = size
-            .iter()
-            .skip(1)
-            .try_fold(1usize, |p, d| p.checked_mul(*d));
-        // The declared dimensions must hold exactly the values stored (a
-        // file that says 100 × 3 and stores 250 would index past its data).
-        let declared = cols.and_then(|c| rows.checked_mul(c));
-        let Some(cols) = cols.filter(|_| declared == Some(v.len())) else {
-            return Err(InputError::Mat(format!(
-                "variable `{}`: its dimensions {} do not hold its {} values",
-                a.name(),
-                size.iter()
-                    .map(|d| d.to_string())
-                    .collect::<Vec<_>>()
-                    .join(" × "),
-                v.len()
-            )));
-        };
+    for a in arrays {
+        let v = a.values;
+        let rows = a.dims.first().copied().unwrap_or(0);
+        // The parser checked that the dimensions hold exactly the values.
+        let cols = v.len().checked_div(rows).unwrap_or(0);
         if v.len() == 1 {
-            if MAT_RATE_NAMES.contains(&a.name()) {
+            if MAT_RATE_NAMES.contains(&a.name.as_str()) {
                 rate = Some(v[0]);
             }
             continue;
         }
-        values += v.len();
-        if values > opts.max_values {
-            return Err(InputError::TooLarge {
-                limit: opts.max_values,
-            });
-        }
         if let Some((line, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(InputError::NotFinite {
                 line: line + 1,
-                column: a.name().to_string(),
+                column: a.name.clone(),
                 text: x.to_string(),
             });
         }
         if rows == 1 || cols == 1 {
             channels.push(Channel {
-                name: a.name().to_string(),
+                name: a.name,
                 samples: v,
             });
         } else {
@@ -511,7 +551,7 @@ pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, Inp
                     })
                     .collect();
                 channels.push(Channel {
-                    name: format!("{}:{}", a.name(), j + 1),
+                    name: format!("{}:{}", a.name, j + 1),
                     samples,
                 });
             }
@@ -530,27 +570,6 @@ pub fn parse_mat<R: Read>(mut r: R, opts: &ReadOptions) -> Result<Recording, Inp
         channels,
         sample_rate_hz,
         notes: Vec::new(),
-    })
-}
-
-/// The real part of a numeric MAT array as `f64` (complex arrays are refused by returning `None`).
-fn mat_real(d: &matfile::NumericData) -> Option<Vec<f64>> {
-    use matfile::NumericData as N;
-    fn conv<T: Copy + Into<f64>>(v: &[T]) -> Vec<f64> {
-        v.iter().map(|x| (*x).into()).collect()
-    }
-    Some(match d {
-        N::Double { real, imag: None } => real.clone(),
-        N::Single { real, imag: None } => conv(real),
-        N::Int8 { real, imag: None } => conv(real),
-        N::UInt8 { real, imag: None } => conv(real),
-        N::Int16 { real, imag: None } => conv(real),
-        N::UInt16 { real, imag: None } => conv(real),
-        N::Int32 { real, imag: None } => conv(real),
-        N::UInt32 { real, imag: None } => conv(real),
-        N::Int64 { real, imag: None } => real.iter().map(|x| *x as f64).collect(),
-        N::UInt64 { real, imag: None } => real.iter().map(|x| *x as f64).collect(),
-        _ => return None,
     })
 }
 

@@ -6,6 +6,7 @@
 //! No Rerun here: `viz::measured` converts a [`Measured`] into a recording.
 
 pub mod input;
+pub mod mat;
 pub mod speed;
 pub mod train;
 
@@ -91,6 +92,33 @@ pub enum MeasuredError {
     TachLength { tach: usize, signal: usize },
     #[error(transparent)]
     Tach(#[from] speed::TachError),
+    #[error(
+        "{what} sample {index}: |x| = {value:e}; allowed up to {MAX_ABS_VALUE:e} (beyond it the indicators' fourth powers overflow to NaN; give the signal in a smaller unit)"
+    )]
+    ValueTooLarge {
+        what: &'static str,
+        index: usize,
+        value: f64,
+    },
+}
+
+/// The largest |value| of a signal analysed: its fourth power summed over
+/// 10⁹ samples (kurtosis, NA4, FM4) stays far inside `f64` (1e60⁴ · 1e9 = 1e249).
+pub const MAX_ABS_VALUE: f64 = 1e60;
+
+/// The highest shaft speed analysed (rpm), as `--rpm` allows.
+pub const MAX_RPM: f64 = 1e5;
+
+/// The first sample beyond [`MAX_ABS_VALUE`], refused.
+fn check_values(what: &'static str, x: &[f64]) -> Result<(), MeasuredError> {
+    match x.iter().position(|v| v.is_nan() || v.abs() > MAX_ABS_VALUE) {
+        Some(i) => Err(MeasuredError::ValueTooLarge {
+            what,
+            index: i + 1,
+            value: x[i].abs(),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Orders whose lines fix the speed: for every stage, mesh harmonics 1–3 and
@@ -119,6 +147,10 @@ pub fn comb_orders(teeth: usize, tr: &train::Train) -> Vec<f64> {
 /// TSA with its residual and difference signals, the figures of each
 /// revolution and the short-time spectra.
 pub fn analyze(x: &[f64], fs: f64, opts: &Options) -> Result<Measured, MeasuredError> {
+    check_values("signal", x)?;
+    if let SpeedMode::Tach(tach, _, _) = &opts.speed {
+        check_values("--tach", tach)?;
+    }
     let tr = train::Train::new(&opts.stages);
     let fr0 = opts.rpm / 60.0;
     let revolutions = x.len() as f64 / fs * fr0;
@@ -148,7 +180,10 @@ pub fn analyze(x: &[f64], fs: f64, opts: &Options) -> Result<Measured, MeasuredE
                     signal: x.len(),
                 });
             }
-            let t = speed::order_track(x, fs, tach, name, *ppr)?;
+            // The highest speed the sample rate resolves for the highest mesh
+            // order (the rule above), and at most the 100 000 rpm `--rpm` allows.
+            let max_hz = (fs / (2.5 * top)).min(MAX_RPM / 60.0);
+            let t = speed::order_track(x, fs, tach, name, *ppr, max_hz)?;
             let spr = t.samples_per_revolution;
             let used = SpeedUsed {
                 source: "tachometer",

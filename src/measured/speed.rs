@@ -143,6 +143,14 @@ pub enum TachError {
         needed: usize,
         ppr: usize,
     },
+    #[error(
+        "--tach `{name}`: its pulses give {rpm:.0} rpm; allowed up to {max_rpm:.0} rpm (the mesh must stay below the sample rate / 2.5, and --rpm allows up to 100000)"
+    )]
+    TooFast {
+        name: String,
+        rpm: f64,
+        max_rpm: f64,
+    },
 }
 
 /// Times (s) of the rising crossings of the middle level of a tachometer
@@ -197,6 +205,7 @@ pub fn order_track(
     tach: &[f64],
     tach_name: &str,
     ppr: usize,
+    max_hz: f64,
 ) -> Result<Tracked, TachError> {
     let ppr = ppr.max(1);
     let pulses = pulse_times(tach, fs);
@@ -215,6 +224,16 @@ pub fn order_track(
     let revs = (pulses.len() - 1) / ppr;
     let span = pulses[revs * ppr] - pulses[0];
     let mean_hz = revs as f64 / span;
+    // A speed beyond what the signal can resolve (a pulse every other sample
+    // read at one pulse a revolution) would give few samples a revolution
+    // and many revolutions: refused before the resampled signal is allocated.
+    if !(mean_hz.is_finite() && mean_hz <= max_hz) {
+        return Err(TachError::TooFast {
+            name: tach_name.to_string(),
+            rpm: 60.0 * mean_hz,
+            max_rpm: 60.0 * max_hz,
+        });
+    }
     let spr = ((fs / mean_hz).round() as usize).max(8);
     // t(θ) at θ in pulse units (pulse index, fractional).
     let t_at = |u: f64| -> f64 {

@@ -1,0 +1,579 @@
+//! The hostile catalogue (issue 25): files, signals and output paths made
+//! as an attacker would, each generated here at run time (small files;
+//! sparse where the size matters) and each asserting the exit code, one line
+//! naming the field, the value and what is allowed, the child's peak memory
+//! (getrusage) under the budget where memory is the attack, and no temporary
+//! left behind.
+#![cfg(unix)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// What one child did: its exit code (128 + signal if killed), stderr, stdout, peak RSS.
+struct Ran {
+    code: i32,
+    stderr: String,
+    stdout: String,
+    peak_mb: f64,
+}
+
+/// Run the binary with `args` (stdout and stderr to files, so nothing
+/// blocks); kill it after `limit` (a hang is a failure: code 137).
+///
+/// The peak memory: a child's `ru_maxrss` (getrusage) starts from the RSS
+/// of the process it was forked from (Linux keeps the high-water mark across
+/// `execve`), here the whole test harness. So the child is started through
+/// GNU `time -f %M` (a small process: its child's `ru_maxrss` is the
+/// binary's own) where it exists; else the peak is the child's `VmHWM`
+/// (the high-water mark of its own address space since `execve`), polled
+/// every 10 ms, a lower bound. With `signal_after`, the binary is started
+/// directly (the signal must reach it, not `time`).
+fn run_with(
+    args: &[&std::ffi::OsStr],
+    limit: Duration,
+    signal_after: Option<(Duration, i32)>,
+) -> Ran {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, err, peak) = (
+        dir.path().join("out"),
+        dir.path().join("err"),
+        dir.path().join("peak"),
+    );
+    let bin = assert_cmd::cargo::cargo_bin("gearscope");
+    let time = Path::new("/usr/bin/time");
+    let timed = signal_after.is_none() && time.exists();
+    let mut cmd = if timed {
+        let mut c = std::process::Command::new(time);
+        c.args(["-f", "%M", "-o"]).arg(&peak).arg(&bin);
+        c
+    } else {
+        std::process::Command::new(&bin)
+    };
+    let mut child = cmd
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as i32;
+    let t0 = std::time::Instant::now();
+    let mut sent = false;
+    let mut hwm_kb = 0.0f64;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if !timed
+            && let Ok(st) = std::fs::read_to_string(format!("/proc/{pid}/status"))
+            && let Some(l) = st.lines().find(|l| l.starts_with("VmHWM:"))
+        {
+            let kb: f64 = l
+                .split_whitespace()
+                .nth(1)
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0);
+            hwm_kb = hwm_kb.max(kb);
+        }
+        if let Some((after, sig)) = signal_after
+            && !sent
+            && t0.elapsed() >= after
+        {
+            // SAFETY: signalling our own child.
+            unsafe { libc::kill(pid, sig) };
+            sent = true;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    use std::os::unix::process::ExitStatusExt;
+    let code = status
+        .code()
+        .or_else(|| status.signal().map(|s| 128 + s))
+        .unwrap_or(-1);
+    let peak_kb = if timed {
+        // The last line (GNU time writes "Command exited with non-zero status N" before it).
+        std::fs::read_to_string(&peak)
+            .ok()
+            .and_then(|t| t.lines().last().and_then(|l| l.trim().parse().ok()))
+            .unwrap_or(f64::NAN)
+    } else {
+        hwm_kb
+    };
+    Ran {
+        code,
+        stderr: std::fs::read_to_string(&err).unwrap(),
+        stdout: std::fs::read_to_string(&out).unwrap(),
+        peak_mb: peak_kb / 1024.0,
+    }
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Ran {
+    run_with(args, Duration::from_secs(120), None)
+}
+
+/// `args` as OS strings.
+macro_rules! a {
+    ($($x:expr),* $(,)?) => { &[$(std::ffi::OsStr::new(&$x)),*] };
+}
+
+/// Exit code 2, one line, no panic, every fragment in the line.
+#[track_caller]
+fn refused(r: &Ran, fragments: &[&str]) {
+    let line = r.stderr.trim();
+    assert_eq!(r.code, 2, "{line}");
+    assert_eq!(line.lines().count(), 1, "{line}");
+    assert!(!line.contains("panicked"), "{line}");
+    for f in fragments {
+        assert!(line.contains(f), "`{f}` missing in: {line}");
+    }
+}
+
+/// No `.part` file in `dir`.
+#[track_caller]
+fn no_temporary(dir: &Path) {
+    let parts: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".part"))
+        .collect();
+    assert!(parts.is_empty(), "{parts:?}");
+}
+
+const ANALYZE: [&str; 6] = ["--rpm", "3785", "--teeth", "19", "--sample-rate", "20000"];
+
+fn analyze(file: &Path, extra: &[&str]) -> Ran {
+    let mut v: Vec<&std::ffi::OsStr> = vec!["analyze".as_ref(), file.as_os_str()];
+    v.extend(ANALYZE.iter().map(|s| std::ffi::OsStr::new(*s)));
+    v.extend(extra.iter().map(|s| std::ffi::OsStr::new(*s)));
+    run(&v)
+}
+
+// ---------- MAT level 5, written here ----------
+
+fn el(out: &mut Vec<u8>, ty: u32, data: &[u8]) {
+    out.extend(ty.to_le_bytes());
+    out.extend((data.len() as u32).to_le_bytes());
+    out.extend(data);
+    while !out.len().is_multiple_of(8) {
+        out.push(0);
+    }
+}
+
+/// A double matrix with these declared dimensions and values.
+fn mat_matrix(name: &str, dims: &[i32], v: &[f64]) -> Vec<u8> {
+    let mut body = Vec::new();
+    el(&mut body, 6, &[6, 0, 0, 0, 0, 0, 0, 0]);
+    let d: Vec<u8> = dims.iter().flat_map(|x| x.to_le_bytes()).collect();
+    el(&mut body, 5, &d);
+    el(&mut body, 1, name.as_bytes());
+    let data: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+    el(&mut body, 9, &data);
+    let mut out = Vec::new();
+    el(&mut out, 14, &body);
+    out
+}
+
+fn compressed(inner: &[u8], level: flate2::Compression) -> Vec<u8> {
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), level);
+    z.write_all(inner).unwrap();
+    let z = z.finish().unwrap();
+    let mut out = Vec::new();
+    out.extend(15u32.to_le_bytes());
+    out.extend((z.len() as u32).to_le_bytes());
+    out.extend(z);
+    out
+}
+
+fn mat_file(path: &Path, body: &[u8]) {
+    let mut b = format!("{:<116}", "MATLAB 5.0 MAT-file, hostile catalogue").into_bytes();
+    b.extend([0u8; 8]);
+    b.extend([0x00, 0x01, b'I', b'M']);
+    b.extend(body);
+    std::fs::write(path, b).unwrap();
+}
+
+/// Cause 1: declared sizes that do not match the data, a negative and an
+/// overflowing dimension: one line naming the variable (was a panic, 101).
+#[test]
+fn mat_dimensions_that_lie_are_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let v: Vec<f64> = (0..250).map(|i| (i as f64 * 0.1).sin()).collect();
+    for (name, dims, want) in [
+        ("short", vec![100, 3], "do not hold its 250 values"),
+        (
+            "negative",
+            vec![-250, 1],
+            "dimension -250; allowed 0 to 2147483647",
+        ),
+        ("overflow", vec![i32::MAX, i32::MAX, i32::MAX], "overflow"),
+    ] {
+        let p = dir.path().join(format!("{name}.mat"));
+        mat_file(&p, &mat_matrix("accel", &dims, &v));
+        let r = analyze(&p, &[]);
+        refused(&r, &["MAT", "accel", want]);
+    }
+}
+
+/// Cause 2: a decompression bomb stops at the cap the budget gives (peak
+/// memory under the budget), 10 000 nested compressed elements stop at the
+/// nesting limit (was a stack overflow, 134), a bad zlib stream is one line.
+#[test]
+fn mat_bombs_nesting_and_bad_streams_are_one_line_within_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    // 400 MB of doubles inflated from about 400 kB, compressed in chunks
+    // (the harness itself never holds them).
+    let n = 50_000_000usize;
+    let mut body = Vec::new();
+    el(&mut body, 6, &[6, 0, 0, 0, 0, 0, 0, 0]);
+    el(
+        &mut body,
+        5,
+        &[(n as i32).to_le_bytes(), 1i32.to_le_bytes()].concat(),
+    );
+    el(&mut body, 1, b"boom");
+    body.extend(9u32.to_le_bytes());
+    body.extend(((8 * n) as u32).to_le_bytes());
+    let mut head = Vec::new();
+    head.extend(14u32.to_le_bytes());
+    head.extend(((body.len() + 8 * n) as u32).to_le_bytes());
+    head.extend(body);
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::best());
+    z.write_all(&head).unwrap();
+    let zeros = vec![0u8; 1 << 20];
+    for _ in 0..(8 * n) >> 20 {
+        z.write_all(&zeros).unwrap();
+    }
+    z.write_all(&zeros[..(8 * n) % (1 << 20)]).unwrap();
+    let z = z.finish().unwrap();
+    let mut bomb = Vec::new();
+    bomb.extend(15u32.to_le_bytes());
+    bomb.extend((z.len() as u32).to_le_bytes());
+    bomb.extend(z);
+    let p = dir.path().join("bomb.mat");
+    mat_file(&p, &bomb);
+    assert!(std::fs::metadata(&p).unwrap().len() < 1_000_000);
+    let r = analyze(&p, &["--max-memory-gb", "0.1"]);
+    // Refused at the declared size against the values limit, or at the inflate cap.
+    refused(&r, &["bomb.mat"]);
+    assert!(r.peak_mb < 100.0, "peak {} MB", r.peak_mb);
+
+    // 10 000 compressed elements, each inside the one before.
+    let mut nested = mat_matrix("x", &[100, 1], &[0.0; 100]);
+    for _ in 0..10_000 {
+        nested = compressed(&nested, flate2::Compression::none());
+    }
+    let p = dir.path().join("nested.mat");
+    mat_file(&p, &nested);
+    let r = analyze(&p, &[]);
+    refused(&r, &["nested 3 deep; allowed up to 2"]);
+
+    let mut bad = compressed(
+        &mat_matrix("x", &[100, 1], &[1.0; 100]),
+        flate2::Compression::best(),
+    );
+    let k = bad.len();
+    bad[k - 12..].fill(0xA5);
+    let p = dir.path().join("badzlib.mat");
+    mat_file(&p, &bad);
+    let r = analyze(&p, &[]);
+    refused(&r, &["not a valid zlib stream"]);
+}
+
+/// Cause 3: a device, a link to one, and a FIFO have no size to estimate
+/// from: read up to the budget's limit and refused there (was read until
+/// memory ran out), for measured files, run files, sweep bases and shards.
+#[test]
+fn streams_without_a_size_are_read_up_to_the_limit_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = analyze(Path::new("/dev/zero"), &["--max-memory-gb", "0.2"]);
+    refused(
+        &r,
+        &[
+            "/dev/zero",
+            "a character device of more than",
+            "bytes; allowed up to",
+        ],
+    );
+    assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
+    let link = dir.path().join("zero.mat");
+    std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+    let r = analyze(&link, &["--max-memory-gb", "0.2"]);
+    refused(&r, &["zero.mat", "character device"]);
+    assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
+
+    let r = run(a!["run", "/dev/zero", "--no-recording", "--quiet"]);
+    refused(&r, &["/dev/zero", "allowed up to 16777216 bytes"]);
+    assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
+
+    let r = run(a!["merge", "/dev/zero", "--max-memory-gb", "0.2", "--out"]
+        .iter()
+        .copied()
+        .chain([dir.path().join("m").as_os_str()])
+        .collect::<Vec<_>>()
+        .as_slice());
+    refused(&r, &["/dev/zero", "memory budget"]);
+    assert!(r.peak_mb < 300.0, "peak {} MB", r.peak_mb);
+
+    let sweep = dir.path().join("s.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"/dev/zero\"\n[[axis]]\nkey = \"operating.speed_rpm\"\nvalues = [2000.0]\n",
+    )
+    .unwrap();
+    let r = run(a![
+        "sweep",
+        sweep,
+        "--no-recording",
+        "--quiet",
+        "--out-dir",
+        dir.path()
+    ]);
+    refused(&r, &["base", "allowed up to 16777216 bytes"]);
+
+    // A FIFO fed without end.
+    let fifo = dir.path().join("feed.csv");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: a valid C path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let f2 = fifo.clone();
+    let feeder = std::thread::spawn(move || {
+        let mut w = std::fs::OpenOptions::new().write(true).open(&f2).unwrap();
+        let line = b"0.1,0.2\n".repeat(8192);
+        while w.write_all(&line).is_ok() {}
+    });
+    let r = analyze(&fifo, &["--max-memory-gb", "0.2"]);
+    refused(&r, &["feed.csv", "a FIFO or pipe of more than"]);
+    assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
+    feeder.join().unwrap();
+}
+
+/// Cause 4: one huge CSV line of separators (was 5.3 GB against 4 GB).
+#[test]
+fn one_huge_csv_line_is_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("wide.csv");
+    std::fs::write(&p, "1,".repeat(2_000_000) + "1\n").unwrap();
+    let r = analyze(&p, &[]);
+    refused(&r, &["line 1: 2000001 columns; allowed: 1 to 65535"]);
+    assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
+}
+
+/// A 16-bit mono WAV header claiming `samples`, its data sparse (zeros).
+fn sparse_wav(path: &Path, samples: u32) {
+    let mut h = Vec::new();
+    h.extend(b"RIFF");
+    h.extend((36 + 2 * samples).to_le_bytes());
+    h.extend(b"WAVEfmt ");
+    h.extend(16u32.to_le_bytes());
+    h.extend(1u16.to_le_bytes());
+    h.extend(1u16.to_le_bytes());
+    h.extend(20_000u32.to_le_bytes());
+    h.extend(40_000u32.to_le_bytes());
+    h.extend(2u16.to_le_bytes());
+    h.extend(16u16.to_le_bytes());
+    h.extend(b"data");
+    h.extend((2 * samples).to_le_bytes());
+    std::fs::write(path, &h).unwrap();
+    let f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    f.set_len(h.len() as u64 + 2 * samples as u64).unwrap();
+}
+
+/// Cause 5 (analyze): `--baseline` counts both recordings; a tachometer
+/// pulse every other sample is an implausible speed; 40 000 `--mesh` stages.
+#[test]
+fn what_analyze_costs_is_estimated_or_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (x, b) = (dir.path().join("x.wav"), dir.path().join("b.wav"));
+    // 2.5 M samples each: 0.64 GB estimated alone, 1.28 GB together.
+    sparse_wav(&x, 2_500_000);
+    sparse_wav(&b, 2_500_000);
+    let r = analyze(
+        &x,
+        &["--max-memory-gb", "1", "--baseline", b.to_str().unwrap()],
+    );
+    refused(&r, &["memory", "beyond the budget of 1.00 GB"]);
+
+    // Signal and tach: a pulse every second sample.
+    let p = dir.path().join("tach.csv");
+    let mut s = String::from("tach,x\n");
+    for i in 0..200_000 {
+        s += &format!("{},{}\n", i % 2, (i as f64 * 0.37).sin());
+    }
+    std::fs::write(&p, s).unwrap();
+    let r = analyze(&p, &["--tach", "tach", "--column", "x"]);
+    refused(&r, &["--tach `tach`", "600000 rpm", "allowed up to"]);
+
+    let mut args = vec![];
+    for _ in 0..40_000 {
+        args.push("--mesh");
+        args.push("19:31");
+    }
+    let r = analyze(&p, &args);
+    refused(&r, &["--mesh (stages) = 40000", "[0, 32]"]);
+}
+
+/// Cause 17: a byte-order mark is not part of the first header; without a
+/// header the first sample stays a sample; 1e307 is refused, not NaN.
+#[test]
+fn a_byte_order_mark_and_overflowing_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let fs = 20_000.0;
+    let sig = |i: usize| (2.0 * std::f64::consts::PI * 1198.6 * i as f64 / fs).sin();
+    let mut with = String::from("\u{feff}time,accel\n");
+    let mut without = String::from("\u{feff}");
+    for i in 0..40_000 {
+        with += &format!("{:.8},{:.6}\n", i as f64 / fs, sig(i));
+        without += &format!("{:.6}\n", sig(i));
+    }
+    let p = dir.path().join("bom.csv");
+    std::fs::write(&p, with).unwrap();
+    let r = run(a!["analyze", p, "--rpm", "3785", "--teeth", "19", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["channel"], "accel");
+    assert!((v["sample_rate_hz"].as_f64().unwrap() - fs).abs() < 1e-3);
+    let p = dir.path().join("bom-bare.csv");
+    std::fs::write(&p, without).unwrap();
+    let r = analyze(&p, &["--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["channel"], "column 1");
+
+    let p = dir.path().join("huge.csv");
+    let mut s = String::new();
+    for i in 0..40_000 {
+        s += &format!("{:e}\n", 1e307 * sig(i));
+    }
+    std::fs::write(&p, s).unwrap();
+    let r = analyze(&p, &[]);
+    refused(&r, &["signal sample", "allowed up to 1e60"]);
+}
+
+// ---------- sweeps ----------
+
+fn sweep_file(dir: &Path, axes: &str) -> PathBuf {
+    let p = dir.join("s.toml");
+    std::fs::write(&p, format!("base = \"seed\"\n{axes}")).unwrap();
+    p
+}
+
+/// Causes 7, 8: keys on two axes, non-numeric keys, missing keys, 2⁶⁴ points:
+/// one line before any work (was exit 0 with every row an error).
+#[test]
+fn sweep_keys_that_cannot_mean_anything_are_refused_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let ax = |k: &str| format!("[[axis]]\nkey = \"{k}\"\nvalues = [1.0, 2.0]\n");
+    for (axes, want) in [
+        (
+            ax("operating.speed_rpm") + &ax("operating.speed_rpm"),
+            "already set by axis[0]",
+        ),
+        (ax("title"), "`title` is a string in the base run file; an axis sets numbers only"),
+        (ax("pair"), "`pair` is a table"),
+        (ax("operating.no_such_key"), "no key `no_such_key`"),
+        (
+            "[[axis]]\nkeys = [\"operating.speed_rpm\", \"operating.speed_rpm\"]\nvalues = [1.0]\n".into(),
+            "already set by axis[0]",
+        ),
+        (
+            (0..4)
+                .map(|k| format!("[[axis]]\nkey = \"{}\"\nrange = {{ start = 1.0, stop = 2.0, count = 65536 }}\n", ["operating.speed_rpm", "operating.torque_nm", "pair.face_width_mm", "pair.helix_angle_rad"][k]))
+                .collect::<String>(),
+            "1.845e19 points",
+        ),
+    ] {
+        let p = sweep_file(dir.path(), &axes);
+        let t0 = std::time::Instant::now();
+        let r = run(a!["sweep", p, "--no-recording", "--quiet", "--out-dir", dir.path()]);
+        refused(&r, &[want]);
+        assert!(t0.elapsed() < Duration::from_secs(20), "{:?}", t0.elapsed());
+        assert!(!dir.path().join("sweep.csv").exists());
+    }
+}
+
+// ---------- outputs ----------
+
+/// Cause 11: SIGTERM and SIGHUP during a sweep remove every temporary and
+/// exit with 143 and 129 (the old table kept) or the sweep had finished.
+#[test]
+fn sigterm_and_sighup_remove_the_temporaries() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = sweep_file(
+        dir.path(),
+        "[[axis]]\nkey = \"operating.speed_rpm\"\nrange = { start = 2000.0, stop = 6000.0, count = 24 }\n",
+    );
+    for (sig, code) in [(libc::SIGTERM, 143), (libc::SIGHUP, 129)] {
+        for delay in [100u64, 800] {
+            let out = dir.path().join(format!("o{sig}-{delay}"));
+            std::fs::create_dir(&out).unwrap();
+            std::fs::write(out.join("sweep.csv"), "old\n").unwrap();
+            let r = run_with(
+                a!["sweep", p, "--no-recording", "--quiet", "--out-dir", out],
+                Duration::from_secs(300),
+                Some((Duration::from_millis(delay), sig)),
+            );
+            no_temporary(&out);
+            let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+            if r.code == code {
+                assert_eq!(csv, "old\n");
+                assert_eq!(r.stderr.trim().lines().count(), 1, "{}", r.stderr);
+            } else {
+                assert_eq!(r.code, 0, "signal {sig} after {delay} ms: {}", r.stderr);
+            }
+        }
+    }
+}
+
+/// Causes 12, 13, 16: a FIFO is written through (not replaced), a link to a
+/// file keeps being a link, a name too long for its temporary and a folder
+/// are refused before the work.
+#[test]
+fn output_targets_that_are_not_plain_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("summary.json");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: a valid C path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let f2 = fifo.clone();
+    let reader = std::thread::spawn(move || std::fs::read_to_string(&f2).unwrap());
+    let r = run(a!["run", "--no-recording", "--quiet", "--summary", fifo]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let got = reader.join().unwrap();
+    assert!(got.contains('{'), "{got}");
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
+
+    let real = dir.path().join("real.json");
+    std::fs::write(&real, "old").unwrap();
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let r = run(a!["run", "--no-recording", "--quiet", "--summary", link]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(std::fs::read_to_string(&real).unwrap().contains('{'));
+    no_temporary(dir.path());
+
+    let long = dir.path().join(format!("{}.json", "n".repeat(245)));
+    let t0 = std::time::Instant::now();
+    let r = run(a!["run", "--no-recording", "--quiet", "--summary", long]);
+    refused(&r, &["250 bytes; allowed up to 238"]);
+    assert!(t0.elapsed() < Duration::from_secs(10));
+
+    let r = run(a!["run", "--quiet", "--out", dir.path()]);
+    refused(&r, &["is a folder; give a file name"]);
+    assert!(t0.elapsed() < Duration::from_secs(20));
+}
