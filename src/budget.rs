@@ -13,7 +13,7 @@
 use std::f64::consts::PI;
 
 use crate::config::{Case, ContactLaw};
-use crate::dynamics::{Drivetrain, DynamicModel};
+use crate::dynamics::{Drivetrain, DynamicModel, SolverKind};
 use crate::gear::Member;
 
 /// Limits a command must stay within.
@@ -214,6 +214,25 @@ const S_PER_VERTEX: f64 = 1.0e-6;
 /// and the full analysis: about 6 transforms of the record).
 const S_PER_SAMPLE_ANALYSIS: f64 = 0.25e-6;
 
+/// Looking one fault up for one slice at one angle (`FaultMap::break_radius`
+/// and `crack` filter every fault for each slice evaluation and gap row):
+/// a compare of member and tooth, about 1 ns; taken as 2 ns (upper side).
+const S_PER_FAULT_CHECK: f64 = 2e-9;
+
+/// RK4 steps one Dormand–Prince step of tolerance `rtol` costs, in
+/// right-hand-side evaluations over RK4's 4 per grid step: at `rtol` ≥ 1e-5
+/// the adaptive solver takes about the grid's steps at 6 evaluations plus
+/// rejected ones (3 taken); below, the steps grow as `rtol^-0.75` (the
+/// contact's kinks keep the order well below 5: measured on the seed pair,
+/// 1e-5 → 1e-7 gave 6× the evaluations, 1e-7 → 1e-9 more than 13×; the
+/// exponent 0.75 gives 32× a decade pair, on the upper side of both).
+pub fn solver_factor(solver: SolverKind) -> f64 {
+    match solver {
+        SolverKind::Rk4 => 1.0,
+        SolverKind::DormandPrince { rtol } => 3.0 * (1e-5 / rtol).max(1.0).powf(0.75),
+    }
+}
+
 /// Slices the stiffness model will use (the automatic convergence doubles up to 1024).
 fn slices(case: &Case) -> f64 {
     match case.model.slices {
@@ -305,16 +324,21 @@ pub fn stiffness(case: &Case) -> Estimate {
     let evaluations = angles * n + convergence;
     // Per angle: total, length, friction share and arm (5), up to 4 pair columns.
     let bytes = angles * 10.0 * 8.0 + n * 64.0 * 1024.0;
+    // Every faulty evaluation looks every fault up (twice: break and crack).
+    let fault_checks = 2.0 * evaluations * case.faults.len() as f64;
     Estimate {
         parts: vec![Part {
             what: "stiffness (slice × angle evaluations)",
             count: evaluations,
             bytes,
-            seconds: evaluations * S_PER_SLICE_ANGLE + n * S_PER_SLICE_MODEL,
+            seconds: evaluations * S_PER_SLICE_ANGLE
+                + n * S_PER_SLICE_MODEL
+                + fault_checks * S_PER_FAULT_CHECK,
             keys: format!(
-                "model.angle_step_deg = {}, model.slices = {}, {revs} revolutions of faults",
+                "model.angle_step_deg = {}, model.slices = {}, {revs} revolutions of faults, {} faults",
                 case.model.angle_step_rad.to_degrees(),
-                slices_text(case)
+                slices_text(case),
+                case.faults.len()
             ),
         }],
     }
@@ -354,7 +378,9 @@ pub fn gap_tables(case: &Case) -> Estimate {
             what: "gap tables (breakpoints)",
             count: breakpoints,
             bytes: breakpoints * 136.0 * 1.5,
-            seconds: computed * S_PER_GAP_ROW_SLICE + 0.014 * (per_rev * revs / 3600.0) * n / 64.0,
+            seconds: computed
+                * (S_PER_GAP_ROW_SLICE + 2.0 * case.faults.len() as f64 * S_PER_FAULT_CHECK)
+                + 0.014 * (per_rev * revs / 3600.0) * n / 64.0,
             keys: format!(
                 "model.angle_step_deg = {}, model.slices = {}, {} faults",
                 case.model.angle_step_rad.to_degrees(),
@@ -419,6 +445,7 @@ pub fn condition(case: &Case) -> Estimate {
         DynamicModel::LateralTorsionalAxial => (14.0, 3.0 * S_PER_STEP),
         _ => (10.0, S_PER_STEP),
     };
+    let solver = solver_factor(case.dynamics.solver);
     // The excitation table (3 stages × 5 values per step of one period) and
     // the response; the analysis' transforms hold a few complex copies.
     let table = steps_per_rev * revs * 3.0 * 5.0 * 8.0;
@@ -426,10 +453,16 @@ pub fn condition(case: &Case) -> Estimate {
         parts: vec![
             Part {
                 what: "dynamics (time steps)",
-                count: samples + settle,
+                // In RK4 steps: an adaptive solver's evaluations / 4.
+                count: (samples + settle) * solver,
                 bytes: table + samples * components * 8.0 + 2.0 * steps_per_rev * 8.0,
-                seconds: (samples + settle) * step_cost,
-                keys: dyn_keys(case),
+                seconds: (samples + settle) * step_cost * solver,
+                keys: match case.dynamics.solver {
+                    SolverKind::Rk4 => dyn_keys(case),
+                    SolverKind::DormandPrince { rtol } => {
+                        format!("dynamics.solver_tolerance = {rtol:e}, {}", dyn_keys(case))
+                    }
+                },
             },
             Part {
                 what: "spectra and indicators (samples)",
@@ -593,5 +626,74 @@ mod tests {
             let mem = e.parts[0].bytes;
             assert!((mem / 2.47e9 - 1.0).abs() < 0.1, "{file}: {mem:e} B");
         }
+    }
+
+    fn seed_with(edit: impl Fn(&str) -> String) -> Case {
+        let text = edit(crate::presets::get("seed").unwrap());
+        Case::from_toml(&text).unwrap()
+    }
+
+    /// The Dormand–Prince estimate counts RK4-equivalent steps (4 evaluations
+    /// each): the evaluations the solver took at 1e-6 are below it, and the
+    /// tighter tolerance costs more in the estimate than in the run.
+    #[test]
+    fn the_adaptive_solver_estimate_covers_its_evaluations() {
+        let dp = |tol: f64| {
+            seed_with(|t| {
+                t.replace(
+                    "ste_harmonics_um = []",
+                    &format!(
+                        "ste_harmonics_um = []\nsolver = \"dormand-prince\"\nsolver_tolerance = {tol:e}\nrecord_revolutions = 2"
+                    ),
+                )
+            })
+        };
+        let case = dp(1e-6);
+        let r = crate::analysis::run(&case, &Default::default(), &|_| {}).unwrap();
+        let est = condition(&case).parts[0].count;
+        let evals = r.healthy.response.rhs_evaluations as f64;
+        assert!(
+            4.0 * est >= evals,
+            "estimated {est:e} RK4 steps, {evals:e} evaluations"
+        );
+        assert!(
+            4.0 * est < 100.0 * evals,
+            "estimated {est:e} RK4 steps, {evals:e} evaluations"
+        );
+        // 1e-9 against 1e-6: 178× in the estimate, the run (13× a decade pair measured) less.
+        let ratio = condition(&dp(1e-9)).parts[0].count / est;
+        assert!(ratio > 100.0, "{ratio}");
+        assert_eq!(solver_factor(SolverKind::Rk4), 1.0);
+    }
+
+    /// Every fault is looked up at every slice evaluation: the time 1000
+    /// faults add to the stiffness is on the upper side of what they cost
+    /// (the faster of two runs each, debug build: slower than the release
+    /// rates the estimate is for, so the check is strict).
+    #[test]
+    fn the_stiffness_estimate_covers_the_fault_count() {
+        let with = |n: usize| {
+            seed_with(|t| {
+                let i = t.find("[[fault]]").unwrap();
+                let j = t.find("# What the paper").unwrap();
+                format!("{}{}{}", &t[..i], t[i..j].repeat(n), &t[j..])
+            })
+        };
+        let time = |c: &Case| {
+            (0..2)
+                .map(|_| {
+                    let t0 = std::time::Instant::now();
+                    std::hint::black_box(crate::stiffness::report(c));
+                    t0.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (one, many) = (with(1), with(1000));
+        let measured = time(&many) - time(&one);
+        let estimated = stiffness(&many).seconds() - stiffness(&one).seconds();
+        assert!(
+            estimated >= measured && estimated < 20.0 * measured.max(1e-3),
+            "1000 faults: estimated +{estimated:.2} s, measured +{measured:.2} s"
+        );
     }
 }

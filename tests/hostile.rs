@@ -577,3 +577,58 @@ fn output_targets_that_are_not_plain_files() {
     refused(&r, &["is a folder; give a file name"]);
     assert!(t0.elapsed() < Duration::from_secs(20));
 }
+
+/// Cause 5 (run): the fault count and the adaptive solver's tolerance are in
+/// the estimate (10⁵ faults were estimated at 0.7 s and ran past 60 s;
+/// Dormand–Prince at 1e-9 estimated 0.6 s, ran past 60 s): refused at once
+/// under a one-minute budget, naming the key.
+#[test]
+fn what_run_costs_is_in_the_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = gearscope::presets::get("seed").unwrap();
+    let (i, j) = (
+        seed.find("[[fault]]").unwrap(),
+        seed.find("# What the paper").unwrap(),
+    );
+    let many = dir.path().join("faults.toml");
+    std::fs::write(
+        &many,
+        format!("{}{}{}", &seed[..i], seed[i..j].repeat(20_000), &seed[j..]),
+    )
+    .unwrap();
+    let t0 = std::time::Instant::now();
+    let r = run(a![
+        "run",
+        many,
+        "--no-recording",
+        "--quiet",
+        "--max-minutes",
+        "1"
+    ]);
+    refused(&r, &["beyond the budget of 60.0 s", "20000 faults"]);
+    let dp = dir.path().join("dp.toml");
+    std::fs::write(
+        &dp,
+        seed.replace(
+            "ste_harmonics_um = []",
+            "ste_harmonics_um = []\nsolver = \"dormand-prince\"\nsolver_tolerance = 1e-9",
+        ),
+    )
+    .unwrap();
+    let r = run(a![
+        "run",
+        dp,
+        "--no-recording",
+        "--quiet",
+        "--max-minutes",
+        "1"
+    ]);
+    refused(
+        &r,
+        &[
+            "beyond the budget of 60.0 s",
+            "dynamics.solver_tolerance = 1e-9",
+        ],
+    );
+    assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", t0.elapsed());
+}
