@@ -496,48 +496,73 @@ pub fn run(case: &Case) -> Estimate {
         .and(recording)
 }
 
-/// A sweep (or one shard) of `points` points, estimated from `probes` (cases
-/// at the grid's corners and middle): the geometry (solids, stiffness) is
-/// built once per distinct geometry and the gap tables once per distinct
-/// geometry and torque (`analysis::Cache`), the condition once per point;
-/// `threads` work at once, and the cache holds `cache_entries` of each.
+/// One part's estimate of a case.
+type EstimateOf = fn(&Case) -> Estimate;
+
+/// A part summed over probes: what, keys, seconds, count, largest bytes.
+type Sums = (&'static str, String, f64, f64, f64);
+
+/// A sweep (or one shard) of `points` points, estimated from `probes` (the
+/// cases of every point, or of a spread of them: taken one at a time, never
+/// held together): the geometry (solids, stiffness) is built once per
+/// distinct geometry and the gap tables once per distinct geometry and
+/// torque (`analysis::Cache`), the condition once per point; `threads` work
+/// at once, and the cache holds `cache_entries` of each. Time is the mean
+/// over the probes times the runs; memory the largest of any probe times
+/// what is held at once (a bound however the sizes vary along the axes).
 pub fn sweep(
-    probes: &[Case],
+    probes: impl IntoIterator<Item = Case>,
     points: usize,
     geometries: usize,
     contacts: usize,
     threads: usize,
     cache_entries: usize,
 ) -> Estimate {
-    if probes.is_empty() {
-        return Estimate::default();
-    }
-    let n = probes.len() as f64;
     let threads = threads.max(1) as f64;
-    let parts = [
-        (solids as fn(&Case) -> Estimate, geometries, "geometry"),
-        (stiffness, geometries, "geometry"),
-        (gap_tables, contacts, "contact"),
-        (condition, points, "point"),
+    let parts: [(EstimateOf, usize, bool); 4] = [
+        (solids, geometries, false),
+        (stiffness, geometries, false),
+        (gap_tables, contacts, false),
+        (condition, points, true),
     ];
+    // Per part of every estimate: (what, keys, sum of seconds, sum of counts, largest bytes).
+    let mut acc: Vec<Vec<Sums>> = vec![Vec::new(); parts.len()];
+    let mut n = 0usize;
+    for case in probes {
+        n += 1;
+        for (k, (f, _, _)) in parts.iter().enumerate() {
+            let e = f(&case);
+            if acc[k].is_empty() {
+                acc[k] = e
+                    .parts
+                    .iter()
+                    .map(|p| (p.what, p.keys.clone(), 0.0, 0.0, 0.0))
+                    .collect();
+            }
+            for (a, p) in acc[k].iter_mut().zip(&e.parts) {
+                a.2 += p.seconds;
+                a.3 += p.count;
+                a.4 = f64::max(a.4, p.bytes);
+            }
+        }
+    }
     let mut out = Estimate::default();
-    for (f, runs, kind) in parts {
-        let es: Vec<Estimate> = probes.iter().map(f).collect();
-        let held = match kind {
-            "point" => threads,
-            _ => runs.min(cache_entries) as f64,
+    if n == 0 {
+        return out;
+    }
+    for (k, (_, runs, per_point)) in parts.iter().enumerate() {
+        let held = if *per_point {
+            threads
+        } else {
+            (*runs).min(cache_entries) as f64
         };
-        for k in 0..es[0].parts.len() {
-            let mean_s = es.iter().map(|e| e.parts[k].seconds).sum::<f64>() / n;
-            let mean_c = es.iter().map(|e| e.parts[k].count).sum::<f64>() / n;
-            let max_b = es.iter().map(|e| e.parts[k].bytes).fold(0.0, f64::max);
-            let p = &es[0].parts[k];
+        for (what, keys, s, c, b) in acc[k].drain(..) {
             out.parts.push(Part {
-                what: p.what,
-                count: mean_c * runs as f64,
-                bytes: max_b * held,
-                seconds: mean_s * runs as f64 / threads,
-                keys: p.keys.clone(),
+                what,
+                count: c / n as f64 * *runs as f64,
+                bytes: b * held,
+                seconds: s / n as f64 * *runs as f64 / threads,
+                keys,
             });
         }
     }

@@ -632,3 +632,33 @@ fn what_run_costs_is_in_the_estimate() {
     );
     assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", t0.elapsed());
 }
+
+/// Cause 6: the sweep's estimate is over every point: a point beyond the
+/// budget between invalid corners and middle (was estimated at 0 and run)
+/// refuses the sweep before any work.
+#[test]
+fn the_sweep_estimate_sees_every_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = sweep_file(
+        dir.path(),
+        "[[axis]]\nkey = \"model.angle_step_deg\"\nvalues = [-1.0, 0.001, -1.0, -1.0]\n",
+    );
+    let r = run(a![
+        "sweep",
+        p,
+        "--no-recording",
+        "--quiet",
+        "--out-dir",
+        dir.path()
+    ]);
+    refused(
+        &r,
+        &[
+            "sweep shard 1/1 (4 points)",
+            "model.angle_step_deg = 0.001",
+            "beyond the budget of 4.00 GB",
+        ],
+    );
+    assert!(r.peak_mb < 500.0, "peak {} MB", r.peak_mb);
+    assert!(!dir.path().join("sweep.csv").exists());
+}

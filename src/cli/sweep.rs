@@ -58,14 +58,14 @@ pub(crate) fn sweep_estimate(
         probes.extend(points.iter().step_by(step.max(1)).map(|p| p.index));
         probes
     };
-    let cases: Vec<Case> = probes
-        .iter()
-        .filter_map(|&k| sweep.case(&sweep.point(k)).ok())
-        .collect();
+    // One case at a time (20 000 held together took 0.7 GB).
+    let cases = probes
+        .into_iter()
+        .filter_map(|k| sweep.case(&sweep.point(k)).ok());
     let (geometries, contacts) = sweep.distinct(points);
     let threads = rayon::current_num_threads();
     gearscope::budget::sweep(
-        &cases,
+        cases,
         points.len(),
         geometries,
         contacts,
