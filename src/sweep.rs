@@ -634,7 +634,46 @@ pub fn write_jsonl(
     axes: &[String],
     rows: &[Row],
 ) -> std::io::Result<()> {
-    writeln!(w, "{}", serde_json::json!({ "axes": axes }))?;
+    write_jsonl_with(w, axes, None, rows)
+}
+
+/// What a table says of the sweep it comes from, in its header line: the
+/// sweep's identity, its point count, the shard and whether points are missing.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TableMeta {
+    /// [`Sweep::identity`] of the sweep.
+    pub sweep: String,
+    /// Points of the whole sweep.
+    pub points: usize,
+    /// Shard `I` of `N` (1-based; `[1, 1]` for a whole sweep or a merge).
+    pub shard: [usize; 2],
+    /// A merge of an incomplete set (`merge --allow-partial`).
+    #[serde(default)]
+    pub partial: bool,
+}
+
+impl TableMeta {
+    /// The indices of the points shard `I/N` holds: `I−1, I−1+N, …` below `points`.
+    pub fn expected_points(&self) -> usize {
+        let [i, n] = self.shard;
+        if n == 0 || i == 0 || i > self.points {
+            return 0;
+        }
+        (self.points - i) / n + 1
+    }
+}
+
+/// [`write_jsonl`] with the sweep's [`TableMeta`] in the header line.
+pub fn write_jsonl_with(
+    w: &mut impl std::io::Write,
+    axes: &[String],
+    meta: Option<&TableMeta>,
+    rows: &[Row],
+) -> std::io::Result<()> {
+    match meta {
+        Some(m) => writeln!(w, "{}", serde_json::json!({ "axes": axes, "meta": m }))?,
+        None => writeln!(w, "{}", serde_json::json!({ "axes": axes }))?,
+    }
     for r in rows {
         writeln!(
             w,
@@ -647,17 +686,52 @@ pub fn write_jsonl(
 
 /// Read a JSON Lines table written by [`write_jsonl`].
 pub fn read_jsonl(text: &str) -> Result<(Vec<String>, Vec<Row>), String> {
+    read_jsonl_with(text).map(|(a, _, r)| (a, r))
+}
+
+/// A table read back: its axes, its [`TableMeta`] if it has one, its rows.
+pub type Table = (Vec<String>, Option<TableMeta>, Vec<Row>);
+
+/// Read a JSON Lines table with its [`TableMeta`] (`None` in a table written
+/// before the header carried it).
+pub fn read_jsonl_with(text: &str) -> Result<Table, String> {
     let mut lines = text.lines();
     let head: serde_json::Value =
         serde_json::from_str(lines.next().ok_or("empty file")?).map_err(|e| e.to_string())?;
     let axes: Vec<String> =
         serde_json::from_value(head["axes"].clone()).map_err(|e| format!("header: {e}"))?;
+    let meta = match head.get("meta") {
+        Some(m) => Some(
+            serde_json::from_value::<TableMeta>(m.clone())
+                .map_err(|e| format!("header `meta`: {e}"))?,
+        ),
+        None => None,
+    };
     let rows = lines
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| serde_json::from_str::<Row>(l).map_err(|e| format!("line {}: {e}", i + 2)))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((axes, rows))
+    Ok((axes, meta, rows))
+}
+
+impl Sweep {
+    /// The sweep's identity: FNV-1a (64 bit) of its base run file and its
+    /// axes (keys and values), in hex. Shards of one sweep share it; two
+    /// sweeps that share an axis but differ anywhere else do not.
+    pub fn identity(&self) -> String {
+        let text = format!(
+            "{}\n{}",
+            toml::to_string(&self.base).unwrap_or_default(),
+            serde_json::to_string(&self.axes).unwrap_or_default()
+        );
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
 }
 
 #[cfg(test)]

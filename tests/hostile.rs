@@ -662,3 +662,95 @@ fn the_sweep_estimate_sees_every_point() {
     assert!(r.peak_mb < 500.0, "peak {} MB", r.peak_mb);
     assert!(!dir.path().join("sweep.csv").exists());
 }
+
+/// Cause 9: `merge` knows the whole: shards carry the sweep's identity, the
+/// shard count and their points; a missing shard is named, a header-only
+/// shard or one of another sweep refused; `--allow-partial` marks the table.
+#[test]
+fn merge_refuses_an_incomplete_or_mixed_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let axis = |v: &str| format!("[[axis]]\nkey = \"operating.speed_rpm\"\nvalues = [{v}]\n");
+    let p = sweep_file(d, &axis("3000.0, 3785.0, 4500.0"));
+    for i in 1..=3 {
+        let r = run(a![
+            "sweep",
+            p,
+            "--no-recording",
+            "--quiet",
+            "--shard",
+            format!("{i}/3"),
+            "--out-dir",
+            d
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    let other = d.join("other");
+    std::fs::create_dir(&other).unwrap();
+    let q = other.join("s.toml");
+    std::fs::write(
+        &q,
+        format!("base = \"seed\"\n{}", axis("3000.0, 3785.0, 5000.0")),
+    )
+    .unwrap();
+    let r = run(a![
+        "sweep",
+        q,
+        "--no-recording",
+        "--quiet",
+        "--shard",
+        "2/3",
+        "--out-dir",
+        other
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let shard = |i: usize| d.join(format!("sweep-shard-{i}-of-3.jsonl"));
+    let out = d.join("merged");
+    let merge = |files: &[PathBuf], extra: &[&str]| {
+        let mut v: Vec<&std::ffi::OsStr> = vec!["merge".as_ref()];
+        v.extend(files.iter().map(|f| f.as_os_str()));
+        v.extend(["--out".as_ref(), out.as_os_str()]);
+        v.extend(extra.iter().map(std::ffi::OsStr::new));
+        run(&v)
+    };
+    refused(
+        &merge(&[shard(1), shard(3)], &[]),
+        &[
+            "shards 2 of 3 missing (2 of 3 points given)",
+            "--allow-partial",
+        ],
+    );
+    refused(&merge(&[shard(2)], &[]), &["shards 1, 3 of 3 missing"]);
+    refused(
+        &merge(
+            &[shard(1), other.join("sweep-shard-2-of-3.jsonl"), shard(3)],
+            &[],
+        ),
+        &["shards of different sweeps do not merge"],
+    );
+    let head_only = d.join("head.jsonl");
+    let text = std::fs::read_to_string(shard(2)).unwrap();
+    std::fs::write(&head_only, text.lines().next().unwrap()).unwrap();
+    refused(
+        &merge(&[shard(1), head_only, shard(3)], &[]),
+        &["shard 2/3 holds 0 of its 1 points"],
+    );
+    assert!(!out.with_extension("jsonl").exists());
+    let r = merge(&[shard(1), shard(3)], &["--allow-partial"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stderr.contains("shards 2 of 3 missing"), "{}", r.stderr);
+    let merged = std::fs::read_to_string(d.join("merged.jsonl")).unwrap();
+    assert!(
+        merged.lines().next().unwrap().contains("\"partial\":true"),
+        "{merged}"
+    );
+    let r = merge(&[shard(1), shard(2), shard(3)], &[]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let merged = std::fs::read_to_string(d.join("merged.jsonl")).unwrap();
+    assert!(
+        merged.lines().next().unwrap().contains("\"partial\":false"),
+        "{merged}"
+    );
+    assert_eq!(merged.lines().count(), 4);
+    no_temporary(d);
+}

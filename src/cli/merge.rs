@@ -10,6 +10,10 @@ pub(crate) struct MergeArgs {
     /// Output prefix: writes PREFIX.csv and PREFIX.jsonl.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
+    /// Merge an incomplete set of shards (a lost task): the table's header
+    /// says `"partial": true` and the missing shards are named on stderr.
+    #[arg(long)]
+    pub allow_partial: bool,
 }
 
 pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
@@ -22,6 +26,11 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
     within_budget("merge", &gearscope::budget::tables(bytes as f64))?;
     let mut axes: Option<Vec<String>> = None;
     let mut rows = Vec::new();
+    // The sweep identity, point count and shard count every shard must share,
+    // and which shard came from which file.
+    let mut whole: Option<(String, usize, usize)> = None;
+    let mut seen: Vec<(usize, &Path)> = Vec::new();
+    let mut legacy = 0usize;
     // A shard that is not a regular file (`/dev/zero`, a FIFO) has no size to
     // estimate from: every shard is read within what the memory budget leaves
     // (the rows take about as much again as their text).
@@ -35,16 +44,64 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
         )
         .map_err(|e| UsageError(e.to_string()))?;
         left = left.saturating_sub(text.len() as u64);
-        let (ax, r) = gearscope::sweep::read_jsonl(&text)
-            .map_err(|e| UsageError(format!("{}: {e}", f.display())))?;
+        let bad = |m: String| UsageError(format!("{}: {m}", f.display()));
+        let (ax, meta, r) = gearscope::sweep::read_jsonl_with(&text).map_err(bad)?;
         match &axes {
-            Some(x) if *x != ax => bail!(UsageError(format!(
-                "{}: axes {ax:?} differ from {x:?}",
-                f.display()
-            ))),
+            Some(x) if *x != ax => bail!(bad(format!("axes {ax:?} differ from {x:?}"))),
             _ => axes = Some(ax),
         }
+        match meta {
+            None => legacy += 1,
+            Some(m) => {
+                let [i, n] = m.shard;
+                let id = (m.sweep.clone(), m.points, n);
+                match &whole {
+                    Some(w) if w.0 != id.0 => bail!(bad(format!(
+                        "sweep {}, the shards before are of sweep {}; shards of different sweeps do not merge",
+                        id.0, w.0
+                    ))),
+                    Some(w) if (w.1, w.2) != (id.1, id.2) => bail!(bad(format!(
+                        "shard {i}/{n} of {} points; the shards before are of {} shards of {} points",
+                        id.1, w.2, w.1
+                    ))),
+                    _ => whole = Some(id),
+                }
+                if let Some((_, other)) = seen.iter().find(|(k, _)| *k == i) {
+                    bail!(bad(format!(
+                        "shard {i}/{n} again (also `{}`)",
+                        other.display()
+                    )));
+                }
+                // Every row must be a point of this shard, and all of them there.
+                if let Some(row) = r
+                    .iter()
+                    .find(|row| row.index % n != i - 1 || row.index >= m.points)
+                {
+                    bail!(bad(format!(
+                        "point {} is not one of shard {i}/{n} (its points are {}, {}+{n}, … below {})",
+                        row.index,
+                        i - 1,
+                        i - 1,
+                        m.points
+                    )));
+                }
+                let want = m.expected_points();
+                if r.len() != want && !a.allow_partial {
+                    bail!(bad(format!(
+                        "shard {i}/{n} holds {} of its {want} points; rerun it or merge with --allow-partial",
+                        r.len()
+                    )));
+                }
+                seen.push((i, f.as_path()));
+            }
+        }
         rows.extend(r);
+    }
+    if legacy > 0 && whole.is_some() {
+        bail!(UsageError(format!(
+            "{legacy} of the {} tables carry no sweep identity (written by an older gearscope): merge tables of one version",
+            a.shards.len()
+        )));
     }
     rows.sort_by_key(|r| r.index);
     let before = rows.len();
@@ -55,8 +112,42 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
             before - rows.len()
         )));
     }
+    let meta = match &whole {
+        Some((id, points, n)) => {
+            let missing: Vec<String> = (1..=*n)
+                .filter(|i| !seen.iter().any(|(k, _)| k == i))
+                .map(|i| i.to_string())
+                .collect();
+            let partial = !missing.is_empty() || rows.len() != *points;
+            if partial && !a.allow_partial {
+                bail!(UsageError(format!(
+                    "shards {} of {n} missing ({} of {points} points given); give them or merge with --allow-partial",
+                    missing.join(", "),
+                    rows.len()
+                )));
+            }
+            if partial {
+                eprintln!(
+                    "warning: partial merge: shards {} of {n} missing, {} of {points} points; the table's header says \"partial\": true",
+                    if missing.is_empty() {
+                        "none".to_string()
+                    } else {
+                        missing.join(", ")
+                    },
+                    rows.len()
+                );
+            }
+            Some(gearscope::sweep::TableMeta {
+                sweep: id.clone(),
+                points: *points,
+                shard: [1, 1],
+                partial,
+            })
+        }
+        None => None,
+    };
     let axes = axes.unwrap_or_default();
-    write_tables(&a.out, &axes, &rows)?;
+    write_tables(&a.out, &axes, meta.as_ref(), &rows)?;
     eprintln!(
         "merged {} points from {} shards into {}.csv and .jsonl",
         rows.len(),

@@ -90,6 +90,7 @@ pub(crate) fn parse_shard(s: &str) -> Result<(usize, usize)> {
 pub(crate) fn write_tables(
     prefix: &Path,
     axes: &[String],
+    meta: Option<&gearscope::sweep::TableMeta>,
     rows: &[gearscope::sweep::Row],
 ) -> Result<()> {
     let with = |ext: &str| {
@@ -101,7 +102,7 @@ pub(crate) fn write_tables(
         gearscope::sweep::write_csv(w, axes, rows)
     })?;
     gearscope::io::write_atomic(&with(".jsonl"), |w| {
-        gearscope::sweep::write_jsonl(w, axes, rows)
+        gearscope::sweep::write_jsonl_with(w, axes, meta, rows)
     })?;
     Ok(())
 }
@@ -154,7 +155,13 @@ pub(crate) fn cmd_sweep(a: SweepArgs) -> Result<()> {
         .collect();
     bar.finish_and_clear();
     let axes: Vec<String> = sweep.axes.iter().map(|x| x.key.clone()).collect();
-    write_tables(&prefix, &axes, &rows)?;
+    let meta = gearscope::sweep::TableMeta {
+        sweep: sweep.identity(),
+        points: sweep.len(),
+        shard: [i, n],
+        partial: false,
+    };
+    write_tables(&prefix, &axes, Some(&meta), &rows)?;
     if !a.no_recording {
         sweep_recording(&prefix, &axes, &rows)?;
     }
