@@ -390,6 +390,57 @@ pub fn read_text_bounded(path: &Path, limit: u64, why: &str) -> Result<String, R
 /// needs several times the text in memory).
 pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 
+/// A fill of one output of a set.
+pub type Fill<'a> = Box<dyn FnOnce(&mut Output) -> std::io::Result<()> + 'a>;
+
+/// Write several outputs as one set: every temporary is written and synced
+/// first, and only when all are complete are they renamed (in order), so a
+/// full disk or an error in any leaves every target as it was (the old
+/// `sweep.csv` beside the old `sweep.jsonl`, never the new beside the old).
+/// A device or FIFO in the set is written through at its turn.
+pub fn write_set_atomic(outputs: Vec<(&Path, Fill<'_>)>) -> Result<(), OutputError> {
+    for (p, _) in &outputs {
+        check_writable_target(p)?;
+    }
+    let mut done: Vec<(Pending, PathBuf, &Path)> = Vec::new();
+    for (path, fill) in outputs {
+        let io_err = |source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let real = match target(path)? {
+            Target::Through(_) => {
+                write_atomic(path, fill)?;
+                continue;
+            }
+            Target::File(real) => real,
+        };
+        let tmp = temp_path(&real);
+        let pending = Pending::new(tmp.clone());
+        (|| {
+            let file = std::fs::File::create(&tmp)?;
+            let mut w = Output {
+                inner: std::io::BufWriter::new(file),
+                budget: injected_budget(),
+            };
+            fill(&mut w)?;
+            w.flush()?;
+            let file = w.inner.into_inner().map_err(|e| e.into_error())?;
+            file.sync_all()
+        })()
+        .map_err(io_err)?;
+        done.push((pending, real, path));
+    }
+    for (mut pending, real, path) in done {
+        std::fs::rename(&pending.tmp, &real).map_err(|source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        pending.renamed = true;
+    }
+    Ok(())
+}
+
 /// Write bytes atomically.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     write_atomic(path, |w| w.write_all(bytes))
@@ -498,5 +549,38 @@ mod tests {
             e.to_string().contains("a file of 9 bytes; allowed up to 4"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_set_fails_whole_and_keeps_every_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("t.csv"), dir.path().join("t.jsonl"));
+        write_string_atomic(&a, "old a").unwrap();
+        write_string_atomic(&b, "old b").unwrap();
+        let e = write_set_atomic(vec![
+            (
+                a.as_path(),
+                Box::new(|w: &mut Output| w.write_all(b"new a")),
+            ),
+            (b.as_path(), Box::new(|_: &mut Output| Err(disk_full()))),
+        ])
+        .unwrap_err();
+        assert!(e.to_string().contains("t.jsonl"), "{e}");
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "old b");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        write_set_atomic(vec![
+            (
+                a.as_path(),
+                Box::new(|w: &mut Output| w.write_all(b"new a")),
+            ),
+            (
+                b.as_path(),
+                Box::new(|w: &mut Output| w.write_all(b"new b")),
+            ),
+        ])
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 }

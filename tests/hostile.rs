@@ -754,3 +754,53 @@ fn merge_refuses_an_incomplete_or_mixed_set() {
     assert_eq!(merged.lines().count(), 4);
     no_temporary(d);
 }
+
+/// Cause 10: the sweep's two tables are one set: a disk that fills after
+/// the CSV is complete (its size fits, the JSON Lines does not) leaves the
+/// old pair, not the new CSV beside the old JSONL, and no temporary.
+#[test]
+fn the_sweep_tables_are_written_all_or_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = sweep_file(
+        d,
+        "[[axis]]\nkey = \"operating.speed_rpm\"\nvalues = [3785.0]\n",
+    );
+    let r = run(a!["sweep", p, "--no-recording", "--quiet", "--out-dir", d]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let len = |e: &str| {
+        std::fs::metadata(d.join(format!("sweep.{e}")))
+            .unwrap()
+            .len()
+    };
+    let (csv, jsonl) = (len("csv"), len("jsonl"));
+    assert!(jsonl > csv, "{csv} {jsonl}");
+    std::fs::write(d.join("sweep.csv"), "old csv\n").unwrap();
+    std::fs::write(d.join("sweep.jsonl"), "old jsonl\n").unwrap();
+    let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("gearscope"))
+        .args(["sweep"])
+        .arg(&p)
+        .args(["--no-recording", "--quiet", "--out-dir"])
+        .arg(d)
+        .env(
+            "GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES",
+            (csv + 1).to_string(),
+        )
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("sweep.jsonl") && err.contains("No space left"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("sweep.csv")).unwrap(),
+        "old csv\n"
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("sweep.jsonl")).unwrap(),
+        "old jsonl\n"
+    );
+    no_temporary(d);
+}

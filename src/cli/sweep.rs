@@ -98,12 +98,20 @@ pub(crate) fn write_tables(
         p.push(ext);
         PathBuf::from(p)
     };
-    gearscope::io::write_atomic(&with(".csv"), |w| {
-        gearscope::sweep::write_csv(w, axes, rows)
-    })?;
-    gearscope::io::write_atomic(&with(".jsonl"), |w| {
-        gearscope::sweep::write_jsonl_with(w, axes, meta, rows)
-    })?;
+    // Both tables or neither: a full disk between them leaves the old pair.
+    let (csv, jsonl) = (with(".csv"), with(".jsonl"));
+    gearscope::io::write_set_atomic(vec![
+        (
+            csv.as_path(),
+            Box::new(|w: &mut gearscope::io::Output| gearscope::sweep::write_csv(w, axes, rows)),
+        ),
+        (
+            jsonl.as_path(),
+            Box::new(|w: &mut gearscope::io::Output| {
+                gearscope::sweep::write_jsonl_with(w, axes, meta, rows)
+            }),
+        ),
+    ])?;
     Ok(())
 }
 
