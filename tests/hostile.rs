@@ -804,3 +804,69 @@ fn the_sweep_tables_are_written_all_or_nothing() {
     );
     no_temporary(d);
 }
+
+/// A valid MAT file (one compressed and one plain 100-sample matrix) and a
+/// valid 16-bit WAV, with the 32-bit words at the positions `claims` picks
+/// overwritten by the values it gives: sizes, dimensions and types that lie.
+fn claimed(base: &[u8], claims: &[(u16, u32)]) -> Vec<u8> {
+    let mut b = base.to_vec();
+    for (at, v) in claims {
+        let at = (*at as usize % (b.len() / 4)) * 4;
+        b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    b
+}
+
+fn mat_base() -> Vec<u8> {
+    let v: Vec<f64> = (0..100).map(|i| (i as f64 * 0.3).sin()).collect();
+    let m = mat_matrix("x", &[100, 1], &v);
+    let mut body = compressed(&m, flate2::Compression::fast());
+    body.extend(&m);
+    let mut b = format!("{:<116}", "MATLAB 5.0 MAT-file").into_bytes();
+    b.extend([0u8; 8]);
+    b.extend([0x00, 0x01, b'I', b'M']);
+    b.extend(body);
+    b
+}
+
+fn wav_base() -> Vec<u8> {
+    let mut c = std::io::Cursor::new(Vec::new());
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate: 20_000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::new(&mut c, spec).unwrap();
+    for i in 0..200 {
+        w.write_sample(((i as f64 * 0.3).sin() * 3000.0) as i16)
+            .unwrap();
+    }
+    w.finalize().unwrap();
+    c.into_inner()
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(512))]
+    /// Headers that claim sizes (the MAT and WAV readers, as the fuzz target
+    /// `signal_csv` does with any bytes): a recording of finite samples or a
+    /// one-line error, never a panic, never more values than the limit.
+    #[test]
+    fn mat_and_wav_headers_that_claim_sizes(claims in proptest::collection::vec((0u16..2000, proptest::prelude::any::<u32>()), 1..4)) {
+        use gearscope::measured::input;
+        let opts = input::ReadOptions { sample_rate: Some(1000.0), max_values: 10_000, max_bytes: 1 << 20 };
+        for r in [
+            input::parse_mat(claimed(&mat_base(), &claims).as_slice(), &opts),
+            input::parse_wav(claimed(&wav_base(), &claims).as_slice(), &opts),
+        ] {
+            match r {
+                Ok(rec) => {
+                    let values: usize = rec.channels.iter().map(|c| c.samples.len()).sum();
+                    proptest::prop_assert!(values <= 10_000);
+                    proptest::prop_assert!(rec.channels.iter().all(|c| c.samples.iter().all(|v| v.is_finite())));
+                }
+                Err(e) => proptest::prop_assert!(!e.to_string().contains(['\n', '\r']), "{}", e),
+            }
+        }
+    }
+}
