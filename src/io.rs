@@ -132,6 +132,12 @@ fn target(path: &Path) -> Result<Target, OutputError> {
     if ft.is_dir() {
         return Err(not_a_file("a folder"));
     }
+    // `/dev/stdout`, `/dev/fd/N`, `/proc/self/fd/N` name an open descriptor:
+    // even where it is a regular file (`> out.txt`), replacing that file by a
+    // rename would leave the descriptor on the unlinked old one.
+    if path.starts_with("/dev") || path.starts_with("/proc") {
+        return Ok(Target::Through(path.to_path_buf()));
+    }
     if ft.is_file() {
         let real = if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
             std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
@@ -240,7 +246,8 @@ where
     let real = match target(path)? {
         Target::Through(dev) => {
             let result = (|| {
-                let file = std::fs::OpenOptions::new().write(true).open(&dev)?;
+                // Appending: `/dev/stdout` redirected to a file keeps what was printed before.
+                let file = std::fs::OpenOptions::new().append(true).open(&dev)?;
                 let mut w = Output {
                     inner: std::io::BufWriter::new(file),
                     budget: injected_budget(),

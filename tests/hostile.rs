@@ -567,6 +567,17 @@ fn output_targets_that_are_not_plain_files() {
     assert!(std::fs::read_to_string(&real).unwrap().contains('{'));
     no_temporary(dir.path());
 
+    // `/dev/stdout` redirected to a file: written through after the tables
+    // printed before it (a rename would have left the descriptor on the old file).
+    let r = run(a!["run", "--no-recording", "--summary", "/dev/stdout"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let (table, json) = (r.stdout.find("indicator"), r.stdout.find("\"conditions\""));
+    assert!(
+        table.is_some() && json.is_some() && table < json,
+        "{}",
+        r.stdout
+    );
+
     let long = dir.path().join(format!("{}.json", "n".repeat(245)));
     let t0 = std::time::Instant::now();
     let r = run(a!["run", "--no-recording", "--quiet", "--summary", long]);
