@@ -37,12 +37,20 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match cli::run(args) {
+    // A reader that closes stdout early loses the printed text, never a file output.
+    #[cfg(unix)]
+    let shield = cli::shield_stdout();
+    let code = match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line: the chain joined by ": ".
             eprintln!("{}", cli::error_line(&e));
             ExitCode::from(cli::exit_code(&e))
         }
+    };
+    #[cfg(unix)]
+    if let Some(s) = shield {
+        s.finish();
     }
+    code
 }

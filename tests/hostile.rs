@@ -881,3 +881,34 @@ proptest::proptest! {
         }
     }
 }
+
+/// Cause 14: a reader that closes stdout at once (`| true`) cuts the
+/// printed text only: the summary and the CSV folder are written (was
+/// killed by SIGPIPE, exit 141, before writing anything), and a line says so.
+#[test]
+fn a_closed_stdout_never_loses_a_file_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let (summary, csv) = (dir.path().join("s.json"), dir.path().join("csv"));
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("gearscope"))
+        .args(["run", "--no-recording", "--summary"])
+        .arg(&summary)
+        .arg("--csv")
+        .arg(&csv)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("stdout was closed early"), "{err}");
+    assert!(
+        std::fs::read_to_string(&summary)
+            .unwrap()
+            .contains("conditions")
+    );
+    assert!(csv.join("indicators.csv").exists());
+    no_temporary(dir.path());
+    no_temporary(&csv);
+}

@@ -170,6 +170,102 @@ pub fn handle_termination_signals() {
     }
 }
 
+/// Stdout shielded from a reader that goes away (`gearscope run ... | head`).
+#[cfg(unix)]
+pub struct StdoutShield {
+    done: std::sync::mpsc::Receiver<bool>,
+}
+
+/// When stdout is a pipe, the program prints into a pipe of its own that
+/// one thread copies to the real stdout: a reader that closes early
+/// (`| head -1`, `| true`) makes that thread drop the rest instead of the
+/// program dying of SIGPIPE (exit 141) before its file outputs are written.
+/// SIGPIPE is ignored then (the copy gets `EPIPE`); spawned processes get
+/// the default back from the standard library. A terminal or a file as
+/// stdout is left as it is (SIGPIPE at its default, as before).
+#[cfg(unix)]
+pub fn shield_stdout() -> Option<StdoutShield> {
+    use std::io::{Read, Write};
+    use std::os::fd::FromRawFd;
+    // SAFETY: plain descriptor calls; every descriptor created here is
+    // owned by exactly one `File` below or closed on the error paths.
+    unsafe {
+        let mut st: libc::stat = std::mem::zeroed();
+        if libc::fstat(1, &mut st) != 0 || st.st_mode & libc::S_IFMT != libc::S_IFIFO {
+            return None;
+        }
+        let real = libc::fcntl(1, libc::F_DUPFD_CLOEXEC, 3);
+        if real < 0 {
+            return None;
+        }
+        let mut fds = [0i32; 2];
+        if libc::pipe(fds.as_mut_ptr()) != 0 {
+            libc::close(real);
+            return None;
+        }
+        if libc::dup2(fds[1], 1) < 0 {
+            libc::close(real);
+            libc::close(fds[0]);
+            libc::close(fds[1]);
+            return None;
+        }
+        libc::close(fds[1]);
+        libc::fcntl(fds[0], libc::F_SETFD, libc::FD_CLOEXEC);
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+        let mut from = std::fs::File::from_raw_fd(fds[0]);
+        let mut to = std::fs::File::from_raw_fd(real);
+        let (tx, done) = std::sync::mpsc::channel();
+        let spawned = std::thread::Builder::new()
+            .name("stdout".into())
+            .spawn(move || {
+                let mut buf = vec![0u8; 1 << 16];
+                let mut cut = false;
+                loop {
+                    match from.read(&mut buf) {
+                        Ok(0) => break,
+                        Ok(n) => {
+                            if !cut && to.write_all(&buf[..n]).is_err() {
+                                cut = true;
+                            }
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(_) => break,
+                    }
+                }
+                let _ = tx.send(cut);
+            });
+        if spawned.is_err() {
+            return None;
+        }
+        Some(StdoutShield { done })
+    }
+}
+
+#[cfg(unix)]
+impl StdoutShield {
+    /// Flush what was printed through to the real stdout (waiting at most
+    /// 2 s: a spawned viewer may hold the pipe open); a line on stderr if the
+    /// reader had gone and the printed text was cut (the files are complete).
+    pub fn finish(self) {
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        // SAFETY: pointing descriptor 1 at /dev/null closes the pipe's
+        // write end, so the copying thread reads its end and stops.
+        unsafe {
+            let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+            if null >= 0 {
+                libc::dup2(null, 1);
+                libc::close(null);
+            }
+        }
+        if let Ok(true) = self.done.recv_timeout(std::time::Duration::from_secs(2)) {
+            eprintln!(
+                "note: stdout was closed early: the printed text was cut (file outputs are complete)"
+            );
+        }
+    }
+}
+
 /// The budget and the `--estimate` flag of this invocation.
 static BUDGET: std::sync::OnceLock<(gearscope::budget::Budget, bool)> = std::sync::OnceLock::new();
 
