@@ -117,6 +117,157 @@ pub fn error_line(e: &anyhow::Error) -> String {
     printable(&format!("error: {e:#}"))
 }
 
+/// The exit code and words of a termination signal (128 + its number).
+#[cfg(unix)]
+pub fn signal_exit(sig: i32) -> (u8, &'static str) {
+    match sig {
+        libc::SIGTERM => (143, "terminated (SIGTERM)"),
+        libc::SIGHUP => (129, "hung up (SIGHUP)"),
+        _ => (130, "interrupted (SIGINT)"),
+    }
+}
+
+/// SIGINT, SIGTERM (Slurm's `scancel` and time limit) and SIGHUP (a closed
+/// terminal): every temporary output being written is removed and the
+/// program exits with 128 + the signal's number (130, 143, 129). The signals
+/// are blocked here, in the main thread before any other thread starts (so
+/// every thread inherits the mask; a spawned process gets a clear mask from
+/// the standard library), and one thread takes them with `sigwait`, where it
+/// may lock and remove files (a signal handler could not).
+#[cfg(unix)]
+pub fn handle_termination_signals() {
+    // SAFETY: plain libc calls on a local, zero-initialised signal set.
+    let set = unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        for s in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+            libc::sigaddset(&mut set, s);
+        }
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        set
+    };
+    let spawned = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            loop {
+                let mut sig = 0;
+                // SAFETY: `set` is a valid signal set, `sig` a valid out pointer.
+                if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
+                    continue;
+                }
+                gearscope::io::remove_pending();
+                let (code, words) = signal_exit(sig);
+                eprintln!("{words}: the outputs being written were removed (outputs completed before are kept)");
+                std::process::exit(i32::from(code));
+            }
+        });
+    if spawned.is_err() {
+        // No thread: take the default dispositions back rather than ignore the signals.
+        // SAFETY: unblocking the signals blocked above.
+        unsafe {
+            libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        }
+    }
+}
+
+/// Stdout shielded from a reader that goes away (`gearscope run ... | head`).
+#[cfg(unix)]
+pub struct StdoutShield {
+    done: std::sync::mpsc::Receiver<bool>,
+}
+
+/// When stdout is a pipe, the program prints into a pipe of its own that
+/// one thread copies to the real stdout: a reader that closes early
+/// (`| head -1`, `| true`) makes that thread drop the rest instead of the
+/// program dying of SIGPIPE (exit 141) before its file outputs are written.
+/// SIGPIPE is ignored then (the copy gets `EPIPE`); spawned processes get
+/// the default back from the standard library. A terminal or a file as
+/// stdout is left as it is (SIGPIPE at its default, as before).
+#[cfg(unix)]
+pub fn shield_stdout() -> Option<StdoutShield> {
+    use std::io::{Read, Write};
+    use std::os::fd::FromRawFd;
+    // SAFETY: plain descriptor calls; every descriptor created here is
+    // owned by exactly one `File` below or closed on the error paths.
+    unsafe {
+        let mut st: libc::stat = std::mem::zeroed();
+        if libc::fstat(1, &mut st) != 0 || st.st_mode & libc::S_IFMT != libc::S_IFIFO {
+            return None;
+        }
+        let real = libc::fcntl(1, libc::F_DUPFD_CLOEXEC, 3);
+        if real < 0 {
+            return None;
+        }
+        let mut fds = [0i32; 2];
+        if libc::pipe(fds.as_mut_ptr()) != 0 {
+            libc::close(real);
+            return None;
+        }
+        if libc::dup2(fds[1], 1) < 0 {
+            libc::close(real);
+            libc::close(fds[0]);
+            libc::close(fds[1]);
+            return None;
+        }
+        libc::close(fds[1]);
+        libc::fcntl(fds[0], libc::F_SETFD, libc::FD_CLOEXEC);
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
+        let mut from = std::fs::File::from_raw_fd(fds[0]);
+        let mut to = std::fs::File::from_raw_fd(real);
+        let (tx, done) = std::sync::mpsc::channel();
+        let spawned = std::thread::Builder::new()
+            .name("stdout".into())
+            .spawn(move || {
+                let mut buf = vec![0u8; 1 << 16];
+                let mut cut = false;
+                loop {
+                    match from.read(&mut buf) {
+                        Ok(0) => break,
+                        Ok(n) => {
+                            if !cut && to.write_all(&buf[..n]).is_err() {
+                                cut = true;
+                            }
+                        }
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(_) => break,
+                    }
+                }
+                let _ = tx.send(cut);
+            });
+        if spawned.is_err() {
+            return None;
+        }
+        Some(StdoutShield { done })
+    }
+}
+
+#[cfg(unix)]
+impl StdoutShield {
+    /// Flush what was printed through to the real stdout (waiting at most
+    /// 2 s: a spawned viewer may hold the pipe open); a line on stderr if the
+    /// reader had gone and the printed text was cut (the files are complete).
+    pub fn finish(self) {
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        // SAFETY: pointing descriptor 1 at /dev/null closes the pipe's
+        // write end, so the copying thread reads its end and stops.
+        unsafe {
+            let null = libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY);
+            if null >= 0 {
+                libc::dup2(null, 1);
+                libc::close(null);
+            }
+        }
+        if let Ok(true) = self.done.recv_timeout(std::time::Duration::from_secs(2)) {
+            eprintln!(
+                "note: stdout was closed early: the printed text was cut (file outputs are complete)"
+            );
+        }
+    }
+}
+
 /// The budget and the `--estimate` flag of this invocation.
 static BUDGET: std::sync::OnceLock<(gearscope::budget::Budget, bool)> = std::sync::OnceLock::new();
 
@@ -241,7 +392,9 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         }
         if let Some(o) = cause.downcast_ref::<OutputError>() {
             return match o {
-                OutputError::NoFolder { .. } => 2,
+                OutputError::NoFolder { .. }
+                | OutputError::NotAFile { .. }
+                | OutputError::NameTooLong { .. } => 2,
                 // The user's output location: missing, not writable, full.
                 OutputError::Io { source, .. } => match source.kind() {
                     std::io::ErrorKind::PermissionDenied
@@ -266,17 +419,30 @@ pub(crate) fn no_viz(what: &str) -> anyhow::Error {
     .into()
 }
 
+/// A run or sweep file's text, bounded ([`gearscope::io::MAX_TEXT_INPUT_BYTES`]:
+/// `/dev/zero` or a FIFO is refused at the limit, not read until memory runs out).
+pub(crate) fn read_text_input(path: &Path, what: &str) -> Result<String> {
+    gearscope::io::read_text_bounded(
+        path,
+        gearscope::io::MAX_TEXT_INPUT_BYTES,
+        &format!("the largest {what} read"),
+    )
+    .map_err(|e| UsageError(e.to_string()).into())
+}
+
 pub fn load(source: &Source) -> Result<Case> {
     match (&source.config, &source.preset) {
         (Some(path), _) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| UsageError(format!("cannot read `{}`: {e}", path.display())))?;
+            let text = read_text_input(path, "run file")?;
             Ok(Case::from_toml(&text).with_context(|| format!("{}", path.display()))?)
         }
         (None, Some(name)) => Ok(Case::from_preset(name)?),
         (None, None) => Ok(Case::from_preset("seed")?),
     }
 }
+
+/// The most `--mesh` stages of `analyze`.
+pub const MAX_STAGES: usize = 32;
 
 /// The numbers of a parsed command line, checked before any work: budgets,
 /// shards, torques, speeds, tooth counts (one line each, exit code 2).
@@ -306,6 +472,9 @@ pub fn check_numbers(cli: &Cli) -> Result<()> {
                 ("--teeth", f64::from(teeth), (2..=1000).contains(&teeth), "[2, 1000]"),
                 ("--rpm-search", search, (0.0..=20.0).contains(&search), "[0, 20] percent"),
                 ("--pulses-per-rev", pulses as f64, (1..=10_000).contains(&pulses), "[1, 10000]"),
+                // Each stage adds its lines to the speed comb and the marks: a
+                // train of more is no gearbox (40 000 stages ran for minutes).
+                ("--mesh (stages)", a.mesh.len() as f64, a.mesh.len() <= MAX_STAGES, "[0, 32] stages"),
             ]);
             if let Some(fs) = a.sample_rate {
                 checks.push(("--sample-rate", fs, fs > 0.0 && fs <= 1e9, "(0, 1e9] Hz"));
