@@ -21,6 +21,7 @@ pub mod budget;
 pub mod config;
 pub mod contact;
 pub mod dynamics;
+pub mod fe;
 pub mod gear;
 pub mod io;
 pub mod measured;
