@@ -217,3 +217,34 @@ fn sweep_case() -> Case {
     // Break depth 0.5 (axis 0, value 20 of 40), 3500 rpm (axis 1, value 12 of 25).
     s.case(&s.point(20 * 25 + 12)).expect("valid point")
 }
+
+/// Finite-element tooth compliance (issue 23): both gears of the seed pair,
+/// each body healthy and with a 1.5 mm crack at 45° from the critical
+/// section, meshed, factored and solved at 21 positions along the path
+/// (4 bodies, in parallel).
+#[divan::bench(sample_count = 5)]
+fn fe_seed_pair_healthy_and_cracked(bencher: divan::Bencher) {
+    let c = seed();
+    let crack = gearscope::gear::fault::Crack {
+        depth_m: 1.5e-3,
+        angle_rad: 45f64.to_radians(),
+        start: gearscope::gear::fault::CrackStart::CriticalSection,
+    };
+    bencher.bench(|| gearscope::fe::pair_compliances(&c.pair, &c.material, Some(&crack), None, 21));
+}
+
+/// One finite-element body: the seed pinion, healthy, meshed and factored.
+#[divan::bench(sample_count = 5)]
+fn fe_seed_pinion_body(bencher: divan::Bencher) {
+    let c = seed();
+    let opt = gearscope::fe::FeOptions::for_module(c.pair.normal_module_m);
+    bencher.bench(|| {
+        gearscope::fe::ToothFe::new(
+            c.pair.pinion(),
+            &c.material,
+            gearscope::fe::Tooth0::Healthy,
+            opt,
+        )
+        .map(|f| f.stats)
+    });
+}

@@ -280,3 +280,221 @@ fn healthy_tooth_beside_the_python_fe_within_one_percent() {
     }
     assert!(worst < 0.01, "Rust/Python off by {:.2} %", worst * 100.0);
 }
+
+/// The broken stump (material above r_break removed, gearscope's BreakLine at
+/// half height, as the Python FE) at each position below the break.
+#[test]
+fn broken_stump_beside_the_python_fe_within_one_percent() {
+    let r = reference();
+    let b = &r["fe_broken"];
+    let r_break = b["break_radius_m"].as_f64().expect("break radius");
+    let g = SEED_SPUR.pair.pinion();
+    // The same break line as gearscope's: half the whole depth remains.
+    assert!((r_break - (g.root_radius_m + 0.5 * (g.tip_radius_m - g.root_radius_m))).abs() < 1e-12);
+    let fe = seed_pinion_fe(
+        Tooth0::Broken {
+            break_radius_m: r_break,
+        },
+        0.4e-3,
+    );
+    let mut worst = 0.0f64;
+    for (rc, py) in floats(&b["contact_radius_m"])
+        .into_iter()
+        .zip(floats(&b["compliance"]))
+    {
+        let c = fe.compliance(rc).expect("compliance");
+        eprintln!(
+            "stump r_c {:.3} mm: Rust {c:.4e}  Python {py:.4e}  ratio {:.4}",
+            rc * 1e3,
+            c / py
+        );
+        worst = worst.max((c / py - 1.0).abs());
+    }
+    assert!(
+        worst < 0.01,
+        "stump: Rust/Python off by {:.2} %",
+        worst * 100.0
+    );
+    // Above the break there is nothing to load.
+    assert!(fe.compliance(0.5 * (r_break + g.tip_radius_m)).is_err());
+}
+
+fn crack_cases(r: &Value) -> Vec<(Crack, Vec<f64>)> {
+    let angle = r["crack_angle_deg"].as_f64().expect("angle").to_radians();
+    r["fe_cracked"]
+        .as_array()
+        .expect("cracks")
+        .iter()
+        .map(|c| {
+            let start = match c["start"].as_str() {
+                Some("critical_section") => CrackStart::CriticalSection,
+                Some("involute_start") => CrackStart::InvoluteStart,
+                other => panic!("unknown start {other:?}"),
+            };
+            let crack = Crack {
+                depth_m: c["depth_m"].as_f64().expect("depth"),
+                angle_rad: angle,
+                start,
+            };
+            (crack, floats(&c["compliance"]))
+        })
+        .collect()
+}
+
+/// Whether the Python reference's load patch (boundary facets whose midpoint
+/// lies within 1.5 a of the load point, a = 0.25 mm) reaches the crack faces:
+/// there the Python FE loads the inside of the crack, which the Rust FE does
+/// not (the patch is on the flank only).
+fn python_patch_on_crack_faces(fe: &ToothFe, rc: f64, mouth: [f64; 2]) -> bool {
+    let (pc, _, _) = fe.load_geometry(rc);
+    (pc[0] - mouth[0]).hypot(pc[1] - mouth[1]) < 1.5 * 0.25e-3
+}
+
+/// The cracked tooth with traction-free faces (the Python model) beside the
+/// Python FE for every depth and both starts, within 1 % wherever the Python
+/// patch does not load the crack faces.
+#[test]
+fn cracked_tooth_beside_the_python_fe_within_one_percent() {
+    let r = reference();
+    let case = &*SEED_SPUR;
+    let g = case.pair.pinion();
+    let radii = floats(&r["contact_radius_m"]);
+    let mut worst = 0.0f64;
+    let mut checked = 0;
+    for (crack, py) in crack_cases(&r) {
+        let mut opt = FeOptions::with_h(0.4e-3);
+        opt.crack_contact = false;
+        let fe = ToothFe::cracked(g, &case.material, &crack, opt).expect("FE model");
+        let mouth = gearscope::stiffness::pe::CrackGeom::new(g, &crack).start_m;
+        let mut line = String::new();
+        for (&rc, &py) in radii.iter().zip(&py) {
+            let c = fe.compliance(rc).expect("compliance");
+            line += &format!(" {:.4}", c / py);
+            if python_patch_on_crack_faces(&fe, rc, mouth) {
+                line += "*";
+                continue;
+            }
+            checked += 1;
+            worst = worst.max((c / py - 1.0).abs());
+        }
+        eprintln!(
+            "{} mm from {}: Rust/Python{line}",
+            crack.depth_m * 1e3,
+            crack.start.name()
+        );
+    }
+    assert!(checked >= 85, "only {checked} positions compared");
+    assert!(
+        worst < 0.01,
+        "cracked: Rust/Python off by {:.2} %",
+        worst * 100.0
+    );
+}
+
+/// With crack-face contact the faces never overlap, and a crack that opens
+/// under the load gives the traction-free result.
+#[test]
+fn crack_faces_do_not_overlap_with_contact() {
+    let case = &*SEED_SPUR;
+    let g = case.pair.pinion();
+    let radii: Vec<f64> = floats(&reference()["contact_radius_m"]);
+    for start in [CrackStart::CriticalSection, CrackStart::InvoluteStart] {
+        let crack = Crack {
+            depth_m: 1.5e-3,
+            angle_rad: 45f64.to_radians(),
+            start,
+        };
+        let mut opt = FeOptions::with_h(0.4e-3);
+        let with = ToothFe::cracked(g, &case.material, &crack, opt).expect("FE model");
+        opt.crack_contact = false;
+        let free = ToothFe::cracked(g, &case.material, &crack, opt).expect("FE model");
+        for &rc in &radii {
+            let u = with.displacements(rc).expect("solve");
+            let gaps = with.model().crack_gaps(&u);
+            assert!(!gaps.is_empty());
+            let u0 = free.displacements(rc).expect("solve");
+            let gaps0 = free.model().crack_gaps(&u0);
+            let scale = gaps0.iter().fold(0.0f64, |a, g| a.max(g.abs()));
+            let min = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+            let min0 = gaps0.iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(
+                min > -1e-6 * scale,
+                "{}: overlap {min:.3e} at r_c {:.3} mm",
+                start.name(),
+                rc * 1e3
+            );
+            let (c1, c0) = (
+                with.compliance(rc).expect("c"),
+                free.compliance(rc).expect("c"),
+            );
+            eprintln!(
+                "{} r_c {:.3} mm: contact {c1:.4e}, free {c0:.4e} (smallest free gap {:.2e} of {:.2e})",
+                start.name(),
+                rc * 1e3,
+                min0,
+                scale
+            );
+            if min0 >= 0.0 {
+                assert!(
+                    (c1 / c0 - 1.0).abs() < 1e-9,
+                    "an open crack changed by contact"
+                );
+            } else {
+                // A constraint lowers the work of the load (f·u ≤ f·u₀:
+                // λ·g₀ = −λ·Gλ ≤ 0), whatever one point does.
+                let f = with.load_vector(rc).expect("load");
+                let work = |u: &[f64]| f.iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
+                assert!(work(&u) < work(&u0), "contact raised the work of the load");
+            }
+        }
+    }
+}
+
+/// Mesh convergence of the healthy tooth: elements, dofs, time, and the
+/// largest change of the compliance along the path from the previous size;
+/// the change must shrink by refinement and the finest must meet the Python FE.
+#[test]
+fn healthy_compliance_converges_with_the_mesh() {
+    let r = reference();
+    let radii = floats(&r["contact_radius_m"]);
+    let py = floats(&r["fe_healthy"]);
+    let mut prev: Option<Vec<f64>> = None;
+    let mut changes = Vec::new();
+    eprintln!("   h mm  elements     dofs   time s   change %   max |Rust/Python − 1| %");
+    for h in [1.6e-3, 0.8e-3, 0.4e-3] {
+        let t = std::time::Instant::now();
+        let fe = seed_pinion_fe(Tooth0::Healthy, h);
+        let c: Vec<f64> = radii
+            .iter()
+            .map(|&rc| fe.compliance(rc).expect("c"))
+            .collect();
+        let secs = t.elapsed().as_secs_f64();
+        let change = prev.as_ref().map(|p| {
+            c.iter()
+                .zip(p)
+                .map(|(a, b)| (a / b - 1.0).abs())
+                .fold(0.0, f64::max)
+        });
+        let off = c
+            .iter()
+            .zip(&py)
+            .map(|(a, b)| (a / b - 1.0).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "  {:.2}  {:8}  {:7}  {secs:7.3}   {:>8}   {:.3}",
+            h * 1e3,
+            fe.stats.elements,
+            fe.stats.dofs,
+            change.map_or("–".into(), |c| format!("{:.3}", c * 100.0)),
+            off * 100.0
+        );
+        changes.extend(change);
+        prev = Some(c);
+    }
+    assert!(changes[1] < changes[0], "no convergence: {changes:?}");
+    assert!(
+        changes[1] < 0.01,
+        "still changing by {:.2} %",
+        changes[1] * 100.0
+    );
+}

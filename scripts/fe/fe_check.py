@@ -52,6 +52,10 @@ BANDS = {
 }
 
 
+# --no-crack-face-load: the load patch leaves out the crack faces (issue 23).
+NO_CRACK_FACE_LOAD = False
+
+
 def run_file(gearscope, beam="real_profile"):
     base = subprocess.run([gearscope, "config", "--preset", "seed-spur"], check=True,
                           capture_output=True, text=True).stdout
@@ -103,8 +107,8 @@ def compute(x, hs):
         lvl["healthy_plane_strain"], _ = gear_fe.compliances(g, m, pos, plane_strain=True)
         lvl["cracked"] = []
         for c in x["cracks"]:
-            mc, _ = g.mesh(h, crack=c, flank_zone=zone)
-            cc, n = gear_fe.compliances(g, mc, pos)
+            mc, slit = g.mesh(h, crack=c, flank_zone=zone)
+            cc, n = gear_fe.compliances(g, mc, pos, slit=slit if NO_CRACK_FACE_LOAD else None)
             lvl["cracked"].append({"name": c["name"], "compliance": cc, "dofs": n,
                                    "elements": int(mc.t.shape[1])})
         mb, _ = g.mesh(h, r_break=r_break, flank_zone=zone)
@@ -197,7 +201,11 @@ def main():
     ap.add_argument("--positions", type=int, default=9)
     ap.add_argument("--out")
     ap.add_argument("--band", action="store_true")
+    ap.add_argument("--no-crack-face-load", action="store_true",
+                    help="leave the crack faces out of the load patch (the committed reference loads them)")
     a = ap.parse_args()
+    global NO_CRACK_FACE_LOAD
+    NO_CRACK_FACE_LOAD = a.no_crack_face_load
     x = export(a.gearscope, a.positions)
     x_tian = export(a.gearscope, a.positions, "involute_from_base_circle")
     res = compute(x, [h * 1e-3 for h in a.h_mm])

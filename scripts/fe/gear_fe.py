@@ -185,10 +185,14 @@ def open_slit(mesh, s, t):
     return MeshTri(p, tri)
 
 
-def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False):
+def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False, slit=None):
     """Compliance (m^2/N) at each position: displacement along the load of the
     centreline point per unit force per unit width; `positions` are export
-    entries (load point, direction, centreline point)."""
+    entries (load point, direction, centreline point). With `slit` (the
+    crack's (start, tip) from `Gear.mesh`), the load patch leaves out the
+    crack faces (issue 23: the default keeps the behaviour that wrote
+    tests/data/fe_reference.json, which loads the faces of an involute-start
+    crack at the first position; the Rust FE never loads them)."""
     stiff = None
     if rigid_tooth:
         cen = mesh.p[:, mesh.t].mean(axis=1)
@@ -206,6 +210,14 @@ def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False):
         pc = np.array(pos["load_point_m"])
         dvec = np.array(pos["load_direction"])
         near = bf[(np.linalg.norm(mid.T - pc, axis=1) < a * 1.5) & (mid[1] > 0)]
+        if slit is not None:
+            s0, t0 = np.array(slit[0]), np.array(slit[1])
+            d0 = (t0 - s0) / np.linalg.norm(t0 - s0)
+            rel = mid[:, near].T - s0
+            off = np.abs(rel @ np.array([-d0[1], d0[0]]))
+            along = rel @ d0
+            on = (off < 1e-9) & (along > -1e-12) & (along < np.linalg.norm(t0 - s0))
+            near = near[~on]
 
         def trac(x, pc=pc, dvec=dvec):
             s = np.sqrt((x[0] - pc[0]) ** 2 + (x[1] - pc[1]) ** 2) / a

@@ -334,6 +334,23 @@ impl Body<'_> {
             false
         };
         let all_loops: Vec<Vec<[f64; 2]>> = loops.iter().map(|l| (*l).clone()).collect();
+        // Seeds placed so far, on the same grid: a candidate closer than
+        // 0.8 s(p) to one is dropped (the rings are spaced for the finest
+        // size on them).
+        let mut placed: std::collections::HashMap<(i64, i64), Vec<[f64; 2]>> =
+            std::collections::HashMap::new();
+        let crowded =
+            |placed: &std::collections::HashMap<(i64, i64), Vec<[f64; 2]>>, p: [f64; 2], d: f64| {
+                let (i, j) = key(p);
+                let reach = (d / cell).ceil() as i64;
+                (-reach..=reach).any(|di| {
+                    (-reach..=reach).any(|dj| {
+                        placed
+                            .get(&(i + di, j + dj))
+                            .is_some_and(|v| v.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < d))
+                    })
+                })
+            };
         let mut out = Vec::new();
         let mut r = rb;
         let mut ring = 0usize;
@@ -346,7 +363,11 @@ impl Body<'_> {
             while th < start + 2.0 * PI - 1e-12 {
                 let p = [r * th.cos(), r * th.sin()];
                 let s = self.size(p);
-                if super::mesh::inside_loops(&all_loops, p) && !near(p, 0.6 * s) {
+                if super::mesh::inside_loops(&all_loops, p)
+                    && !near(p, 0.6 * s)
+                    && !crowded(&placed, p, 0.8 * s)
+                {
+                    placed.entry(key(p)).or_default().push(p);
                     out.push(p);
                 }
                 th += s / r;

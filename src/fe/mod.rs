@@ -201,6 +201,13 @@ impl<'a> ToothFe<'a> {
 
     /// The displacement field (all dofs) of a unit load per unit width at `rc`.
     pub fn displacements(&self, rc: f64) -> Result<Vec<f64>, FeError> {
+        Ok(self.model.solve(&self.load_vector(rc)?))
+    }
+
+    /// The load vector (all dofs) of a unit load per unit width at `rc`: an
+    /// elliptic pressure along the load over the flank within the patch half
+    /// width of the load point, scaled to a unit resultant along the load.
+    pub fn load_vector(&self, rc: f64) -> Result<Vec<f64>, FeError> {
         let err = |what: &str| FeError::Position {
             radius_m: rc,
             what: what.into(),
@@ -249,7 +256,7 @@ impl<'a> ToothFe<'a> {
         for v in &mut f {
             *v /= res;
         }
-        Ok(self.model.solve(&f))
+        Ok(f)
     }
 
     /// Tooth compliance (m²/N per unit face width) of a contact at radius `rc`.
@@ -262,4 +269,73 @@ impl<'a> ToothFe<'a> {
         })?;
         Ok(uq[0] * d[0] + uq[1] * d[1])
     }
+}
+
+/// The tooth compliances of one gear along its path of contact: healthy and,
+/// with `crack`, cracked (m²/N per unit face width).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PathCompliance {
+    /// Contact radius on this gear at each position.
+    pub contact_radius_m: Vec<f64>,
+    pub healthy: Vec<f64>,
+    pub cracked: Option<Vec<f64>>,
+    pub stats: Vec<FeStats>,
+}
+
+/// Both gears of `pair`, each body healthy and (with `crack` on its tooth 0)
+/// cracked, `n` positions at `(i + ½)/n` of the path of contact; the bodies
+/// are built in parallel. The element size of each gear is
+/// [`FeOptions::for_module`] of the pair's normal module unless `h_m` is given.
+pub fn pair_compliances(
+    pair: &crate::gear::GearPair,
+    material: &Material,
+    crack: Option<&Crack>,
+    h_m: Option<f64>,
+    n: usize,
+) -> Result<[PathCompliance; 2], FeError> {
+    use rayon::prelude::*;
+    let options = h_m.map_or_else(
+        || FeOptions::for_module(pair.normal_module_m),
+        FeOptions::with_h,
+    );
+    let path = pair.path_of_contact_m();
+    let radii = |i: usize| -> Vec<f64> {
+        (0..n)
+            .map(|k| pair.contact_radii(pair.roll_start_m + path * (k as f64 + 0.5) / n as f64)[i])
+            .collect()
+    };
+    let jobs: Vec<(usize, bool)> = (0..2)
+        .flat_map(|i| std::iter::once((i, false)).chain(crack.map(|_| (i, true))))
+        .collect();
+    let results: Vec<Result<(Vec<f64>, FeStats), FeError>> = jobs
+        .par_iter()
+        .map(|&(i, cracked)| {
+            let g = &pair.gears[i];
+            let fe = match (cracked, crack) {
+                (true, Some(c)) => ToothFe::cracked(g, material, c, options)?,
+                _ => ToothFe::new(g, material, Tooth0::Healthy, options)?,
+            };
+            let c = radii(i)
+                .into_iter()
+                .map(|rc| fe.compliance(rc))
+                .collect::<Result<Vec<f64>, FeError>>()?;
+            Ok((c, fe.stats))
+        })
+        .collect();
+    let mut out: [PathCompliance; 2] = std::array::from_fn(|i| PathCompliance {
+        contact_radius_m: radii(i),
+        healthy: Vec::new(),
+        cracked: None,
+        stats: Vec::new(),
+    });
+    for (&(i, cracked), r) in jobs.iter().zip(results) {
+        let (c, stats) = r?;
+        out[i].stats.push(stats);
+        if cracked {
+            out[i].cracked = Some(c);
+        } else {
+            out[i].healthy = c;
+        }
+    }
+    Ok(out)
 }

@@ -30,12 +30,13 @@ pub struct Model {
     free: Vec<usize>,
     n_free: usize,
     llt: Llt<usize, f64>,
-    /// Crack-face contact: gap operator rows (dof, coefficient) and `W = K⁻¹ Cᵀ`.
+    /// The gap operator C of the slits' node pairs: rows of (dof, coefficient).
+    gap_rows: Vec<Vec<(usize, f64)>>,
+    /// Crack-face contact: `W = K⁻¹ Cᵀ` and `G = C W`.
     contact: Option<Contact>,
 }
 
 struct Contact {
-    rows: Vec<Vec<(usize, f64)>>,
     /// Column p of W, full dofs.
     w: Vec<Vec<f64>>,
     /// G = C W.
@@ -132,10 +133,12 @@ impl Model {
             free,
             n_free,
             llt,
+            gap_rows: Vec::new(),
             contact: None,
         };
-        if contact {
-            model.contact = model.contact_operator();
+        model.gap_rows = model.gap_operator();
+        if contact && !model.gap_rows.is_empty() {
+            model.contact = Some(model.contact_operator());
         }
         Ok(model)
     }
@@ -145,7 +148,7 @@ impl Model {
         self.n_free
     }
 
-    fn contact_operator(&self) -> Option<Contact> {
+    fn gap_operator(&self) -> Vec<Vec<(usize, f64)>> {
         let mut rows = Vec::new();
         for s in &self.mesh.slits {
             for &[a, b] in &s.pairs {
@@ -163,9 +166,11 @@ impl Model {
                 }
             }
         }
-        if rows.is_empty() {
-            return None;
-        }
+        rows
+    }
+
+    fn contact_operator(&self) -> Contact {
+        let rows = &self.gap_rows;
         let n = rows.len();
         let mut rhs = faer::Mat::<f64>::zeros(self.n_free, n);
         for (p, r) in rows.iter().enumerate() {
@@ -193,7 +198,7 @@ impl Model {
                     .collect()
             })
             .collect();
-        Some(Contact { rows, w, g })
+        Contact { w, g }
     }
 
     /// Displacements (all dofs, clamped ones 0) for the load vector `f`
@@ -213,7 +218,8 @@ impl Model {
             }
         }
         if let Some(c) = &self.contact {
-            let lambda = c.multipliers(&u);
+            let g0: Vec<f64> = self.gap_rows.iter().map(|r| gap(r, &u)).collect();
+            let lambda = c.multipliers(&g0);
             for (p, &l) in lambda.iter().enumerate() {
                 if l != 0.0 {
                     for (ui, wi) in u.iter_mut().zip(&c.w[p]) {
@@ -226,12 +232,9 @@ impl Model {
     }
 
     /// The normal gaps of the crack-face pairs for the displacements `u`
-    /// (positive open; empty without contact).
+    /// (positive open; empty without a slit).
     pub fn crack_gaps(&self, u: &[f64]) -> Vec<f64> {
-        self.contact
-            .as_ref()
-            .map(|c| c.rows.iter().map(|r| gap(r, u)).collect())
-            .unwrap_or_default()
+        self.gap_rows.iter().map(|r| gap(r, u)).collect()
     }
 
     /// Consistent load vector of the traction `t(x)` (N/m² per unit
@@ -286,8 +289,7 @@ fn gap(row: &[(usize, f64)], u: &[f64]) -> f64 {
 
 impl Contact {
     /// λ ≥ 0 with g = g₀ + G λ ≥ 0, λ g = 0 (projected Gauss–Seidel).
-    fn multipliers(&self, u0: &[f64]) -> Vec<f64> {
-        let g0: Vec<f64> = self.rows.iter().map(|r| gap(r, u0)).collect();
+    fn multipliers(&self, g0: &[f64]) -> Vec<f64> {
         let n = g0.len();
         let mut lambda = vec![0.0; n];
         if g0.iter().all(|&g| g >= 0.0) {
