@@ -59,6 +59,17 @@ impl Sizes {
             grading: 0.5,
         }
     }
+
+    /// The default sizes: [`Sizes::reference`] with the far field coarser,
+    /// `h_far = 24 h` (measured on the seed-spur pinion: 3.1 k elements
+    /// instead of 6.4 k, within 0.2 % of the Python FE as with 4 h; the 48-tooth
+    /// seed gear 5.6 k instead of 35 k).
+    pub fn default_for(h: f64) -> Sizes {
+        Sizes {
+            h_far: 24.0 * h,
+            ..Sizes::reference(h)
+        }
+    }
 }
 
 /// The geometry of one body and its size function.
@@ -408,3 +419,4 @@ fn clip_tooth(poly: &[[f64; 2]], r_break: f64) -> Vec<[f64; 2]> {
     out.extend_from_slice(&poly[i1 + 1..]);
     out
 }
+

@@ -78,17 +78,16 @@ pub struct FeOptions {
 
 impl FeOptions {
     /// The default: base size `h` = 0.4 mm scaled by the module
-    /// (`h = m_n / 8`, 0.4 mm for the seed pair's 3.175 mm), the Python
-    /// reference's size rules ([`Sizes::reference`]), plane stress, crack
-    /// contact on.
+    /// (`h = m_n / 8`, 0.4 mm for the seed pair's 3.175 mm), the default
+    /// size rules ([`Sizes::default_for`]), plane stress, crack contact on.
     pub fn for_module(normal_module_m: f64) -> FeOptions {
         FeOptions::with_h(normal_module_m / 8.0)
     }
 
-    /// Options with base element size `h_m`.
+    /// Options with base element size `h_m` ([`Sizes::default_for`]).
     pub fn with_h(h_m: f64) -> FeOptions {
         FeOptions {
-            sizes: Sizes::reference(h_m),
+            sizes: Sizes::default_for(h_m),
             plane: Plane::Stress,
             crack_contact: true,
             patch_half_width_m: 0.25e-3,
@@ -172,7 +171,12 @@ impl<'a> ToothFe<'a> {
         })
     }
 
-    /// Tooth 0 with `crack` (placed as [`CrackGeom`] places it).
+    /// Tooth 0 with `crack` (placed as [`CrackGeom`] places it, then moved
+    /// onto the meshed outline at the same radius with its direction and depth
+    /// kept: where the flank table follows the involute below the form circle
+    /// (a root circle above the base circle, the seed gear's 48 teeth) the
+    /// fillet point of the critical section lies up to 0.1 mm outside the
+    /// outline; on the seed pinion the move is below 1 µm).
     pub fn cracked(
         gear: &'a GearGeom,
         material: &Material,
@@ -180,9 +184,13 @@ impl<'a> ToothFe<'a> {
         options: FeOptions,
     ) -> Result<ToothFe<'a>, FeError> {
         let c = CrackGeom::new(gear, crack);
+        let rs = c.start_m[0].hypot(c.start_m[1]);
+        let th = gear.profile.half_angle_at(rs);
+        let mouth = [rs * th.cos(), rs * th.sin()];
+        let shift = [mouth[0] - c.start_m[0], mouth[1] - c.start_m[1]];
         let tooth0 = Tooth0::Cracked {
-            start_m: c.start_m,
-            tip_m: c.tip_m,
+            start_m: mouth,
+            tip_m: [c.tip_m[0] + shift[0], c.tip_m[1] + shift[1]],
         };
         ToothFe::new(gear, material, tooth0, options)
     }
