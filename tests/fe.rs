@@ -511,24 +511,52 @@ fn seed_pair_figures() {
         angle_rad: 45f64.to_radians(),
         start: CrackStart::CriticalSection,
     };
-    let hfar: f64 = std::env::var("FE_HFAR").ok().and_then(|v| v.parse().ok()).unwrap_or(24.0);
-    let hh: f64 = std::env::var("FE_H").ok().and_then(|v| v.parse().ok()).unwrap_or(0.4e-3);
+    let hfar: f64 = std::env::var("FE_HFAR")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(24.0);
+    let hh: f64 = std::env::var("FE_H")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.4e-3);
     {
         let mut opt = FeOptions::with_h(hh);
         opt.sizes.h_far = hfar * hh;
         let r = reference();
-        let fe = ToothFe::new(SEED_SPUR.pair.pinion(), &SEED_SPUR.material, Tooth0::Healthy, opt).expect("fe");
+        let fe = ToothFe::new(
+            SEED_SPUR.pair.pinion(),
+            &SEED_SPUR.material,
+            Tooth0::Healthy,
+            opt,
+        )
+        .expect("fe");
         let py = floats(&r["fe_healthy"]);
-        let off = floats(&r["contact_radius_m"]).iter().zip(&py).map(|(&rc, p)| (fe.compliance(rc).expect("c") / p - 1.0).abs()).fold(0.0, f64::max);
-        eprintln!("seed-spur pinion h {hh} h_far {hfar} h: {:?}, max off {:.3} %", fe.stats, off * 100.0);
+        let off = floats(&r["contact_radius_m"])
+            .iter()
+            .zip(&py)
+            .map(|(&rc, p)| (fe.compliance(rc).expect("c") / p - 1.0).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "seed-spur pinion h {hh} h_far {hfar} h: {:?}, max off {:.3} %",
+            fe.stats,
+            off * 100.0
+        );
     }
-    for g in [SEED_SPUR.pair.pinion()].into_iter().chain(&case.pair.gears) {
+    for g in [SEED_SPUR.pair.pinion()]
+        .into_iter()
+        .chain(&case.pair.gears)
+    {
         for start in [CrackStart::CriticalSection, CrackStart::InvoluteStart] {
             let c = gearscope::stiffness::pe::CrackGeom::new(g, &Crack { start, ..crack });
             let rs = c.start_m[0].hypot(c.start_m[1]);
             let th = g.profile.half_angle_at(rs);
             let d = (rs * th.cos() - c.start_m[0]).hypot(rs * th.sin() - c.start_m[1]);
-            eprintln!("z = {} {}: crack mouth {:.2e} m off the outline", g.teeth, start.name(), d);
+            eprintln!(
+                "z = {} {}: crack mouth {:.2e} m off the outline",
+                g.teeth,
+                start.name(),
+                d
+            );
         }
     }
     for g in &case.pair.gears {
@@ -536,15 +564,26 @@ fn seed_pair_figures() {
         opt.sizes.h_far = hfar * hh;
         let t = std::time::Instant::now();
         let h = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).map(|f| f.stats);
-        eprintln!("healthy z = {}: {h:?} {:.3} s", g.teeth, t.elapsed().as_secs_f64());
+        eprintln!(
+            "healthy z = {}: {h:?} {:.3} s",
+            g.teeth,
+            t.elapsed().as_secs_f64()
+        );
         let t = std::time::Instant::now();
         let c = ToothFe::cracked(g, &case.material, &crack, opt).map(|f| f.stats);
-        eprintln!("cracked z = {}: {c:?} {:.3} s", g.teeth, t.elapsed().as_secs_f64());
+        eprintln!(
+            "cracked z = {}: {c:?} {:.3} s",
+            g.teeth,
+            t.elapsed().as_secs_f64()
+        );
     }
     let t = std::time::Instant::now();
     let r = gearscope::fe::pair_compliances(&case.pair, &case.material, Some(&crack), None, 21)
         .expect("FE");
-    eprintln!("both gears, healthy and cracked: {:.3} s", t.elapsed().as_secs_f64());
+    eprintln!(
+        "both gears, healthy and cracked: {:.3} s",
+        t.elapsed().as_secs_f64()
+    );
     for (i, g) in r.iter().enumerate() {
         for s in &g.stats {
             eprintln!("gear {i}: {s:?}");

@@ -335,10 +335,10 @@ impl Body<'_> {
             let reach = (d / cell).ceil() as i64;
             for di in -reach..=reach {
                 for dj in -reach..=reach {
-                    if let Some(v) = grid.get(&(i + di, j + dj)) {
-                        if v.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < d) {
-                            return true;
-                        }
+                    if let Some(v) = grid.get(&(i + di, j + dj))
+                        && v.iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < d)
+                    {
+                        return true;
                     }
                 }
             }
@@ -369,12 +369,18 @@ impl Body<'_> {
             let s_r = self.size([r, 0.0]);
             r += 0.866 * s_r;
             ring += 1;
-            let mut th = if ring % 2 == 0 { 0.0 } else { 0.5 * s_r / r };
+            let mut th = if ring.is_multiple_of(2) {
+                0.0
+            } else {
+                0.5 * s_r / r
+            };
             let start = th;
             while th < start + 2.0 * PI - 1e-12 {
                 let p = [r * th.cos(), r * th.sin()];
                 let s = self.size(p);
-                if super::mesh::inside_loops(&all_loops, p)
+                // Between the bore and the root circle every point is inside.
+                let surely_inside = r > rb + s && r < g.root_radius_m - s;
+                if (surely_inside || super::mesh::inside_loops(&all_loops, p))
                     && !near(p, 0.6 * s)
                     && !crowded(&placed, p, 0.8 * s)
                 {
@@ -419,4 +425,3 @@ fn clip_tooth(poly: &[[f64; 2]], r_break: f64) -> Vec<[f64; 2]> {
     out.extend_from_slice(&poly[i1 + 1..]);
     out
 }
-

@@ -192,7 +192,8 @@ mod tests {
             }
         }
         // Rigid translation and rotation give no force.
-        let modes: [Box<dyn Fn([f64; 2]) -> [f64; 2]>; 3] = [
+        type Mode = Box<dyn Fn([f64; 2]) -> [f64; 2]>;
+        let modes: [Mode; 3] = [
             Box::new(|_| [1.0, 0.0]),
             Box::new(|_| [0.0, 1.0]),
             Box::new(|p| [-p[1], p[0]]),

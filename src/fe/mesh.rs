@@ -69,6 +69,10 @@ pub struct Mesh {
     pub slits: Vec<Slit>,
 }
 
+/// A slit opened on a [`LinearMesh`]: its (original, duplicate) corner
+/// pairs, mouth and tip.
+pub type OpenedSlit = (Vec<[usize; 2]>, [f64; 2], [f64; 2]);
+
 /// Linear triangles: corner coordinates and connectivity (counter-clockwise).
 #[derive(Debug, Clone)]
 pub struct LinearMesh {
@@ -240,7 +244,7 @@ impl LinearMesh {
     /// The P2 mesh: a midpoint node on every edge (shared by its two triangles),
     /// the boundary edges, and the slits' node pairs (`slits`: the corner
     /// pairs from [`LinearMesh::open_slit`] with each slit's mouth and tip).
-    pub fn quadratic(self, slits: Vec<(Vec<[usize; 2]>, [f64; 2], [f64; 2])>) -> Mesh {
+    pub fn quadratic(self, slits: Vec<OpenedSlit>) -> Mesh {
         let corners = self.nodes.len();
         let mut nodes = self.nodes;
         let mut mid: HashMap<(usize, usize), (usize, usize)> = HashMap::new();
@@ -281,16 +285,13 @@ impl LinearMesh {
                 let key = |i: usize| [nodes[i][0].to_bits(), nodes[i][1].to_bits()];
                 let mut by_key: HashMap<[[u64; 2]; 2], Vec<usize>> = HashMap::new();
                 for &[a, m, b] in &boundary {
-                    if on_segment(nodes[a], mouth, tip).is_some()
-                        || on_segment(nodes[b], mouth, tip).is_some()
-                    {
-                        if on_segment(nodes[m], mouth, tip).is_some() {
-                            let (ka, kb) = (key(a), key(b));
-                            by_key
-                                .entry(if ka < kb { [ka, kb] } else { [kb, ka] })
-                                .or_default()
-                                .push(m);
-                        }
+                    let on = |i: usize| on_segment(nodes[i], mouth, tip).is_some();
+                    if (on(a) || on(b)) && on(m) {
+                        let (ka, kb) = (key(a), key(b));
+                        by_key
+                            .entry(if ka < kb { [ka, kb] } else { [kb, ka] })
+                            .or_default()
+                            .push(m);
                     }
                 }
                 for ms in by_key.values() {

@@ -220,10 +220,10 @@ impl<'a> ToothFe<'a> {
             radius_m: rc,
             what: what.into(),
         };
-        if let Tooth0::Broken { break_radius_m } = self.tooth0 {
-            if rc >= break_radius_m {
-                return Err(err("above the break: no material"));
-            }
+        if let Tooth0::Broken { break_radius_m } = self.tooth0
+            && rc >= break_radius_m
+        {
+            return Err(err("above the break: no material"));
         }
         if rc > self.gear.tip_radius_m || rc < self.gear.root_radius_m {
             return Err(err("not on the flank"));
