@@ -511,37 +511,6 @@ fn seed_pair_figures() {
         angle_rad: 45f64.to_radians(),
         start: CrackStart::CriticalSection,
     };
-    let hfar: f64 = std::env::var("FE_HFAR")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(24.0);
-    let hh: f64 = std::env::var("FE_H")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0.4e-3);
-    {
-        let mut opt = FeOptions::with_h(hh);
-        opt.sizes.h_far = hfar * hh;
-        let r = reference();
-        let fe = ToothFe::new(
-            SEED_SPUR.pair.pinion(),
-            &SEED_SPUR.material,
-            Tooth0::Healthy,
-            opt,
-        )
-        .expect("fe");
-        let py = floats(&r["fe_healthy"]);
-        let off = floats(&r["contact_radius_m"])
-            .iter()
-            .zip(&py)
-            .map(|(&rc, p)| (fe.compliance(rc).expect("c") / p - 1.0).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "seed-spur pinion h {hh} h_far {hfar} h: {:?}, max off {:.3} %",
-            fe.stats,
-            off * 100.0
-        );
-    }
     for g in [SEED_SPUR.pair.pinion()]
         .into_iter()
         .chain(&case.pair.gears)
@@ -560,8 +529,7 @@ fn seed_pair_figures() {
         }
     }
     for g in &case.pair.gears {
-        let mut opt = FeOptions::with_h(hh);
-        opt.sizes.h_far = hfar * hh;
+        let opt = FeOptions::for_module(case.pair.normal_module_m);
         let t = std::time::Instant::now();
         let h = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).map(|f| f.stats);
         eprintln!(
