@@ -565,3 +565,59 @@ fn seed_pair_figures() {
         eprintln!("gear {i} crack loss % along the path: {}", loss.join(" "));
     }
 }
+
+/// Every preset's gears mesh and solve, healthy and with a 1 mm crack from
+/// the critical section, and the FE stays near the PE model at mid path
+/// (PE/FE = 1.05–1.08 on the seed-spur pinion; the band 0.8–1.25 catches a
+/// wrong body, a lost clamp or a unit slip, not model differences).
+#[test]
+fn every_preset_gear_meshes_and_stays_near_the_pe_model() {
+    for name in [
+        "seed",
+        "seed-spur",
+        "seed-heavy",
+        "seed-overlap1",
+        "seed-crack",
+    ] {
+        let case = Case::from_preset(name).expect("preset");
+        let pair = &case.pair;
+        let s = pair.roll_start_m + 0.5 * pair.path_of_contact_m();
+        for (i, g) in pair.gears.iter().enumerate() {
+            let rc = pair.contact_radii(s)[i];
+            let opt = FeOptions::for_module(pair.normal_module_m);
+            let fe = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy body");
+            let c = fe.compliance(rc).expect("compliance");
+            let pe = gearscope::stiffness::pe::ToothModel::new(
+                g,
+                &case.material,
+                gearscope::config::ToothBeam::RealProfile,
+                true,
+            )
+            .with_panels(64)
+            .terms(rc, None)
+            .total();
+            eprintln!(
+                "{name} gear {i} (z = {}): PE/FE = {:.3}, {:?}",
+                g.teeth,
+                pe / c,
+                fe.stats
+            );
+            assert!(
+                (0.8..1.25).contains(&(pe / c)),
+                "{name} gear {i}: PE/FE = {}",
+                pe / c
+            );
+            let crack = Crack {
+                depth_m: 1e-3,
+                angle_rad: 45f64.to_radians(),
+                start: CrackStart::CriticalSection,
+            };
+            let fc = ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked body");
+            let cc = fc.compliance(rc).expect("compliance");
+            assert!(
+                cc > c,
+                "{name} gear {i}: the crack did not soften the tooth"
+            );
+        }
+    }
+}
