@@ -22,6 +22,7 @@ pub mod config;
 pub mod contact;
 pub mod course;
 pub mod dynamics;
+pub mod fe;
 pub mod gear;
 pub mod io;
 pub mod measured;
