@@ -439,7 +439,10 @@ pub fn condition(case: &Case) -> Estimate {
     let z1 = case.pair.gears[0].teeth as f64;
     let steps_per_rev = steps_per_mesh(case) * z1;
     let samples = steps_per_rev * recorded_revolutions(case);
-    let settle = steps_per_rev * 40.0;
+    // Settling runs at most the solver's cap of pinion revolutions (a run
+    // that does not repeat spends all of them): the estimate's upper side.
+    let settle =
+        steps_per_rev * f64::from(crate::dynamics::SolverOptions::default().max_settle_revolutions);
     let revs = revolutions(case);
     let (components, step_cost) = match case.dynamics.model {
         DynamicModel::LateralTorsionalAxial => (14.0, 3.0 * S_PER_STEP),

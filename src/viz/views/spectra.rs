@@ -344,7 +344,19 @@ fn axes(ctx: &Ctx, kind: Kind) -> Axes {
         _ => 0.0,
     };
     let (w, h) = super::slot_px(ctx, super::Slot::Spectra);
-    Axes::new((x0, x_hi), (lo, hi), kind.x_title(), kind.y_title()).in_panel(w, h)
+    // A fault on the gear is analysed against the gear shaft: its orders
+    // (and sidebands) are per gear revolution.
+    let r = ctx.main().result;
+    let x_title = match kind {
+        Kind::Order
+            if (r.fault_rotation_frequency_hz - r.rotation_frequency_hz).abs()
+                > 1e-9 * r.rotation_frequency_hz =>
+        {
+            "order [per gear revolution]"
+        }
+        _ => kind.x_title(),
+    };
+    Axes::new((x0, x_hi), (lo, hi), x_title, kind.y_title()).in_panel(w, h)
 }
 
 fn origin(kind: Kind, t: &Trace) -> String {
@@ -651,11 +663,13 @@ fn log_curve(
 /// The guide's paragraph.
 pub fn guide(ctx: &Ctx) -> String {
     let r = ctx.main().result;
-    let z1 = ctx.main().case.pair.gears[0].teeth;
-    let (fm, fr) = (r.mesh_frequency_hz, r.rotation_frequency_hz);
+    // The faulty shaft's rate and teeth (the pinion's unless the fault is on the gear).
+    let shaft = r.shafts[0];
+    let z1 = ctx.main().case.pair.gears[shaft.index()].teeth;
+    let (fm, fr) = (r.mesh_frequency_hz, r.fault_rotation_frequency_hz);
     let j = crate::signal::MESH_BAND_ORDERS;
     format!(
-        "**Spectra** ({}; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, j up to {j}); hover a dot for its order and frequency; the tabs *Sidebands of 1f_m* and *of 2f_m* overlay every condition around a mesh harmonic, each sideband labelled by its order j. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against pinion orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
+        "**Spectra** ({}; each a line plot with its axes): the acceleration spectrum shows the mesh harmonics k·f_m (white dots; f_m = {fm:.1} Hz = {z1} × f_r) and the sidebands k·f_m ± j·f_r (yellow; f_r = {fr:.2} Hz, the {shaft} shaft's rate, j up to {j}); hover a dot for its order and frequency; the tabs *Sidebands of 1f_m* and *of 2f_m* overlay every condition around a mesh harmonic, each sideband labelled by its order j. A broken tooth raises the sidebands: orders {lo} and {hi} around the first mesh harmonic ({:.1} and {:.1} Hz), {lo2} and {hi2} around the second. The order spectrum shows the same against {shaft} orders; the envelope spectrum shows f_r and its harmonics (the impulse once per revolution); the cepstrum has rahmonics at k/f_r = {:.2} ms, {:.2} ms, … The level axis spans {DB_RANGE:.0} dB below the 10 dB step above the strongest line.",
         if ctx.look.layout == crate::viz::Layout::Compare {
             "tabs, each kind with every condition of every run overlaid on one axis, the level difference from A beside the acceleration spectra"
         } else {
@@ -665,6 +679,7 @@ pub fn guide(ctx: &Ctx) -> String {
         fm + fr,
         1e3 / fr,
         2e3 / fr,
+        shaft = shaft.name(),
         lo = z1 - 1,
         hi = z1 + 1,
         lo2 = 2 * z1 - 1,
