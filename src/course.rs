@@ -593,28 +593,10 @@ pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -
     s
 }
 
-/// Thin a curve to at most `n` points by min/max per bin (peaks kept).
+/// Thin a curve to at most about `n` points, every peak kept ([`crate::views::min_max`]).
 fn thin(x: &[f64], y: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
     let len = x.len().min(y.len());
-    let group = len.div_ceil(n.max(1)).max(1);
-    let (mut xo, mut yo) = (Vec::new(), Vec::new());
-    for c in (0..len).step_by(group) {
-        let e = (c + group).min(len);
-        let (mut lo, mut hi) = (c, c);
-        for i in c..e {
-            if y[i] < y[lo] {
-                lo = i;
-            }
-            if y[i] > y[hi] {
-                hi = i;
-            }
-        }
-        for i in if lo <= hi { [lo, hi] } else { [hi, lo] } {
-            xo.push(x[i]);
-            yo.push(y[i]);
-        }
-    }
-    (xo, yo)
+    crate::views::min_max(&x[..len], &y[..len], n / 2)
 }
 
 const COLOURS: [[&str; 2]; 6] = [

@@ -1317,3 +1317,33 @@ fn issue_24_every_command_takes_a_gear_fault() {
         }
     }
 }
+
+/// Issue 25, causes 15 and 16: `--connect` to a port where no viewer
+/// listens is one line and exit code 2 before the work (it waited silently
+/// in the flush), and so is a URL that is not a viewer's (it was exit 1).
+#[cfg(feature = "viz")]
+#[test]
+fn issue_25_connect_without_a_viewer_is_one_line_before_the_work() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    for (url, words) in [
+        (
+            format!("rerun+http://127.0.0.1:{port}/proxy"),
+            "no viewer answers",
+        ),
+        ("not a url".to_string(), "not a viewer URL"),
+    ] {
+        let out = gearscope()
+            .args(["run", "--quiet", "--connect", &url])
+            .timeout(std::time::Duration::from_secs(60))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{url}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(words) && err.contains(&url), "{err}");
+    }
+}

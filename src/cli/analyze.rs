@@ -292,6 +292,10 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         (None, false, Some(p)) => Some(Sink::File(p.clone())),
         _ => None,
     };
+    #[cfg(feature = "viz")]
+    if let Some(s) = &sink {
+        gearscope::viz::check_sink(s)?;
+    }
     let sim = match &a.simulate {
         Some(what) => Some(simulate(what, &a, &sig)?),
         None => None,

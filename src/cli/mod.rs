@@ -370,7 +370,7 @@ pub struct UsageError(pub String);
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     for cause in e.chain() {
         #[cfg(feature = "viz")]
-        if cause.is::<gearscope::viz::UnknownView>() {
+        if cause.is::<gearscope::viz::UnknownView>() || cause.is::<gearscope::viz::NoViewer>() {
             return 2;
         }
         if cause.is::<ConfigError>()

@@ -264,6 +264,8 @@ pub(crate) fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analy
         (None, true) => Sink::Spawn,
         (None, false) => Sink::File(a.out.clone()),
     };
+    // A viewer that is not there is found before the work.
+    gearscope::viz::check_sink(&sink)?;
     let bar = spinner(a.quiet);
     let r = gearscope::viz::record(case, &sink, &look, &|stage| {
         bar.set_message(stage.to_string())

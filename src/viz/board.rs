@@ -246,6 +246,7 @@ pub fn send(
             fill(builder.spawn().context("starting the viewer")?)?;
         }
         Sink::Connect(url) => {
+            check_sink(sink)?;
             let rec = match url {
                 Some(u) => builder.connect_grpc_opts(u.clone()),
                 None => builder.connect_grpc(),
@@ -255,4 +256,131 @@ pub fn send(
         }
     }
     Ok(())
+}
+
+/// `--connect`: the URL is not a viewer's, or no viewer answers at it (bad
+/// input: one line, exit code 2, before any work).
+#[derive(Debug, thiserror::Error)]
+pub enum NoViewer {
+    #[error(
+        "--connect {url:?}: not a viewer URL; allowed: rerun+http://HOST:PORT/proxy (default {DEFAULT_URL})"
+    )]
+    BadUrl { url: String },
+    #[error(
+        "--connect {url:?}: no viewer answers at {addr} ({why}, {secs} s); start one with `rerun`, or save a file with --out"
+    )]
+    NoAnswer {
+        url: String,
+        addr: String,
+        why: String,
+        secs: u64,
+    },
+}
+
+/// The URL `--connect` uses without one (the SDK's default).
+pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Seconds a viewer has to accept the connection.
+const CONNECT_TIMEOUT_S: u64 = 5;
+
+/// The host and port of a viewer URL (`rerun+http://HOST:PORT/...`,
+/// `rerun://HOST:PORT`, `http(s)://HOST[:PORT]`).
+fn host_port(url: &str) -> Option<(String, u16)> {
+    let (scheme, rest) = url.split_once("://")?;
+    let default = match scheme {
+        "rerun+http" | "rerun" => 9876,
+        "rerun+https" | "https" => 443,
+        "http" => 80,
+        _ => return None,
+    };
+    let authority = rest.split('/').next()?;
+    if authority.is_empty() || authority.contains(char::is_whitespace) {
+        return None;
+    }
+    match authority.rsplit_once(':') {
+        Some((h, p)) if !h.is_empty() && !h.ends_with(']') || h.starts_with('[') => {
+            Some((h.trim_matches(['[', ']']).to_string(), p.parse().ok()?))
+        }
+        _ => Some((authority.to_string(), default)),
+    }
+}
+
+/// Before any work: a file sink or `--spawn` is checked elsewhere; a
+/// `--connect` URL must parse and a viewer must accept a TCP connection
+/// within [`CONNECT_TIMEOUT_S`] (the SDK would wait silently in its flush).
+pub fn check_sink(sink: &Sink) -> Result<(), NoViewer> {
+    let Sink::Connect(url) = sink else {
+        return Ok(());
+    };
+    let url = url.as_deref().unwrap_or(DEFAULT_URL);
+    let (host, port) = host_port(url).ok_or_else(|| NoViewer::BadUrl {
+        url: url.to_string(),
+    })?;
+    let addr = format!("{host}:{port}");
+    let no = |why: String| NoViewer::NoAnswer {
+        url: url.to_string(),
+        addr: addr.clone(),
+        why,
+        secs: CONNECT_TIMEOUT_S,
+    };
+    use std::net::ToSocketAddrs;
+    let addrs: Vec<_> = (host.as_str(), port)
+        .to_socket_addrs()
+        .map_err(|e| no(format!("cannot resolve: {e}")))?
+        .collect();
+    let mut last = String::from("no address");
+    for a in addrs {
+        match std::net::TcpStream::connect_timeout(
+            &a,
+            std::time::Duration::from_secs(CONNECT_TIMEOUT_S),
+        ) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(no(last))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viewer_urls_give_host_and_port_and_others_are_refused() {
+        assert_eq!(host_port(DEFAULT_URL), Some(("127.0.0.1".into(), 9876)));
+        assert_eq!(
+            host_port("rerun+http://viewer:9000/proxy"),
+            Some(("viewer".into(), 9000))
+        );
+        assert_eq!(
+            host_port("rerun+https://example.org/proxy"),
+            Some(("example.org".into(), 443))
+        );
+        assert_eq!(host_port("not a url"), None);
+        assert_eq!(host_port("ftp://x:1/"), None);
+        assert_eq!(host_port("rerun+http://:9876/proxy"), None);
+        assert!(matches!(
+            check_sink(&Sink::Connect(Some("not a url".into()))),
+            Err(NoViewer::BadUrl { .. })
+        ));
+    }
+
+    #[test]
+    fn a_port_where_no_viewer_listens_is_refused_at_once() {
+        // A port just freed: nothing listens there.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let e = check_sink(&Sink::Connect(Some(format!(
+            "rerun+http://127.0.0.1:{port}/proxy"
+        ))))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("no viewer answers") && e.contains(&port.to_string()),
+            "{e}"
+        );
+    }
 }

@@ -25,7 +25,7 @@ use crate::analysis::{self, Condition, RunResult};
 use crate::config::Case;
 use crate::gear::mesh::GearMesh;
 
-pub use board::Sink;
+pub use board::{NoViewer, Sink, check_sink};
 pub use measured::{MeasuredLayout, MeasuredTrace, log_measured, record_measured, send_measured};
 pub use views::sweep::record_sweep;
 pub use views::zoom_window;

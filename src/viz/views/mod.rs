@@ -542,34 +542,7 @@ pub fn resample(t: &[f64], v: &[f64], at: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Min–max decimation of `(t, v)` into `bins` bins: each bin gives its
-/// minimum and maximum in time order, so the envelope of a long record (and
-/// every impulse in it) survives at a few thousand points.
-pub fn min_max(t: &[f64], v: &[f64], bins: usize) -> (Vec<f64>, Vec<f64>) {
-    let n = t.len().min(v.len());
-    if n <= 2 * bins {
-        return (t[..n].to_vec(), v[..n].to_vec());
-    }
-    let per = n.div_ceil(bins);
-    let (mut to, mut vo) = (Vec::with_capacity(2 * bins), Vec::with_capacity(2 * bins));
-    for s in (0..n).step_by(per) {
-        let e = (s + per).min(n);
-        let (mut lo, mut hi) = (s, s);
-        for i in s..e {
-            if v[i] < v[lo] {
-                lo = i;
-            }
-            if v[i] > v[hi] {
-                hi = i;
-            }
-        }
-        for i in if lo <= hi { [lo, hi] } else { [hi, lo] } {
-            to.push(t[i]);
-            vo.push(v[i]);
-        }
-    }
-    (to, vo)
-}
+pub use crate::views::min_max;
 
 #[cfg(test)]
 mod tests {
