@@ -292,9 +292,10 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         (None, false, Some(p)) => Some(Sink::File(p.clone())),
         _ => None,
     };
+    // A viewer that is not there is found before the simulation and the dashboard.
     #[cfg(feature = "viz")]
-    if let Some(s) = &sink {
-        gearscope::viz::check_sink(s)?;
+    if let Some(Sink::Connect(u)) = &sink {
+        gearscope::viz::check_sink(&gearscope::viz::Sink::Connect(u.clone()))?;
     }
     let sim = match &a.simulate {
         Some(what) => Some(simulate(what, &a, &sig)?),
