@@ -297,12 +297,13 @@ fn host_port(url: &str) -> Option<(String, u16)> {
     if authority.is_empty() || authority.contains(char::is_whitespace) {
         return None;
     }
-    match authority.rsplit_once(':') {
-        Some((h, p)) if !h.is_empty() && !h.ends_with(']') || h.starts_with('[') => {
-            Some((h.trim_matches(['[', ']']).to_string(), p.parse().ok()?))
-        }
-        _ => Some((authority.to_string(), default)),
-    }
+    // `HOST:PORT`, `[V6]:PORT`, or a host alone (the scheme's port).
+    let (host, port) = match authority.rsplit_once(':') {
+        Some((h, p)) if !p.contains(']') => (h, p.parse().ok()?),
+        _ => (authority, default),
+    };
+    let host = host.trim_matches(['[', ']']);
+    (!host.is_empty()).then(|| (host.to_string(), port))
 }
 
 /// Before any work: a file sink or `--spawn` is checked elsewhere; a
