@@ -230,6 +230,23 @@ impl Drop for Pending {
     }
 }
 
+/// Create the temporary `tmp`, write it through `fill` and sync it to disk
+/// (the part of an atomic write before its rename).
+fn write_temp<F>(tmp: &Path, fill: F) -> std::io::Result<()>
+where
+    F: FnOnce(&mut Output) -> std::io::Result<()>,
+{
+    let file = std::fs::File::create(tmp)?;
+    let mut w = Output {
+        inner: std::io::BufWriter::new(file),
+        budget: injected_budget(),
+    };
+    fill(&mut w)?;
+    w.flush()?;
+    let file = w.inner.into_inner().map_err(|e| e.into_error())?;
+    file.sync_all()
+}
+
 /// Write `path` through `fill`, atomically (temporary file, fsync, rename).
 /// A symbolic link to a file replaces the file it points to (the link
 /// stays); a character device or FIFO (`/dev/null`, `/dev/stdout`, a named
@@ -262,15 +279,7 @@ where
     let tmp = temp_path(&real);
     let mut pending = Pending::new(tmp.clone());
     let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut w = Output {
-            inner: std::io::BufWriter::new(file),
-            budget: injected_budget(),
-        };
-        fill(&mut w)?;
-        w.flush()?;
-        let file = w.inner.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
+        write_temp(&tmp, fill)?;
         std::fs::rename(&tmp, &real)?;
         pending.renamed = true;
         Ok(())
@@ -424,18 +433,7 @@ pub fn write_set_atomic(outputs: Vec<(&Path, Fill<'_>)>) -> Result<(), OutputErr
         };
         let tmp = temp_path(&real);
         let pending = Pending::new(tmp.clone());
-        (|| {
-            let file = std::fs::File::create(&tmp)?;
-            let mut w = Output {
-                inner: std::io::BufWriter::new(file),
-                budget: injected_budget(),
-            };
-            fill(&mut w)?;
-            w.flush()?;
-            let file = w.inner.into_inner().map_err(|e| e.into_error())?;
-            file.sync_all()
-        })()
-        .map_err(io_err)?;
+        write_temp(&tmp, fill).map_err(io_err)?;
         done.push((pending, real, path));
     }
     for (mut pending, real, path) in done {

@@ -15,22 +15,8 @@ use std::sync::LazyLock;
 static SEED_SPUR: LazyLock<Case> =
     LazyLock::new(|| Case::from_preset("seed-spur").expect("preset"));
 
-fn reference() -> Value {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/fe_reference.json"
-    ))
-    .expect("tests/data/fe_reference.json");
-    serde_json::from_str(&text).expect("valid JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
+mod common;
+use common::{fe_reference as reference, floats};
 
 fn rectangle_mesh(l: f64, c: f64, max_area: f64, seeds: Vec<[f64; 2]>) -> Mesh {
     let n = 8usize;

@@ -42,22 +42,8 @@ const BROKEN_BAND: f64 = 0.12;
 const CRACK_MIN_SHARE: f64 = 0.15;
 const CRACK_MAX_SHARE: f64 = 1.05;
 
-fn reference() -> Value {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/fe_reference.json"
-    ))
-    .expect("tests/data/fe_reference.json");
-    serde_json::from_str(&text).expect("valid JSON")
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
+mod common;
+use common::{fe_reference as reference, floats};
 
 /// The seed-spur case, parsed once: the tooth models borrow it.
 static SEED_SPUR: LazyLock<Case> =

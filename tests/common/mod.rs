@@ -23,3 +23,23 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max)
 }
+
+/// The committed results of the Python FE (`tests/data/fe_reference.json`,
+/// written by `scripts/fe/fe_check.py`).
+pub fn fe_reference() -> serde_json::Value {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/fe_reference.json"
+    ))
+    .expect("tests/data/fe_reference.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+/// A JSON array of numbers.
+pub fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
