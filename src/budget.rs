@@ -208,6 +208,13 @@ const S_PER_GAP_ROW_SLICE: f64 = 50e-9;
 /// One RK4 step of the torsional model with the loaded law (5.3 M steps/s);
 /// the single-dof model is about as fast, the 12-component lateral–torsional–axial model 3× slower.
 const S_PER_STEP: f64 = 0.19e-6;
+/// One element of a finite-element body, meshed, factored and solved at the
+/// 81 contact positions (`stiffness --preset seed-crack`: 6 bodies of
+/// 22.0 k elements in 0.55 s on 2 cores, 1.1 core-seconds; taken as 60 µs).
+const S_PER_FE_ELEMENT: f64 = 60e-6;
+/// Memory of one element while its body is solved (factor, 81 loads and
+/// displacements: about 6 kB measured on the seed gear; taken as 10 kB).
+const BYTES_PER_FE_ELEMENT: f64 = 10e3;
 /// One vertex of a solid, built and integrated for its mass properties.
 const S_PER_VERTEX: f64 = 1.0e-6;
 /// One sample through the spectra and indicators of one condition (`sweep_point_figures`
@@ -326,22 +333,47 @@ pub fn stiffness(case: &Case) -> Estimate {
     let bytes = angles * 10.0 * 8.0 + n * 64.0 * 1024.0;
     // Every faulty evaluation looks every fault up (twice: break and crack).
     let fault_checks = 2.0 * evaluations * case.faults.len() as f64;
-    Estimate {
-        parts: vec![Part {
-            what: "stiffness (slice × angle evaluations)",
-            count: evaluations,
-            bytes,
-            seconds: evaluations * S_PER_SLICE_ANGLE
-                + n * S_PER_SLICE_MODEL
-                + fault_checks * S_PER_FAULT_CHECK,
+    let mut parts = vec![];
+    if case.model.tooth_compliance == crate::config::ToothCompliance::Fe {
+        // Elements of a body: about 2700 + 60 z (the loaded tooth graded
+        // finely, the others coarser; element size scales with the module):
+        // 3230 for the seed pinion (19), 5570 for its gear (48).
+        let elements = |z: u32| 2700.0 + 60.0 * f64::from(z);
+        let bodies = crate::stiffness::fe_tables::bodies(&case.faults) as f64;
+        let per_body = elements(case.pair.gears[0].teeth).max(elements(case.pair.gears[1].teeth));
+        parts.push(Part {
+            what: "tooth compliance (FE bodies)",
+            count: bodies,
+            // Bodies are solved in parallel: at most a thread's worth held at once.
+            bytes: per_body
+                * BYTES_PER_FE_ELEMENT
+                * bodies.min(rayon::current_num_threads() as f64),
+            seconds: bodies * per_body * S_PER_FE_ELEMENT,
             keys: format!(
-                "model.angle_step_deg = {}, model.slices = {}, {revs} revolutions of faults, {} faults",
-                case.model.angle_step_rad.to_degrees(),
-                slices_text(case),
-                case.faults.len()
+                "model.tooth_compliance = \"fe\", {} crack faults ({} bodies)",
+                case.faults
+                    .iter()
+                    .filter(|f| matches!(f.kind, crate::gear::FaultKind::Crack(_)))
+                    .count(),
+                bodies
             ),
-        }],
+        });
     }
+    parts.push(Part {
+        what: "stiffness (slice × angle evaluations)",
+        count: evaluations,
+        bytes,
+        seconds: evaluations * S_PER_SLICE_ANGLE
+            + n * S_PER_SLICE_MODEL
+            + fault_checks * S_PER_FAULT_CHECK,
+        keys: format!(
+            "model.angle_step_deg = {}, model.slices = {}, {revs} revolutions of faults, {} faults",
+            case.model.angle_step_rad.to_degrees(),
+            slices_text(case),
+            case.faults.len()
+        ),
+    });
+    Estimate { parts }
 }
 
 /// The loaded mesh law's gap tables (drive and back flanks, healthy and faulty).
@@ -684,8 +716,10 @@ mod tests {
             4.0 * est >= evals,
             "estimated {est:e} RK4 steps, {evals:e} evaluations"
         );
+        // Within a factor 200 (about 100 with the finite-element tooth, whose
+        // stiffer mesh the solver takes in fewer evaluations than the beam's).
         assert!(
-            4.0 * est < 100.0 * evals,
+            4.0 * est < 200.0 * evals,
             "estimated {est:e} RK4 steps, {evals:e} evaluations"
         );
         // 1e-9 against 1e-6: 178× in the estimate, the run (13× a decade pair measured) less.

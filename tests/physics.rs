@@ -269,28 +269,37 @@ fn helical_code_at_zero_helix_equals_spur_code() {
     }
 }
 
+/// Plane elasticity has no length scale: the stiffness per unit width of a
+/// pair scaled as a whole (module, bores) is the same. The beam (without its
+/// foundation) holds it to 1e-6; the finite elements to 0.3 % (their load
+/// patch, 0.25 mm, is not scaled with the module).
 #[test]
 fn stiffness_without_foundation_is_independent_of_module() {
-    let base = |m: f64| {
-        with("seed-spur", |t| {
-            *t = t.replace(
-                "normal_module_mm = 3.175",
-                &format!("normal_module_mm = {m}"),
-            );
-            *t = t.replace("fillet_foundation = true", "fillet_foundation = false");
-            *t = t.replace(
-                "pinion_bore_radius_mm = 10.0",
-                &format!("pinion_bore_radius_mm = {}", 10.0 * m / 3.175),
-            );
-            *t = t.replace(
-                "gear_bore_radius_mm = 20.0",
-                &format!("gear_bore_radius_mm = {}", 20.0 * m / 3.175),
-            );
-        })
-    };
-    let (a, b) = (curve(&base(3.175), 1, false), curve(&base(6.0), 1, false));
-    for (x, y) in a.iter().zip(&b) {
-        assert!((x / y - 1.0).abs() < 1e-6, "{x} vs {y}");
+    for (method, tol) in [("pe", 1e-6), ("fe", 3e-3)] {
+        let base = |m: f64| {
+            with("seed-spur", |t| {
+                *t = t.replace(
+                    "normal_module_mm = 3.175",
+                    &format!("normal_module_mm = {m}"),
+                );
+                *t = t.replace(
+                    "fillet_foundation = true",
+                    &format!("fillet_foundation = false\ntooth_compliance = \"{method}\""),
+                );
+                *t = t.replace(
+                    "pinion_bore_radius_mm = 10.0",
+                    &format!("pinion_bore_radius_mm = {}", 10.0 * m / 3.175),
+                );
+                *t = t.replace(
+                    "gear_bore_radius_mm = 20.0",
+                    &format!("gear_bore_radius_mm = {}", 20.0 * m / 3.175),
+                );
+            })
+        };
+        let (a, b) = (curve(&base(3.175), 1, false), curve(&base(6.0), 1, false));
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x / y - 1.0).abs() < tol, "{method}: {x} vs {y}");
+        }
     }
 }
 
@@ -464,7 +473,11 @@ fn chen_shao_pair(edit: &str) -> Case {
                 None => out += &format!("{line}\n"),
             }
         }
-        *s = out.replace("tooth_beam = \"real_profile\"", edit);
+        // Their model is the beam: compare the beam.
+        *s = out.replace(
+            "tooth_beam = \"real_profile\"",
+            &format!("{edit}\ntooth_compliance = \"pe\""),
+        );
     })
 }
 

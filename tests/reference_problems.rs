@@ -349,6 +349,9 @@ fn the_seed_case_pins_its_solver_statistics() {
     let mut case = case;
     case.dynamics.record_revolutions = Some(1);
     case.dynamics.solver = SolverKind::DormandPrince { rtol: 1e-9 };
+    // The pin below was measured on the beam's tooth compliance (the finite
+    // elements' stiffer mesh takes 375 k evaluations): it watches the solver.
+    case.model.tooth_compliance = gearscope::config::ToothCompliance::Pe;
     let p = gearscope::analysis::prepare(&case, &Default::default(), &|_| {});
     let dp = p.simulate(true).expect("simulates");
     let per_step = dp.rhs_evaluations as f64 / (dp.time_s.len() as f64);

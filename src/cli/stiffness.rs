@@ -32,6 +32,7 @@ pub(crate) fn cmd_stiffness(a: StiffnessArgs) -> Result<()> {
         let v = serde_json::json!({
             "slices": r.slices,
             "quadrature_panels": r.quad_panels,
+            "tooth_compliance": r.tooth_compliance,
             "healthy": summary(&r.healthy),
             "faulty": r.faulty.as_ref().map(summary),
             "iso_6336": r.iso,
@@ -155,6 +156,7 @@ pub(crate) fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessRep
         r.slices.mean_change * 100.0,
         r.quad_panels
     );
+    let _ = writeln!(s, "tooth compliance: {}", r.tooth_compliance);
     let _ = writeln!(s, "{}", r.zero_note);
     let _ = writeln!(s, "stiffness along the transverse line of action, N/µm:");
     let _ = writeln!(s, "{:<28} {:>12} {:>12} {:>12}", "", "min", "mean", "max");
@@ -186,7 +188,7 @@ pub(crate) fn stiffness_text(case: &Case, r: &gearscope::stiffness::StiffnessRep
     let i = &r.iso;
     let _ = writeln!(
         s,
-        "ISO 6336-1 method B: c'_th = {:.3}, c' = {:.3}, c_γα = {:.3} N/(mm·µm); c'·b = {}, c_γα·b = {} N/µm; PE mean / ISO c_γα·b = {:.3}{}",
+        "ISO 6336-1 method B: c'_th = {:.3}, c' = {:.3}, c_γα = {:.3} N/(mm·µm); c'·b = {}, c_γα·b = {} N/µm; mesh mean / ISO c_γα·b = {:.3}{}",
         i.c_th_single,
         i.c_single,
         i.c_gamma_alpha,
@@ -232,6 +234,8 @@ pub(crate) fn write_terms_csv(
         gear_shear_m_per_n: Sci<6>,
         gear_axial_m_per_n: Sci<6>,
         gear_fillet_m_per_n: Sci<6>,
+        pinion_fe_m_per_n: Sci<6>,
+        gear_fe_m_per_n: Sci<6>,
         pair_stiffness_n_per_m: Sci<6>,
     }
     let rows = (0..=n).map(|i| {
@@ -254,6 +258,8 @@ pub(crate) fn write_terms_csv(
             gear_shear_m_per_n: Sci(tg.shear / b),
             gear_axial_m_per_n: Sci(tg.axial / b),
             gear_fillet_m_per_n: Sci(tg.fillet / b),
+            pinion_fe_m_per_n: Sci(tp.body / b),
+            gear_fe_m_per_n: Sci(tg.body / b),
             pair_stiffness_n_per_m: Sci(k),
         }
     });

@@ -31,7 +31,7 @@ pub use spelling::{Listed, Spelling, spellings};
 // The domain enums live with their physics; these paths are kept for callers.
 pub use crate::dynamics::{DynamicModel, FrictionModel, SolverKind};
 pub use crate::stiffness::loaded::ContactLaw;
-pub use crate::stiffness::pe::ToothBeam;
+pub use crate::stiffness::pe::{ToothBeam, ToothCompliance};
 
 /// A configuration value that cannot be used. Displayed as one line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,6 +116,8 @@ impl Operating {
 pub struct ModelOptions {
     pub fillet_foundation: bool,
     pub tooth_beam: ToothBeam,
+    /// The tooth compliance: finite elements (default) or the beam.
+    pub tooth_compliance: ToothCompliance,
     /// `None`: automatic.
     pub slices: Option<usize>,
     pub angle_step_rad: f64,
@@ -331,6 +333,12 @@ mod tests {
                 "tooth_beam = \"real_profile\"",
                 "tooth_beam = \"x\"",
                 "`model.tooth_beam` = \"x\": must be \"real_profile\" or \"involute_from_base_circle\"",
+            ),
+            (
+                seed,
+                "tooth_beam = \"real_profile\"",
+                "tooth_compliance = \"fem\"",
+                "`model.tooth_compliance` = \"fem\": must be \"fe\" or \"pe\"",
             ),
             (
                 seed,

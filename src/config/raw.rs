@@ -10,7 +10,7 @@ use super::fault::RawFault;
 use crate::dynamics::{DynamicModel, FrictionName, SolverName};
 use crate::gear::Hand;
 use crate::stiffness::loaded::{ContactLaw, ReliefShape};
-use crate::stiffness::pe::ToothBeam;
+use crate::stiffness::pe::{ToothBeam, ToothCompliance};
 
 /// Top level of a run file. See `assets/presets/seed.toml` for a commented example.
 #[derive(Debug, Clone, Deserialize)]
@@ -90,6 +90,7 @@ defaults! {
     default_contact: Spelling<ContactLaw> = Spelling::Known(ContactLaw::Loaded);
     default_gap_reach: f64 = 5.0;
     default_beam: Spelling<ToothBeam> = Spelling::Known(ToothBeam::RealProfile);
+    default_compliance: Spelling<ToothCompliance> = Spelling::Known(ToothCompliance::Fe);
     default_angle_step: f64 = 0.1;
     default_flank_points: u32 = 16;
 }
@@ -213,6 +214,11 @@ pub struct RawModel {
     /// the classic cantilever of Yang & Lin / Tian, clamped at the base circle.
     #[serde(default = "default_beam")]
     pub tooth_beam: Spelling<ToothBeam>,
+    /// "fe": the tooth compliance of a 2-D finite-element model of each gear
+    /// body (cracks as slits, a broken tooth as removed material). "pe": the
+    /// potential-energy beam (`tooth_beam`, `fillet_foundation`).
+    #[serde(default = "default_compliance")]
+    pub tooth_compliance: Spelling<ToothCompliance>,
     /// Slices along the face width; 0 = chosen by the convergence criterion.
     #[serde(default)]
     pub slices: u32,
@@ -280,6 +286,7 @@ impl Default for RawModel {
         RawModel {
             fillet_foundation: true,
             tooth_beam: default_beam(),
+            tooth_compliance: default_compliance(),
             slices: 0,
             angle_step_deg: default_angle_step(),
             mesh_axial_layers: 0,

@@ -388,6 +388,9 @@ pub(super) fn model(md: &RawModel, pair: &GearPair) -> Result<ModelOptions, Conf
     Ok(ModelOptions {
         fillet_foundation: md.fillet_foundation,
         tooth_beam: md.tooth_beam.get("model.tooth_beam", Listed::MustBe)?,
+        tooth_compliance: md
+            .tooth_compliance
+            .get("model.tooth_compliance", Listed::MustBe)?,
         slices: count("model.slices", md.slices, 4096)?,
         angle_step_rad: angle_step.to_radians(),
         mesh_axial_layers: count("model.mesh_axial_layers", md.mesh_axial_layers, 2000)?,

@@ -269,13 +269,28 @@ impl<'a> ToothFe<'a> {
 
     /// Tooth compliance (m²/N per unit face width) of a contact at radius `rc`.
     pub fn compliance(&self, rc: f64) -> Result<f64, FeError> {
-        let u = self.displacements(rc)?;
-        let (_, d, q) = self.load_geometry(rc);
-        let uq = self.model.displacement_at(&u, q).ok_or(FeError::Position {
-            radius_m: rc,
-            what: "the centreline point is outside the body".into(),
-        })?;
-        Ok(uq[0] * d[0] + uq[1] * d[1])
+        self.compliances(&[rc]).map(|c| c[0])
+    }
+
+    /// [`Self::compliance`] at every radius of `rc`, the loads solved together.
+    pub fn compliances(&self, rc: &[f64]) -> Result<Vec<f64>, FeError> {
+        let loads = rc
+            .iter()
+            .map(|&r| self.load_vector(r))
+            .collect::<Result<Vec<_>, FeError>>()?;
+        let refs: Vec<&[f64]> = loads.iter().map(Vec::as_slice).collect();
+        let us = self.model.solve_many(&refs);
+        rc.iter()
+            .zip(&us)
+            .map(|(&r, u)| {
+                let (_, d, q) = self.load_geometry(r);
+                let uq = self.model.displacement_at(u, q).ok_or(FeError::Position {
+                    radius_m: r,
+                    what: "the centreline point is outside the body".into(),
+                })?;
+                Ok(uq[0] * d[0] + uq[1] * d[1])
+            })
+            .collect()
     }
 }
 

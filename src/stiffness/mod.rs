@@ -25,13 +25,14 @@
 //! (pinion tooth `J mod z1`, gear tooth `J mod z2`), in contact for
 //! `0 ≤ s < g_α`. θ = 0 is the instant pinion tooth 0 enters mesh at its lead face.
 
+pub mod fe_tables;
 pub mod iso;
 pub mod loaded;
 pub mod pe;
 pub mod profile_export;
 pub mod quad;
 
-use crate::config::{Material, ModelOptions};
+use crate::config::{Material, ModelOptions, ToothCompliance};
 use crate::gear::fault::FaultMap;
 use crate::gear::mesh::lead_axial;
 use crate::gear::{GearPair, Member};
@@ -63,6 +64,8 @@ pub struct MeshModel {
     /// Quadrature panels used (per beam segment) and the convergence change.
     pub quad_panels: usize,
     pub quad_change: f64,
+    /// The finite-element tables the compliance comes from (`None`: the beam).
+    pub fe: Option<fe_tables::Shared>,
 }
 
 /// State of one tooth pair at one pinion angle.
@@ -117,14 +120,56 @@ fn roll_grid(path: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The finite-element tables `opts` asks for: `Ok(None)` for the beam,
+/// `Err` with the reason when the finite elements fail (the beam is then used).
+pub fn fe_tables_for(
+    pair: &GearPair,
+    mat: &Material,
+    opts: &ModelOptions,
+    faults: &FaultMap,
+) -> Result<Option<fe_tables::Shared>, crate::fe::FeError> {
+    match opts.tooth_compliance {
+        ToothCompliance::Pe => Ok(None),
+        ToothCompliance::Fe => {
+            fe_tables::FeTables::new(pair, mat, faults).map(|t| Some(std::sync::Arc::new(t)))
+        }
+    }
+}
+
 impl MeshModel {
-    /// Build the model with `slices` slices (≥ 1).
+    /// Build the model with `slices` slices (≥ 1), the tooth compliance as
+    /// `opts.tooth_compliance` says (the beam if the finite elements fail:
+    /// [`fe_tables_for`] tells why).
     pub fn new(
         pair: &GearPair,
         mat: &Material,
         opts: &ModelOptions,
         faults: &FaultMap,
         slices: usize,
+    ) -> MeshModel {
+        let fe = fe_tables_for(pair, mat, opts, faults).ok().flatten();
+        MeshModel::with_tables(pair, mat, opts, faults, slices, fe)
+    }
+
+    /// The tooth compliance the model uses.
+    pub fn compliance_method(&self) -> ToothCompliance {
+        if self.fe.is_some() {
+            ToothCompliance::Fe
+        } else {
+            ToothCompliance::Pe
+        }
+    }
+
+    /// Build the model with `slices` slices (≥ 1) on the finite-element
+    /// tables `fe` (solved once, shared by every slice count), or on the
+    /// beam with `None`.
+    pub fn with_tables(
+        pair: &GearPair,
+        mat: &Material,
+        opts: &ModelOptions,
+        faults: &FaultMap,
+        slices: usize,
+        fe: Option<fe_tables::Shared>,
     ) -> MeshModel {
         let slices = slices.max(1);
         let path = pair.path_of_contact_m();
@@ -168,6 +213,7 @@ impl MeshModel {
             cracked: Vec::new(),
             quad_panels: panels,
             quad_change: change,
+            fe,
         };
         model.healthy = [
             model.table(Member::Pinion, None),
@@ -184,7 +230,10 @@ impl MeshModel {
                             angle_rad: c.angle_rad,
                             start: c.start,
                         };
-                        let t = model.table(f.on, Some(&crack));
+                        let t = match &model.fe {
+                            Some(fe) => model.fe_table(&fe.cracked(f.on, f.tooth, q)),
+                            None => model.table(f.on, Some(&crack)),
+                        };
                         model.cracked.push(((f.on, f.tooth, j), t));
                     }
                 }
@@ -193,8 +242,27 @@ impl MeshModel {
         model
     }
 
+    /// The roll table of finite-element compliances `at` the FE positions.
+    fn fe_table(&self, at: &[f64]) -> ToothTable {
+        let Some(fe) = &self.fe else {
+            return ToothTable { terms: vec![] };
+        };
+        let terms = roll_grid(self.path)
+            .iter()
+            .map(|&s| ToothTerms {
+                body: fe.at(at, s),
+                ..ToothTerms::default()
+            })
+            .collect();
+        ToothTable { terms }
+    }
+
+    /// The healthy (`crack` `None`) or cracked roll table of `member`'s tooth.
     fn table(&self, member: Member, crack: Option<&crate::gear::fault::Crack>) -> ToothTable {
         let i = member.index();
+        if let (Some(fe), None) = (&self.fe, crack) {
+            return self.fe_table(&fe.healthy[i]);
+        }
         let m = ToothModel::new(
             &self.pair.gears[i],
             &self.mat,
@@ -224,6 +292,7 @@ impl MeshModel {
             shear: l(a.shear, b.shear),
             axial: l(a.axial, b.axial),
             fillet: l(a.fillet, b.fillet),
+            body: l(a.body, b.body),
         }
     }
 
@@ -243,6 +312,23 @@ impl MeshModel {
         1.0 / (h + p.total() + g.total())
     }
 
+    /// The table of `member`'s tooth `tooth` in slice `j` (cracked or healthy).
+    fn tooth_table(&self, member: Member, tooth: u32, j: usize) -> &ToothTable {
+        self.cracked
+            .iter()
+            .find(|((m, t, jj), _)| *m == member && *t == tooth && *jj == j)
+            .map(|(_, t)| t)
+            .unwrap_or(&self.healthy[member.index()])
+    }
+
+    /// The compliance per unit width (m²/N, Hertz not included) of
+    /// `member`'s tooth `tooth` in slice `j` at roll position `s` from the
+    /// start of active profile, with its crack if it has one (a break's
+    /// missing material is not in it: [`FaultMap::break_radius`]).
+    pub fn tooth_compliance(&self, member: Member, tooth: u32, j: usize, s: f64) -> f64 {
+        Self::lookup(self.tooth_table(member, tooth, j), self.path, s).total()
+    }
+
     fn slice_stiffness(&self, pair: i64, j: usize, s: f64, faulty: bool) -> f64 {
         let db = self.pair.face_width_m / self.slices as f64;
         let teeth = [
@@ -258,13 +344,7 @@ impl MeshModel {
                 if radii[i] > self.faults.break_radius(g, member, teeth[i], u) {
                     return 0.0;
                 }
-                let t = self
-                    .cracked
-                    .iter()
-                    .find(|((m, t, jj), _)| *m == member && *t == teeth[i] && *jj == j)
-                    .map(|(_, t)| t)
-                    .unwrap_or(&self.healthy[i]);
-                comp += Self::lookup(t, self.path, s).total();
+                comp += Self::lookup(self.tooth_table(member, teeth[i], j), self.path, s).total();
             }
         } else {
             comp += Self::lookup(&self.healthy[0], self.path, s).total()
@@ -563,12 +643,15 @@ pub fn converge_slices(
     mat: &Material,
     opts: &ModelOptions,
     faults: &FaultMap,
+    fe: Option<&fe_tables::Shared>,
 ) -> SliceConvergence {
     let rev = 1;
     let mut coarse = opts.to_owned();
     coarse.angle_step_rad = opts.angle_step_rad.max(0.2f64.to_radians());
-    let curve =
-        |n: usize| MeshModel::new(pair, mat, &coarse, faults, n).curve(!faults.is_empty(), rev);
+    let curve = |n: usize| {
+        MeshModel::with_tables(pair, mat, &coarse, faults, n, fe.cloned())
+            .curve(!faults.is_empty(), rev)
+    };
     let mut n = 8;
     let mut prev = curve(n);
     let mut history = vec![(n, prev.mean(), f64::NAN)];
@@ -615,11 +698,51 @@ pub struct StiffnessReport {
     /// (min and max of the healthy spur curve), N/m.
     pub spur_single_level_n_per_m: f64,
     pub spur_double_level_n_per_m: f64,
+    /// How the tooth compliance was computed, in words (the method, and for
+    /// the finite elements the bodies, elements and time).
+    pub tooth_compliance: String,
+}
+
+/// `model`'s tooth-compliance method in words.
+pub fn compliance_text(model: &MeshModel, opts: &ModelOptions) -> String {
+    match &model.fe {
+        Some(fe) => {
+            let el: usize = fe.stats.iter().map(|s| s.elements).sum();
+            let dof: usize = fe.stats.iter().map(|s| s.dofs).sum();
+            format!(
+                "finite elements (P2 plane stress, {} bodies, {:.1}k elements, {:.0}k DOF, {} positions each, {:.2} s)",
+                fe.stats.len(),
+                el as f64 / 1e3,
+                dof as f64 / 1e3,
+                fe_tables::FE_POSITIONS,
+                fe.seconds
+            )
+        }
+        None => format!(
+            "potential-energy beam ({}{})",
+            match opts.tooth_beam {
+                pe::ToothBeam::RealProfile => "real profile",
+                pe::ToothBeam::InvoluteFromBaseCircle => "involute from the base circle",
+            },
+            if opts.fillet_foundation {
+                ", Sainsot fillet foundation"
+            } else {
+                ""
+            }
+        ),
+    }
 }
 
 /// Compute the report for a case.
 pub fn report(case: &crate::config::Case) -> StiffnessReport {
     let faults = FaultMap::new(&case.faults);
+    let mut warnings = Vec::new();
+    let fe = fe_tables_for(&case.pair, &case.material, &case.model, &faults).unwrap_or_else(|e| {
+        warnings.push(format!(
+            "tooth compliance: the finite-element model failed ({e}); the potential-energy beam is used"
+        ));
+        None
+    });
     let conv = match case.model.slices {
         Some(n) => SliceConvergence {
             slices: n,
@@ -627,20 +750,26 @@ pub fn report(case: &crate::config::Case) -> StiffnessReport {
             mean_change: f64::NAN,
             history: vec![],
         },
-        None => converge_slices(&case.pair, &case.material, &case.model, &faults),
+        None => converge_slices(
+            &case.pair,
+            &case.material,
+            &case.model,
+            &faults,
+            fe.as_ref(),
+        ),
     };
-    let model = MeshModel::new(
+    let model = MeshModel::with_tables(
         &case.pair,
         &case.material,
         &case.model,
         &faults,
         conv.slices,
+        fe,
     );
     let revs = hunting_revolutions(&case.pair, &faults);
     let healthy = model.curve(false, 1);
     let faulty = (!faults.is_empty()).then(|| model.curve(true, revs));
-    let mut warnings = Vec::new();
-    if case.model.fillet_foundation {
+    if case.model.fillet_foundation && model.fe.is_none() {
         for (name, g) in [
             ("pinion", &case.pair.gears[0]),
             ("gear", &case.pair.gears[1]),
@@ -677,7 +806,6 @@ pub fn report(case: &crate::config::Case) -> StiffnessReport {
     StiffnessReport {
         slices: conv,
         quad_panels: model.quad_panels,
-        model,
         healthy,
         faulty,
         iso: iso::iso_6336(case),
@@ -688,6 +816,8 @@ pub fn report(case: &crate::config::Case) -> StiffnessReport {
         warnings,
         spur_single_level_n_per_m: single,
         spur_double_level_n_per_m: double,
+        tooth_compliance: compliance_text(&model, &case.model),
+        model,
     }
 }
 

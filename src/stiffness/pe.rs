@@ -74,6 +74,20 @@ pub enum ToothBeam {
     /// Involute cantilever clamped at the base circle (Yang & Lin 1987; Tian 2004).
     InvoluteFromBaseCircle,
 }
+
+/// Where the tooth compliance comes from (`model.tooth_compliance`: `"fe"`,
+/// `"pe"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all(deserialize = "lowercase"))]
+pub enum ToothCompliance {
+    /// The finite-element model of each gear body ([`crate::fe`]): bending,
+    /// shear, compression, the fillet and the body, and a crack as a slit.
+    Fe,
+    /// The potential-energy beam of this module ([`ToothModel`]): bending,
+    /// shear and compression terms, the Sainsot fillet foundation.
+    Pe,
+}
+
 use crate::stiffness::quad::integrate;
 
 /// Compliance terms of one tooth, per unit face width (m²/N: multiply by 1/L).
@@ -83,6 +97,9 @@ pub struct ToothTerms {
     pub shear: f64,
     pub axial: f64,
     pub fillet: f64,
+    /// The whole tooth and body compliance of the finite-element model (0
+    /// for the beam, whose four terms are then 0 with the finite elements).
+    pub body: f64,
 }
 
 /// A crack placed on the tooth: start, tip, angle (tooth frame).
@@ -124,7 +141,7 @@ impl CrackGeom {
 
 impl ToothTerms {
     pub fn total(&self) -> f64 {
-        self.bending + self.shear + self.axial + self.fillet
+        self.bending + self.shear + self.axial + self.fillet + self.body
     }
 }
 
@@ -326,6 +343,7 @@ impl<'a> ToothModel<'a> {
             shear: acc[1],
             axial: acc[2],
             fillet,
+            body: 0.0,
         }
     }
 }
