@@ -30,7 +30,7 @@ echo "-- the default recording (teach layout)"
 shot "$out/run.png" "$out/run.rrd" \
   --view "Plane of action=$out/run-plane.png" \
   --view "Gears (=$out/run-gears.png" \
-  --view "Mesh stiffness [N/µm]=$out/run-stiffness.png" \
+  --view "Mesh stiffness (FE teeth) [N/µm]=$out/run-stiffness.png" \
   --view "Dynamic transmission error [µm], 2 rev=$out/run-dte.png" \
   --view "Vibration acceleration [m/s²], 2 rev=$out/run-acc.png" \
   --view "Vibration velocity [mm/s], 2 rev=$out/run-vel.png" \
@@ -46,7 +46,7 @@ shot "$out/compare.png" "$out/compare.rrd" \
   --view "Dynamic transmission error [µm]: every condition overlaid=$out/compare-dte.png" \
   --view "seed: Vibration acceleration [m/s²] on its own range=$out/compare-acc-a.png" \
   --view "seed-crack: Vibration acceleration [m/s²] on its own range=$out/compare-acc-b.png" \
-  --view "Mesh stiffness [N/µm]=$out/compare-stiffness.png" \
+  --view "Mesh stiffness (FE teeth) [N/µm]=$out/compare-stiffness.png" \
   --require-views "every condition overlaid,on its own range,faulty − healthy,difference seed-crack − seed,Level difference,Sidebands of 1f_m"
 ticks "$out"/compare-{dte,acc-a,acc-b,stiffness}.png
 

@@ -858,6 +858,7 @@ pub fn run(
         result.views = Some(RecordingViews {
             spectrogram: crate::views::spectrogram(cond, 3.5 * fm),
             frames: crate::views::frames(case, &result),
+            teeth: crate::views::teeth(case),
         });
     }
     Ok(result)
@@ -870,6 +871,9 @@ pub struct RecordingViews {
     /// Spectrogram of the faulty acceleration (the healthy one without a
     /// fault) up to 3.5 mesh harmonics.
     pub spectrogram: crate::views::Spectrogram,
+    /// The finite-element picture of the loaded tooth, healthy and with its
+    /// crack or break ([`crate::views::teeth`]); `None` if it failed.
+    pub teeth: Option<crate::fe::picture::TeethPicture>,
 }
 
 /// The gap model of a case: gaps up to `model.gap_reach_factor` times the

@@ -8,6 +8,77 @@ use crate::config::Case;
 use crate::gear::mesh::mesh_poses;
 use crate::signal::{self, Window};
 
+/// Pixel height of the finite-element teeth picture.
+pub const TEETH_PICTURE_PX: usize = 420;
+
+/// The finite-element picture of the faulty wheel's tooth 0 (the pinion's
+/// when no fault has a body to show): healthy, and beside it with the first
+/// fault on that wheel's tooth 0 — its crack at the deepest, or its stump
+/// when the break leaves one — under the run's force per unit face width
+/// `T / (r_b1 b)` at mid path ([`crate::fe::picture`]). `None` if a body
+/// cannot be built (the recording then shows no picture).
+pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
+    use crate::fe::picture::{Panel, teeth_picture};
+    use crate::fe::{FeOptions, Tooth0, ToothFe};
+    use crate::gear::FaultKind;
+    let pair = &case.pair;
+    let fault = case.faults.iter().find(|f| {
+        f.tooth == 0
+            && match &f.kind {
+                FaultKind::Crack(_) => true,
+                FaultKind::Breakage(b) => b.remaining_height(0.0) > 0.0,
+            }
+    });
+    let i = fault.map_or(0, |f| f.on.index());
+    let g = &pair.gears[i];
+    let opt = FeOptions::for_module(pair.normal_module_m);
+    let rc = pair.contact_radii(pair.roll_start_m + 0.5 * pair.path_of_contact_m())[i];
+    let healthy = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).ok()?;
+    let faulty = match fault.map(|f| &f.kind) {
+        Some(FaultKind::Crack(c)) => Some((
+            ToothFe::cracked(
+                g,
+                &case.material,
+                &crate::gear::fault::Crack {
+                    depth_m: c.depth_m,
+                    angle_rad: c.angle_rad,
+                    start: c.start,
+                },
+                opt,
+            )
+            .ok()?,
+            format!("cracked {:.2} mm", c.depth_m * 1e3),
+        )),
+        Some(FaultKind::Breakage(b)) if b.break_radius_m(g, 0.0) > rc + 0.3e-3 => Some((
+            ToothFe::new(
+                g,
+                &case.material,
+                Tooth0::Broken {
+                    break_radius_m: b.break_radius_m(g, 0.0),
+                },
+                opt,
+            )
+            .ok()?,
+            "broken".to_string(),
+        )),
+        _ => None,
+    };
+    let who = if i == 0 { "pinion" } else { "gear" };
+    let mut panels = vec![Panel {
+        fe: &healthy,
+        name: format!("{who} tooth, healthy"),
+    }];
+    if let Some((fe, name)) = &faulty {
+        panels.push(Panel {
+            fe,
+            name: format!("{who} tooth 0, {name}"),
+        });
+    }
+    let force =
+        case.operating.pinion_torque_nm.abs() / (pair.gears[0].base_radius_m * pair.face_width_m);
+    teeth_picture(&panels, &case.material, rc, force, TEETH_PICTURE_PX).ok()
+}
+
 /// Revolutions of the response the recording shows at full rate.
 pub const SHOWN_REVOLUTIONS: u32 = 6;
 /// Animation frames per mesh cycle.

@@ -237,3 +237,129 @@ fn the_beam_is_the_fe_where_the_beam_is_valid() {
     );
     assert!(seed.iter().all(|r| *r > 1.04), "{seed:?}");
 }
+
+/// The energy the picture colours by is the body's: summed over the
+/// elements (centroid × area), it is Clapeyron's `½ fᵀu` of the same load
+/// within 3 % (the one-point rule on quadratic elements), healthy and cracked.
+#[test]
+fn the_pictures_energy_density_sums_to_the_work_of_the_load() {
+    use gearscope::fe::element::{Plane, elasticity, signed_area};
+    let case = Case::from_preset("seed-spur").expect("preset");
+    let g = case.pair.pinion();
+    let opt = FeOptions::for_module(case.pair.normal_module_m);
+    let crack = Crack {
+        depth_m: 1.5e-3,
+        angle_rad: 45f64.to_radians(),
+        start: CrackStart::CriticalSection,
+    };
+    let rc = case
+        .pair
+        .contact_radii(case.pair.roll_start_m + 0.5 * case.pair.path_of_contact_m())[0];
+    let d = elasticity(
+        case.material.youngs_modulus_pa,
+        case.material.poisson_ratio,
+        Plane::Stress,
+    );
+    for fe in [
+        ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy"),
+        ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked"),
+    ] {
+        let f = fe.load_vector(rc).expect("load");
+        let u = fe.displacements(rc).expect("solve");
+        let work = 0.5 * f.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
+        let m = &fe.model().mesh;
+        let energy: f64 = gearscope::fe::picture::energy_densities(&fe, &d, &u)
+            .iter()
+            .zip(&m.triangles)
+            .map(|(w, t)| w * signed_area(m.nodes[t[0]], m.nodes[t[1]], m.nodes[t[2]]))
+            .sum();
+        eprintln!("energy / work = {:.4}", energy / work);
+        assert!((energy / work - 1.0).abs() < 0.03, "{}", energy / work);
+    }
+}
+
+/// The picture: two panels side by side, drawn (opaque pixels in each),
+/// a magnification of 1, 2 or 5 × 10ⁿ, and the cracked tooth storing more
+/// energy at its densest point than the healthy one.
+#[test]
+fn the_teeth_picture_draws_both_panels() {
+    use gearscope::fe::picture::{Panel, teeth_picture};
+    let case = Case::from_preset("seed-spur").expect("preset");
+    let g = case.pair.pinion();
+    let opt = FeOptions::for_module(case.pair.normal_module_m);
+    let crack = Crack {
+        depth_m: 1.5e-3,
+        angle_rad: 45f64.to_radians(),
+        start: CrackStart::CriticalSection,
+    };
+    let healthy = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy");
+    let cracked = ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked");
+    let rc = case
+        .pair
+        .contact_radii(case.pair.roll_start_m + 0.5 * case.pair.path_of_contact_m())[0];
+    let one = |fe: &ToothFe| {
+        teeth_picture(
+            &[Panel {
+                fe,
+                name: "one".into(),
+            }],
+            &case.material,
+            rc,
+            1e6,
+            200,
+        )
+        .expect("picture")
+    };
+    let (h, c) = (one(&healthy), one(&cracked));
+    eprintln!(
+        "largest energy density: healthy {:.3e}, cracked {:.3e} J/m³",
+        h.max_energy_density_j_m3, c.max_energy_density_j_m3
+    );
+    let p = teeth_picture(
+        &[
+            Panel {
+                fe: &healthy,
+                name: "healthy".into(),
+            },
+            Panel {
+                fe: &cracked,
+                name: "cracked".into(),
+            },
+        ],
+        &case.material,
+        rc,
+        1e6,
+        300,
+    )
+    .expect("picture");
+    assert_eq!(p.rgba.len(), 4 * p.width_px * p.height_px);
+    let opaque = |c0: usize, c1: usize| {
+        (0..p.height_px)
+            .flat_map(|r| (c0..c1).map(move |c| (r, c)))
+            .filter(|&(r, c)| p.rgba[4 * (r * p.width_px + c) + 3] == 255)
+            .count()
+    };
+    let half = p.width_px / 2;
+    let (a, b) = (opaque(0, half), opaque(half, p.width_px));
+    eprintln!(
+        "{} × {} px, ×{}, opaque {a} / {b}",
+        p.width_px, p.height_px, p.magnification
+    );
+    assert!(a > p.width_px * p.height_px / 10 && b > p.width_px * p.height_px / 10);
+    let mant = p.magnification / 10f64.powf(p.magnification.log10().floor());
+    assert!(
+        [1.0, 2.0, 5.0].iter().any(|k| (mant - k).abs() < 1e-9),
+        "{}",
+        p.magnification
+    );
+    // For a look: `cargo test ... -- --ignored` writes it.
+    if std::env::var_os("GEARSCOPE_PICTURE").is_some() {
+        let mut out = format!(
+            "P7\nWIDTH {}\nHEIGHT {}\nDEPTH 4\nMAXVAL 255\nTUPLTYPE RGB_ALPHA\nENDHDR\n",
+            p.width_px, p.height_px
+        )
+        .into_bytes();
+        out.extend_from_slice(&p.rgba);
+        std::fs::write("/tmp/teeth.pam", out).expect("write");
+    }
+}

@@ -31,6 +31,7 @@
 pub mod body;
 pub mod element;
 pub mod mesh;
+pub mod picture;
 pub mod solve;
 
 use std::time::Instant;

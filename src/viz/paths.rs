@@ -16,6 +16,8 @@ pub const PLANE_CONTACT: &str = "plane_of_action/contact_lines";
 /// Time series: `{group}/{trace key}`.
 pub const STIFFNESS: &str = "stiffness";
 pub const LOAD_SHARE: &str = "load_share";
+/// The finite-element picture of the loaded tooth (image and labels).
+pub const FE_TEETH: &str = "fe_teeth";
 pub const DTE: &str = "response/dte";
 pub const VELOCITY: &str = "response/velocity";
 pub const ACCELERATION: &str = "response/acceleration";
