@@ -31,7 +31,10 @@ pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
     });
     let i = fault.map_or(0, |f| f.on.index());
     let g = &pair.gears[i];
-    let opt = FeOptions::for_module(pair.normal_module_m);
+    let opt = FeOptions {
+        plane: case.model.fe_plane,
+        ..FeOptions::for_module(pair.normal_module_m)
+    };
     let rc = pair.contact_radii(pair.roll_start_m + 0.5 * pair.path_of_contact_m())[i];
     let healthy = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).ok()?;
     let faulty = match fault.map(|f| &f.kind) {

@@ -92,12 +92,46 @@ fn the_slice_model_meets_the_python_fe_along_the_path() {
     assert!(pe_worst > 0.05, "the beam within {:.2} %", pe_worst * 100.0);
 }
 
+/// `model.fe_plane = "strain"`: the slice model's healthy pinion in plane
+/// strain over plane stress, at the Python FE's positions, is the Python's
+/// own ratio (0.925–0.950) within 0.5 %.
+#[test]
+fn plane_strain_is_the_python_fes_plane_strain() {
+    let r = reference();
+    let stress = Case::from_preset("seed-spur").expect("preset");
+    let strain = seed_spur_with(&crack_fault(1.0, "uniform"), "fe_plane = \"strain\"");
+    let model =
+        |c: &Case| MeshModel::new(&c.pair, &c.material, &c.model, &FaultMap::new(&c.faults), 4);
+    let (a, b) = (model(&stress), model(&strain));
+    for ((rc, py_stress), py_strain) in floats(&r["contact_radius_m"])
+        .into_iter()
+        .zip(floats(&r["fe_healthy"]))
+        .zip(floats(&r["fe_healthy_plane_strain"]))
+    {
+        let s = roll_of(&stress, rc);
+        let ours = b.tooth_compliance(Member::Pinion, 1, 0, s)
+            / a.tooth_compliance(Member::Pinion, 1, 0, s);
+        let theirs = py_strain / py_stress;
+        eprintln!(
+            "r_c {:.3} mm: strain/stress {ours:.4}, Python {theirs:.4}",
+            rc * 1e3
+        );
+        assert!((ours / theirs - 1.0).abs() < 5e-3, "{ours} vs {theirs}");
+    }
+}
+
 /// Between the solved positions the table's cubic reads the body as a direct
 /// solve does, within 0.05 %.
 #[test]
 fn the_table_reads_the_body_between_its_positions() {
     let case = Case::from_preset("seed-spur").expect("preset");
-    let t = FeTables::new(&case.pair, &case.material, &FaultMap::new(&[])).expect("tables");
+    let t = FeTables::new(
+        &case.pair,
+        &case.material,
+        &FaultMap::new(&[]),
+        Default::default(),
+    )
+    .expect("tables");
     let g = case.pair.pinion();
     let fe = ToothFe::new(
         g,
@@ -127,7 +161,7 @@ fn the_table_reads_the_body_between_its_positions() {
 fn a_tapered_front_reads_the_depth_between_its_levels() {
     let case = seed_spur_with(&crack_fault(2.0, "linear"), "");
     let f = FaultMap::new(&case.faults);
-    let t = FeTables::new(&case.pair, &case.material, &f).expect("tables");
+    let t = FeTables::new(&case.pair, &case.material, &f, Default::default()).expect("tables");
     assert_eq!(t.cracks.len(), 1);
     assert_eq!(t.cracks[0].depth_m.len(), 4);
     let g = case.pair.pinion();

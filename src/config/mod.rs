@@ -118,6 +118,8 @@ pub struct ModelOptions {
     pub tooth_beam: ToothBeam,
     /// The tooth compliance: finite elements (default) or the beam.
     pub tooth_compliance: ToothCompliance,
+    /// The finite elements' section: plane stress (default) or plane strain.
+    pub fe_plane: crate::fe::Plane,
     /// `None`: automatic.
     pub slices: Option<usize>,
     pub angle_step_rad: f64,
@@ -339,6 +341,12 @@ mod tests {
                 "tooth_beam = \"real_profile\"",
                 "tooth_compliance = \"fem\"",
                 "`model.tooth_compliance` = \"fem\": must be \"fe\" or \"pe\"",
+            ),
+            (
+                seed,
+                "tooth_beam = \"real_profile\"",
+                "fe_plane = \"plane_strain\"",
+                "`model.fe_plane` = \"plane_strain\": must be \"stress\" or \"strain\"",
             ),
             (
                 seed,

@@ -91,6 +91,7 @@ defaults! {
     default_gap_reach: f64 = 5.0;
     default_beam: Spelling<ToothBeam> = Spelling::Known(ToothBeam::RealProfile);
     default_compliance: Spelling<ToothCompliance> = Spelling::Known(ToothCompliance::Fe);
+    default_plane: Spelling<crate::fe::Plane> = Spelling::Known(crate::fe::Plane::Stress);
     default_angle_step: f64 = 0.1;
     default_flank_points: u32 = 16;
 }
@@ -219,6 +220,11 @@ pub struct RawModel {
     /// potential-energy beam (`tooth_beam`, `fillet_foundation`).
     #[serde(default = "default_compliance")]
     pub tooth_compliance: Spelling<ToothCompliance>,
+    /// The finite elements' section: "stress" (σ_zz = 0, a thin slice, what
+    /// the beam assumes) or "strain" (ε_zz = 0, a wide face: 5–8 % stiffer
+    /// on the seed pinion).
+    #[serde(default = "default_plane")]
+    pub fe_plane: Spelling<crate::fe::Plane>,
     /// Slices along the face width; 0 = chosen by the convergence criterion.
     #[serde(default)]
     pub slices: u32,
@@ -287,6 +293,7 @@ impl Default for RawModel {
             fillet_foundation: true,
             tooth_beam: default_beam(),
             tooth_compliance: default_compliance(),
+            fe_plane: default_plane(),
             slices: 0,
             angle_step_deg: default_angle_step(),
             mesh_axial_layers: 0,

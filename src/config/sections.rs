@@ -391,6 +391,7 @@ pub(super) fn model(md: &RawModel, pair: &GearPair) -> Result<ModelOptions, Conf
         tooth_compliance: md
             .tooth_compliance
             .get("model.tooth_compliance", Listed::MustBe)?,
+        fe_plane: md.fe_plane.get("model.fe_plane", Listed::MustBe)?,
         slices: count("model.slices", md.slices, 4096)?,
         angle_step_rad: angle_step.to_radians(),
         mesh_axial_layers: count("model.mesh_axial_layers", md.mesh_axial_layers, 2000)?,

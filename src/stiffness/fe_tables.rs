@@ -121,10 +121,18 @@ fn body(
 
 impl FeTables {
     /// Solve every body `pair` and `faults` need (in parallel), with the
-    /// element size of [`FeOptions::for_module`].
-    pub fn new(pair: &GearPair, mat: &Material, faults: &FaultMap) -> Result<FeTables, FeError> {
+    /// element size of [`FeOptions::for_module`], in plane stress or strain.
+    pub fn new(
+        pair: &GearPair,
+        mat: &Material,
+        faults: &FaultMap,
+        plane: crate::fe::Plane,
+    ) -> Result<FeTables, FeError> {
         let t0 = std::time::Instant::now();
-        let options = FeOptions::for_module(pair.normal_module_m);
+        let options = FeOptions {
+            plane,
+            ..FeOptions::for_module(pair.normal_module_m)
+        };
         // (gear index, crack) for every body.
         let mut jobs: Vec<(usize, Option<Crack>)> = vec![(0, None), (1, None)];
         let mut cracks = Vec::new();

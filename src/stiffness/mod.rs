@@ -130,9 +130,8 @@ pub fn fe_tables_for(
 ) -> Result<Option<fe_tables::Shared>, crate::fe::FeError> {
     match opts.tooth_compliance {
         ToothCompliance::Pe => Ok(None),
-        ToothCompliance::Fe => {
-            fe_tables::FeTables::new(pair, mat, faults).map(|t| Some(std::sync::Arc::new(t)))
-        }
+        ToothCompliance::Fe => fe_tables::FeTables::new(pair, mat, faults, opts.fe_plane)
+            .map(|t| Some(std::sync::Arc::new(t))),
     }
 }
 
@@ -710,7 +709,11 @@ pub fn compliance_text(model: &MeshModel, opts: &ModelOptions) -> String {
             let el: usize = fe.stats.iter().map(|s| s.elements).sum();
             let dof: usize = fe.stats.iter().map(|s| s.dofs).sum();
             format!(
-                "finite elements (P2 plane stress, {} bodies, {:.1}k elements, {:.0}k DOF, {} positions each, {:.2} s)",
+                "finite elements (P2 plane {}, {} bodies, {:.1}k elements, {:.0}k DOF, {} positions each, {:.2} s)",
+                match opts.fe_plane {
+                    crate::fe::Plane::Stress => "stress",
+                    crate::fe::Plane::Strain => "strain",
+                },
                 fe.stats.len(),
                 el as f64 / 1e3,
                 dof as f64 / 1e3,
