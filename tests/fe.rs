@@ -1,8 +1,9 @@
 //! Issue 23: the finite-element tooth compliance (`gearscope::fe`) against
 //! exact elasticity (Timoshenko & Goodier's cantilever, a constant-stress
 //! patch) and against the committed Python FE of `scripts/fe/`
-//! (`tests/data/fe_reference.json`, P2 triangles converged to 0.15 % at
-//! h = 0.1 mm, 449 k dofs).
+//! (`tests/data/fe_reference.json`, P2 triangles converged to 0.13 % at
+//! h = 0.1 mm, 449 k dofs; crack faces in frictionless unilateral contact and
+//! outside the load patch, as here).
 
 use gearscope::config::Case;
 use gearscope::fe::mesh::{Domain, Mesh, triangulate};
@@ -327,38 +328,37 @@ fn crack_cases(r: &Value) -> Vec<(Crack, Vec<f64>)> {
         .collect()
 }
 
-/// Whether the Python reference's load patch (boundary facets whose midpoint
-/// lies within 1.5 a of the load point, a = 0.25 mm) reaches the crack faces:
-/// there the Python FE loads the inside of the crack, which the Rust FE does
-/// not (the patch is on the flank only).
-fn python_patch_on_crack_faces(fe: &ToothFe, rc: f64, mouth: [f64; 2]) -> bool {
-    let (pc, _, _) = fe.load_geometry(rc);
-    (pc[0] - mouth[0]).hypot(pc[1] - mouth[1]) < 1.5 * 0.25e-3
-}
-
-/// The cracked tooth with traction-free faces (the Python model) beside the
-/// Python FE for every depth and both starts, within 1 % wherever the Python
-/// patch does not load the crack faces.
+/// The cracked tooth (crack faces in frictionless unilateral contact and
+/// never loaded, the default `FeOptions`) beside the Python FE, which has the
+/// same crack-face model since issue 23 (`scripts/fe/gear_fe.py`
+/// `slit_gap_operator`, `femcore.ContactSolve`), for every depth and both
+/// starts at every position: the involute-start cracks' faces close under
+/// the load at the first position, where the traction-free reference with a
+/// patch on the crack faces differed by up to 11 %.
 #[test]
 fn cracked_tooth_beside_the_python_fe_within_one_percent() {
     let r = reference();
+    // A reference written with another crack-face model is not comparable.
+    assert_eq!(r["crack_faces"]["contact"].as_bool(), Some(true));
+    assert_eq!(r["crack_faces"]["loaded"].as_bool(), Some(false));
     let case = &*SEED_SPUR;
     let g = case.pair.pinion();
     let radii = floats(&r["contact_radius_m"]);
     let mut worst = 0.0f64;
     let mut checked = 0;
-    for (crack, py) in crack_cases(&r) {
-        let mut opt = FeOptions::with_h(0.4e-3);
-        opt.crack_contact = false;
+    let mut closed = 0;
+    for (k, (crack, py)) in crack_cases(&r).into_iter().enumerate() {
+        let opt = FeOptions::with_h(0.4e-3);
+        assert!(opt.crack_contact);
         let fe = ToothFe::cracked(g, &case.material, &crack, opt).expect("FE model");
-        let mouth = gearscope::stiffness::pe::CrackGeom::new(g, &crack).start_m;
+        let py_closed = floats(&r["fe_cracked"][k]["pairs_in_contact"]);
         let mut line = String::new();
-        for (&rc, &py) in radii.iter().zip(&py) {
+        for ((&rc, &py), &n) in radii.iter().zip(&py).zip(&py_closed) {
             let c = fe.compliance(rc).expect("compliance");
             line += &format!(" {:.4}", c / py);
-            if python_patch_on_crack_faces(&fe, rc, mouth) {
-                line += "*";
-                continue;
+            if n > 0.0 {
+                line += "c";
+                closed += 1;
             }
             checked += 1;
             worst = worst.max((c / py - 1.0).abs());
@@ -369,7 +369,9 @@ fn cracked_tooth_beside_the_python_fe_within_one_percent() {
             crack.start.name()
         );
     }
-    assert!(checked >= 80, "only {checked} positions compared");
+    assert_eq!(checked, 10 * radii.len(), "positions compared");
+    // The comparison covers closed cracks (c: pairs in contact in Python).
+    assert!(closed >= 5, "only {closed} positions with the faces closed");
     assert!(
         worst < 0.01,
         "cracked: Rust/Python off by {:.2} %",

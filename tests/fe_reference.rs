@@ -23,8 +23,11 @@
 //!   mechanics) and no cracked foundation, so it must lose *less* stiffness
 //!   than the FE. The test pins that: the PE loss is at least
 //!   `CRACK_MIN_SHARE` and at most `CRACK_MAX_SHARE` of the FE loss where the
-//!   FE loss exceeds 2 %. Measured shares: 0.18–0.96 (lowest for a shallow
-//!   fillet crack loaded near the root), so the lower bound was set after the
+//!   FE loss exceeds 2 %. Measured shares: 0.18–0.86 (lowest for a shallow
+//!   fillet crack loaded near the root; 0.18–0.96 with the reference before
+//!   issue 23, whose traction-free, loaded crack faces made an involute-start
+//!   crack's tooth stiffer than the healthy one at the first position; the
+//!   faces are now in contact and unloaded), so the lower bound was set after the
 //!   measurement: it is a guard against losing the crack again, not a claim
 //!   of agreement. The crack start before issue 16 (the bottom of the tooth
 //!   space) fails it: PE loss 0.0 % against the FE's 4.4–4.9 % for 0.5 mm

@@ -3,7 +3,8 @@
 #   scripts/fe/ci.sh [GEARSCOPE_BINARY]     (or GEARSCOPE=... scripts/fe/ci.sh)
 # Creates scripts/fe/.venv (scikit-fem, triangle, numpy, scipy) on first use,
 # runs the cantilever check, then the gear FE at one coarse mesh (h = 0.4 mm,
-# about 10-30 s on 2 cores) against the PE terms that the given binary
+# about 10-30 s on 2 cores; crack faces in frictionless contact and outside
+# the load patch, as in the Rust FE and the committed reference) against the PE terms that the given binary
 # exports (`gearscope geometry --profile-json`); exits non-zero when the FE
 # is wrong on the cantilever or PE and FE disagree beyond the bands of
 # fe_check.py (BANDS).

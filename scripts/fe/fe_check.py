@@ -2,6 +2,7 @@
 
     python fe_check.py --gearscope BIN [--h-mm 0.4 0.2 0.1] [--out FILE]
                        [--positions N] [--band]
+                       [--traction-free-crack] [--load-crack-faces]
 
 1. Writes a run file: the `seed-spur` preset (19-tooth pinion of the Alberta
    pair) with its fault replaced by straight root cracks at 45 deg, depths
@@ -9,9 +10,11 @@
    break at half the tooth height; calls `BIN geometry FILE --profile-json`.
 2. Meshes the whole pinion body from the exported outline for each element
    size h (P2 triangles, size h over tooth 0, h/8 at a crack tip), clamps the
-   bore and computes the compliance at each position: healthy, each crack,
-   the broken stump (positions below the break radius), and the foundation
-   share (tooth 0 made rigid).
+   bore and computes the compliance at each position: healthy, each crack
+   (its faces in frictionless unilateral contact and never under the load
+   patch, as in the Rust FE; --traction-free-crack --load-crack-faces gives
+   the model before issue 23), the broken stump (positions below the break
+   radius), and the foundation share (tooth 0 made rigid).
 3. Prints the tables PE vs FE and writes them (with the mesh sizes, the
    element and dof counts) as JSON to --out.
 4. With --band, exits 1 when PE and FE (finest h) disagree beyond the bands
@@ -52,8 +55,11 @@ BANDS = {
 }
 
 
-# --no-crack-face-load: the load patch leaves out the crack faces (issue 23).
-NO_CRACK_FACE_LOAD = False
+# The crack faces (issue 23): by default in frictionless unilateral contact
+# and outside the load patch, as in the Rust FE; --traction-free-crack and
+# --load-crack-faces give the older model (both: the reference before issue 23).
+CRACK_CONTACT = True
+LOAD_CRACK_FACES = False
 
 
 def run_file(gearscope, beam="real_profile"):
@@ -108,9 +114,11 @@ def compute(x, hs):
         lvl["cracked"] = []
         for c in x["cracks"]:
             mc, slit = g.mesh(h, crack=c, flank_zone=zone)
-            cc, n = gear_fe.compliances(g, mc, pos, slit=slit if NO_CRACK_FACE_LOAD else None)
+            act = []
+            cc, n = gear_fe.compliances(g, mc, pos, slit=slit, contact=CRACK_CONTACT,
+                                        load_crack_faces=LOAD_CRACK_FACES, stats=act)
             lvl["cracked"].append({"name": c["name"], "compliance": cc, "dofs": n,
-                                   "elements": int(mc.t.shape[1])})
+                                   "elements": int(mc.t.shape[1]), "pairs_in_contact": act})
         mb, _ = g.mesh(h, r_break=r_break, flank_zone=zone)
         lvl["broken"], lvl["broken_dofs"] = gear_fe.compliances(g, mb, stump)
         lvl["seconds"] = time.time() - t0
@@ -201,11 +209,14 @@ def main():
     ap.add_argument("--positions", type=int, default=9)
     ap.add_argument("--out")
     ap.add_argument("--band", action="store_true")
-    ap.add_argument("--no-crack-face-load", action="store_true",
-                    help="leave the crack faces out of the load patch (the committed reference loads them)")
+    ap.add_argument("--traction-free-crack", action="store_true",
+                    help="crack faces traction-free (may overlap) instead of in frictionless contact")
+    ap.add_argument("--load-crack-faces", action="store_true",
+                    help="the load patch takes the crack faces near the load point too")
     a = ap.parse_args()
-    global NO_CRACK_FACE_LOAD
-    NO_CRACK_FACE_LOAD = a.no_crack_face_load
+    global CRACK_CONTACT, LOAD_CRACK_FACES
+    CRACK_CONTACT = not a.traction_free_crack
+    LOAD_CRACK_FACES = a.load_crack_faces
     x = export(a.gearscope, a.positions)
     x_tian = export(a.gearscope, a.positions, "involute_from_base_circle")
     res = compute(x, [h * 1e-3 for h in a.h_mm])
@@ -214,9 +225,16 @@ def main():
         doc = {
             "produced_by": "scripts/fe/fe_check.py (gear_fe.py, femcore.py): scikit-fem P2 triangles, "
                            "plane stress, triangle meshes of the whole pinion from `gearscope geometry "
-                           "--profile-json`; seed-spur pinion, cracks at 45 deg, break at half height",
+                           "--profile-json`; seed-spur pinion, cracks at 45 deg, break at half height; crack faces "
+                           + ("in frictionless unilateral contact (node-to-node, vertices and P2 mid-side "
+                              "nodes)" if CRACK_CONTACT else "traction-free (may overlap)")
+                           + (", loaded by the patch near the mouth" if LOAD_CRACK_FACES
+                              else ", never loaded (the patch leaves them out)"),
             "command": "python scripts/fe/fe_check.py --gearscope BIN --h-mm "
-                       + " ".join(str(h) for h in a.h_mm) + f" --positions {a.positions}",
+                       + " ".join(str(h) for h in a.h_mm) + f" --positions {a.positions}"
+                       + (" --traction-free-crack" if not CRACK_CONTACT else "")
+                       + (" --load-crack-faces" if LOAD_CRACK_FACES else ""),
+            "crack_faces": {"contact": CRACK_CONTACT, "loaded": LOAD_CRACK_FACES},
             "mesh": [{"h_m": r["h_m"], "elements": r["healthy_elements"], "dofs": r["healthy_dofs"]}
                      for r in res],
             "patch_half_width_m": gear_fe.PATCH_HALF_WIDTH_M,
@@ -229,7 +247,8 @@ def main():
             "fe_healthy": res[-1]["healthy"],
             "fe_foundation_rigid_tooth": res[-1]["foundation"],
             "fe_healthy_plane_strain": res[-1]["healthy_plane_strain"],
-            "fe_cracked": [{"depth_m": c["depth_m"], "start": c["start"], "compliance": f["compliance"]}
+            "fe_cracked": [{"depth_m": c["depth_m"], "start": c["start"], "compliance": f["compliance"],
+                            "pairs_in_contact": f["pairs_in_contact"]}
                            for c, f in zip(x["cracks"], res[-1]["cracked"])],
             "fe_broken": {"break_radius_m": x["breaks"][0]["break_radius_m"],
                           "contact_radius_m": [p["contact_radius_m"] for p in x["positions"]

@@ -7,7 +7,9 @@ models measure it.
 
 Variants of tooth 0: healthy; cracked (a slit: the crack segment is a mesh
 constraint, then its nodes, all but the tip, are duplicated for the elements
-on one side, giving two coincident traction-free faces); broken (the tooth cut
+on one side, giving two coincident faces in frictionless unilateral contact,
+never loaded by the patch, as in the Rust FE; `compliances(contact=False,
+load_crack_faces=True)` gives the older traction-free, loaded faces); broken (the tooth cut
 along the circle r = r_break, the break radius of gearscope's BreakLine).
 The split tooth / foundation: the same load with tooth 0 above the root circle
 made 1000 times stiffer gives the foundation's share.
@@ -81,7 +83,8 @@ class Gear:
         return np.vstack(pts), start_idx
 
     def mesh(self, h, crack=None, r_break=None, flank_zone=None):
-        """P1 triangle mesh (MeshTri) and the slit's (start, tip) if cracked."""
+        """P1 triangle mesh (MeshTri) and, if cracked, the slit: a dict of
+        its start, tip, normal and (original, duplicate) vertex pairs."""
         h_far = 4 * h
         h_flank = min(h / 4, 0.1e-3)
         outer, si = self.outline(h, h_far, h_flank, crack, r_break, flank_zone)
@@ -120,8 +123,10 @@ class Gear:
         mesh = femcore.from_triangle(t1)
         slit = None
         if crack is not None:
-            mesh = open_slit(mesh, np.array(crack["start_m"]), np.array(crack["tip_m"]))
-            slit = (crack["start_m"], crack["tip_m"])
+            s, t = np.array(crack["start_m"]), np.array(crack["tip_m"])
+            mesh, pairs = open_slit(mesh, s, t)
+            d = (t - s) / np.linalg.norm(t - s)
+            slit = {"start": s, "tip": t, "pairs": pairs, "normal": np.array([-d[1], d[0]])}
         return mesh, slit
 
 
@@ -161,7 +166,9 @@ def clip_tooth(poly, r_break):
 
 def open_slit(mesh, s, t):
     """Duplicate the nodes on the segment s-t (all but the tip t) for the
-    elements on the side of the segment's normal n = (-d_y, d_x)."""
+    elements on the side of the segment's normal n = (-d_y, d_x). Returns the
+    mesh and the (original, duplicate) vertex pairs; the duplicate is on the
+    normal's side."""
     from skfem import MeshTri
     p = mesh.p.copy()
     tri = mesh.t.copy()
@@ -182,17 +189,64 @@ def open_slit(mesh, s, t):
         for node, nn in new.items():
             m = (tri[j] == node) & side
             tri[j, m] = nn
-    return MeshTri(p, tri)
+    return MeshTri(p, tri), sorted(new.items())
 
 
-def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False, slit=None):
+def slit_gap_operator(mesh, basis, slit):
+    """The gap operator C (sparse, pairs x dofs) of a slit's faces: one row
+    per duplicated geometric point, g = (u_b - u_a) . n with a on the side
+    opposite the normal n = (-d_y, d_x), b its duplicate on n's side (the
+    Rust FE's gap, src/fe/solve.rs `gap_operator`). With P2 (ElementTriP2)
+    the dofs are at the vertices and at the facet midpoints, so the points
+    are the duplicated vertices (all on the slit but the tip, which is not
+    duplicated) and the midpoints of the slit's facets, each facet being
+    present twice after `open_slit` (the two faces' facets have different
+    vertices, the one at the tip shares the tip)."""
+    from scipy.sparse import coo_matrix
+    nrm = np.array(slit["normal"])
+    vmap = dict(slit["pairs"])
+    pairs = [(basis.nodal_dofs[:, a], basis.nodal_dofs[:, b]) for a, b in slit["pairs"]]
+    s, t = np.array(slit["start"]), np.array(slit["tip"])
+    L = np.linalg.norm(t - s)
+    d = (t - s) / L
+    rel = mesh.p.T - s
+    online = (np.abs(rel @ nrm) < 1e-9 * L + 1e-12) & (rel @ d > -1e-12) & (rel @ d < L * (1 + 1e-9))
+    fac = mesh.facets
+    on_f = np.where(online[fac[0]] & online[fac[1]])[0]
+    key = {tuple(sorted(fac[:, k])): k for k in on_f}
+    dup = set(vmap.values())
+    for k in on_f:
+        i, j = fac[:, k]
+        if i in dup or j in dup:
+            continue  # a b-side facet: found from its a-side twin
+        kb = key.get(tuple(sorted((vmap.get(i, i), vmap.get(j, j)))))
+        if kb is None or kb == k:
+            raise RuntimeError("slit facet without its twin")
+        pairs.append((basis.facet_dofs[:, k], basis.facet_dofs[:, kb]))
+    rows, cols, vals = [], [], []
+    for r, (da, db) in enumerate(pairs):
+        for comp in range(2):
+            rows += [r, r]
+            cols += [db[comp], da[comp]]
+            vals += [nrm[comp], -nrm[comp]]
+    return coo_matrix((vals, (rows, cols)), shape=(len(pairs), basis.N)).tocsr()
+
+
+def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False, slit=None,
+                contact=True, load_crack_faces=False, stats=None):
     """Compliance (m^2/N) at each position: displacement along the load of the
     centreline point per unit force per unit width; `positions` are export
-    entries (load point, direction, centreline point). With `slit` (the
-    crack's (start, tip) from `Gear.mesh`), the load patch leaves out the
-    crack faces (issue 23: the default keeps the behaviour that wrote
-    tests/data/fe_reference.json, which loads the faces of an involute-start
-    crack at the first position; the Rust FE never loads them)."""
+    entries (load point, direction, centreline point). With `slit` (from
+    `Gear.mesh` of a cracked tooth), as the Rust FE (src/fe/mod.rs
+    `load_vector`, src/fe/solve.rs): the load patch leaves out the crack
+    faces, and the faces are in frictionless unilateral contact
+    (`slit_gap_operator`, `femcore.ContactSolve`). `contact=False` gives
+    traction-free faces that may overlap, `load_crack_faces=True` a patch
+    that takes every boundary facet near the load point, crack faces too:
+    both together are the model that wrote tests/data/fe_reference.json
+    before issue 23 (an involute-start crack's faces were loaded at the
+    first positions and overlapped). `stats`, a list, gets per position the
+    number of pairs in contact."""
     stiff = None
     if rigid_tooth:
         cen = mesh.p[:, mesh.t].mean(axis=1)
@@ -202,22 +256,29 @@ def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False, sl
     basis, k = femcore.stiffness(mesh, gear.e, gear.nu, plane_strain, stiff, 1e3)
     bore_dofs = basis.get_dofs(lambda x: np.hypot(x[0], x[1]) < gear.rbore * (1 + 1e-6)).all()
     fac = femcore.Factored(k, bore_dofs)
+    con = None
+    if slit is not None and contact:
+        con = femcore.ContactSolve(fac, slit_gap_operator(mesh, basis, slit))
     bf = mesh.boundary_facets()
     mid = mesh.p[:, mesh.facets[:, bf]].mean(axis=1)
+    if slit is not None:
+        # boundary facets on the crack faces (midpoint on the segment)
+        s0, t0 = np.array(slit["start"]), np.array(slit["tip"])
+        l0 = np.linalg.norm(t0 - s0)
+        d0 = (t0 - s0) / l0
+        rel = mid.T - s0
+        off = np.abs(rel @ np.array([-d0[1], d0[0]]))
+        along = rel @ d0
+        on_slit = (off < 1e-9 * l0) & (along > -1e-12) & (along < l0)
     out = []
     a = PATCH_HALF_WIDTH_M
     for pos in positions:
         pc = np.array(pos["load_point_m"])
         dvec = np.array(pos["load_direction"])
-        near = bf[(np.linalg.norm(mid.T - pc, axis=1) < a * 1.5) & (mid[1] > 0)]
-        if slit is not None:
-            s0, t0 = np.array(slit[0]), np.array(slit[1])
-            d0 = (t0 - s0) / np.linalg.norm(t0 - s0)
-            rel = mid[:, near].T - s0
-            off = np.abs(rel @ np.array([-d0[1], d0[0]]))
-            along = rel @ d0
-            on = (off < 1e-9) & (along > -1e-12) & (along < np.linalg.norm(t0 - s0))
-            near = near[~on]
+        sel = (np.linalg.norm(mid.T - pc, axis=1) < a * 1.5) & (mid[1] > 0)
+        if slit is not None and not load_crack_faces:
+            sel &= ~on_slit
+        near = bf[sel]
 
         def trac(x, pc=pc, dvec=dvec):
             s = np.sqrt((x[0] - pc[0]) ** 2 + (x[1] - pc[1]) ** 2) / a
@@ -227,7 +288,12 @@ def compliances(gear, mesh, positions, plane_strain=False, rigid_tooth=False, sl
         f = femcore.traction_load(mesh, near, trac)
         res = np.array([f[0::2].sum(), f[1::2].sum()])
         f = f / (res @ dvec)  # unit resultant along the load
-        u = fac.solve(f)
+        if con is not None:
+            u, n_act = con.solve(f)
+        else:
+            u, n_act = fac.solve(f), 0
+        if stats is not None:
+            stats.append(n_act)
         q = np.array(pos["centreline_point_m"])[:, None]
         uq = femcore.probe(basis, u, q)[:, 0]
         out.append(float(uq @ dvec))
