@@ -35,6 +35,8 @@ Sidebands of 1f_m|sidebands
 Cepstrum [vs quefrency ms; rahmonics k/f_r], faulty|cepstrum
 Dynamic transmission error [µm], whole record|dte-whole-record
 LIST
+"$gs" run --preset seed-crack --quiet --show "Tooth under load" --out "$tmp/fe.rrd"
+shot "$tmp/whole.png" "$tmp/fe.rrd" --view "Tooth under load (FE)=$g/fe-tooth.png"
 "$gs" compare seed seed-crack --quiet --out "$tmp/compare.rrd"
 shot "$g/compare.png" "$tmp/compare.rrd"
 "$gs" compare seed seed-crack --quiet --show "transmission error [µm] faulty − healthy" --out "$tmp/compare-effect.rrd"

@@ -173,7 +173,9 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         let decades = crate::fe::picture::DECADES as usize;
         for k in 0..=decades {
             let v = p.max_energy_density_j_m3 * 1e-6 * 10f64.powi(-(k as i32));
-            let t = format!("{v:.2e}").replace("e-", "e−");
+            // Three significant digits.
+            let decimals = (2.0 - v.log10().floor()).clamp(0.0, 6.0) as usize;
+            let t = format!("{v:.decimals$}");
             let yk = (h * k as f64 / decades as f64).clamp(
                 0.5 * crate::viz::plot::LABEL_H,
                 h - 0.5 * crate::viz::plot::LABEL_H,
