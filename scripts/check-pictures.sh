@@ -44,10 +44,15 @@ echo "-- a comparison (compare layout)"
 "$gs" compare seed seed-crack --quiet --out "$out/compare.rrd"
 shot "$out/compare.png" "$out/compare.rrd" \
   --view "Dynamic transmission error [µm]: every condition overlaid=$out/compare-dte.png" \
-  --view "seed: Vibration acceleration [m/s²] on its own range=$out/compare-acc-a.png" \
-  --view "seed-crack: Vibration acceleration [m/s²] on its own range=$out/compare-acc-b.png" \
   --view "Mesh stiffness (FE teeth) [N/µm]=$out/compare-stiffness.png" \
   --require-views "every condition overlaid,on its own range,faulty − healthy,difference seed-crack − seed,Level difference,Sidebands of 1f_m"
+# The viewer takes pictures of the views on open tabs only: open the
+# acceleration on each run's own range (which tab opens first depends on how
+# far the runs' peaks differ).
+"$gs" compare seed seed-crack --quiet --show "seed: Vibration acceleration [m/s²] on its own range" --out "$out/compare-own.rrd"
+shot "$out/compare-own.png" "$out/compare-own.rrd" \
+  --view "seed: Vibration acceleration [m/s²] on its own range=$out/compare-acc-a.png" \
+  --view "seed-crack: Vibration acceleration [m/s²] on its own range=$out/compare-acc-b.png"
 ticks "$out"/compare-{dte,acc-a,acc-b,stiffness}.png
 
 echo "-- a sweep"

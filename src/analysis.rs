@@ -70,6 +70,9 @@ pub struct Condition {
     pub na4_star: f64,
     /// The analysis against each shaft, the faulty shaft first.
     pub shafts: Vec<ShaftAnalysis>,
+    /// The model limits this condition exceeds ([`crate::validity`]; empty
+    /// when every one holds).
+    pub validity: Vec<crate::validity::Limit>,
 }
 
 impl Condition {
@@ -363,6 +366,7 @@ fn analyse(label: &'static str, r: Response, case: &Case, detail: Detail) -> Con
         na4_trend: Vec::new(),
         na4_star: f64::NAN,
         shafts,
+        validity: Vec::new(),
     }
 }
 
@@ -763,7 +767,13 @@ impl Prepared {
         let r = stage(&mut times, progress, sim, || self.simulate(faulty));
         let out = r.map(|r| {
             stage(&mut times, progress, spec, || {
-                analyse(label, r, case, detail)
+                let mut c = analyse(label, r, case, detail);
+                let gaps = self
+                    .contact
+                    .as_ref()
+                    .map(|_| gap_model(case, &self.geometry.stiffness));
+                c.validity = crate::validity::check(case, &c, gaps.as_ref(), faulty);
+                c
             })
         });
         self.stage_seconds = times;
@@ -933,10 +943,9 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
     let bearing = r.healthy.peaks.max_bearing_velocity_m_s.is_some();
     let mut s = String::from("| | max DTE (µm) | max velocity (mm/s) | max acceleration (m/s²) |");
     if bearing {
-        s +=
-            " bearing velocity (mm/s) | bearing acceleration (m/s²) |\n|---|---|---|---|---|---|\n";
+        s += " bearing velocity (mm/s) | bearing acceleration (m/s²) | model validity |\n|---|---|---|---|---|---|---|\n";
     } else {
-        s += "\n|---|---|---|---|\n";
+        s += " model validity |\n|---|---|---|---|---|\n";
     }
     for c in std::iter::once(&r.healthy).chain(r.faulty.iter()) {
         let p = c.peaks;
@@ -951,9 +960,10 @@ pub fn headline_table(case: &Case, r: &RunResult) -> String {
         if let (Some(v), Some(a)) = (p.max_bearing_velocity_m_s, p.max_bearing_acceleration_m_s2) {
             let _ = write!(s, " {} | {} |", sig4(v * 1e3), sig4(a));
         }
+        let _ = write!(s, " {} |", crate::validity::summary(&c.validity));
         s.push('\n');
     }
-    let pad = if bearing { " | |" } else { "" };
+    let pad = if bearing { " | | |" } else { " |" };
     // The paper's table is in mm, mm/s and mm/s².
     if let Some((d, v, a)) = paper_row(case) {
         let (d, a) = (d * 1e3, a * 1e-3);
@@ -1116,6 +1126,17 @@ pub fn markdown_summary(case: &Case, r: &RunResult) -> Markdown {
             f.on.name(),
             f.tooth
         );
+    }
+    for c in std::iter::once(&r.healthy).chain(r.faulty.iter()) {
+        if !c.validity.is_empty() {
+            let list: Vec<String> = c.validity.iter().map(|l| l.to_string()).collect();
+            let _ = writeln!(
+                g,
+                "**Outside the model's validity ({}): {}.** Its figures are formal, not results.\n",
+                c.label,
+                list.join("; ")
+            );
+        }
     }
     let _ = writeln!(g, "## What to look at\n");
     let _ = writeln!(

@@ -31,6 +31,7 @@ pub mod report;
 pub mod signal;
 pub mod stiffness;
 pub mod sweep;
+pub mod validity;
 pub mod views;
 #[cfg(feature = "viz")]
 pub mod viz;

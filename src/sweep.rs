@@ -369,6 +369,11 @@ pub struct Row {
     /// Largest extended contact (roll outside the window of involute contact) at that torque.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub extended_contact_m: f64,
+    /// How many of the model's validity limits the point exceeds
+    /// ([`crate::validity`]; 0: its figures are within the model). NaN in
+    /// tables written before the column existed.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub limits_exceeded: f64,
 }
 
 impl Row {
@@ -388,6 +393,7 @@ impl Row {
             separated_fraction: n,
             max_static_lte_m: n,
             extended_contact_m: n,
+            limits_exceeded: n,
         }
     }
 
@@ -398,12 +404,13 @@ impl Row {
         ("max_velocity_m_s", |r| r.max_velocity_m_s),
         ("max_acceleration_m_s2", |r| r.max_acceleration_m_s2),
     ];
-    const TAIL: [RowColumn; 5] = [
+    const TAIL: [RowColumn; 6] = [
         ("sideband_spacing_hz", |r| r.sideband_spacing_hz),
         ("settle_change", |r| r.settle_change),
         ("separated_fraction", |r| r.separated_fraction),
         ("max_static_lte_m", |r| r.max_static_lte_m),
         ("extended_contact_m", |r| r.extended_contact_m),
+        ("limits_exceeded", |r| r.limits_exceeded),
     ];
 
     /// Column names after the axis columns: the headline figures, every
@@ -487,6 +494,7 @@ pub fn run_point_timed(
         separated_fraction: c.response.separated_fraction(),
         max_static_lte_m: lte.map_or(f64::NAN, |s| s.max_lte()),
         extended_contact_m: lte.map_or(f64::NAN, |s| s.extended_m[0].max(s.extended_m[1])),
+        limits_exceeded: c.validity.len() as f64,
     };
     (row, prep.stage_seconds)
 }
@@ -533,6 +541,7 @@ pub fn figure_words(id: &str) -> (String, f64) {
         ),
         ("max_static_lte_m", "max static LTE [µm]", 1e6),
         ("extended_contact_m", "extended contact [mm]", 1e3),
+        ("limits_exceeded", "model validity limits exceeded [-]", 1.0),
     ];
     if let Some((_, w, k)) = known.iter().find(|(i, _, _)| *i == id) {
         return (w.to_string(), *k);

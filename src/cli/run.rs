@@ -132,6 +132,7 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
                 "settle_change": c.response.settle_change,
                 "settled": c.response.settled,
                 "separated_samples": c.response.separated_samples,
+                "validity": c.validity,
             })).collect::<Vec<_>>(),
         });
         gearscope::io::write_string_atomic(p, &serde_json::to_string_pretty(&v)?)?;
