@@ -865,10 +865,20 @@ pub fn run(
     if opts.recording {
         progress("animation frames");
         let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
+        // The finite-element picture (its bodies) beside the frames and the spectrogram.
+        let ((spectrogram, frames), teeth) = rayon::join(
+            || {
+                (
+                    crate::views::spectrogram(cond, 3.5 * fm),
+                    crate::views::frames(case, &result),
+                )
+            },
+            || crate::views::teeth(case),
+        );
         result.views = Some(RecordingViews {
-            spectrogram: crate::views::spectrogram(cond, 3.5 * fm),
-            frames: crate::views::frames(case, &result),
-            teeth: crate::views::teeth(case),
+            spectrogram,
+            frames,
+            teeth,
         });
     }
     Ok(result)

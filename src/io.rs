@@ -418,32 +418,60 @@ pub fn write_set_atomic(outputs: Vec<(&Path, Fill<'_>)>) -> Result<(), OutputErr
     for (p, _) in &outputs {
         check_writable_target(p)?;
     }
-    let mut done: Vec<(Pending, PathBuf, &Path)> = Vec::new();
+    let mut set = OutputSet::default();
     for (path, fill) in outputs {
-        let io_err = |source| OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
+        set.write(path, fill)?;
+    }
+    set.commit()
+}
+
+/// The outputs of one command, all or nothing: each is written to its
+/// temporary as it is ready ([`OutputSet::write`]), and only
+/// [`OutputSet::commit`], after the last, renames them onto their targets.
+/// Dropped without a commit (an error, a full disk, a panic) or interrupted
+/// (SIGINT, SIGTERM, SIGHUP: [`remove_pending`]), it leaves every target as
+/// it was. A device or FIFO is written through at its turn (it cannot be
+/// renamed onto).
+#[derive(Default)]
+pub struct OutputSet {
+    done: Vec<(Pending, PathBuf, PathBuf)>,
+}
+
+impl OutputSet {
+    /// Write `path` through `fill` into its temporary.
+    pub fn write<F>(&mut self, path: &Path, fill: F) -> Result<(), OutputError>
+    where
+        F: FnOnce(&mut Output) -> std::io::Result<()>,
+    {
+        check_writable_target(path)?;
         let real = match target(path)? {
-            Target::Through(_) => {
-                write_atomic(path, fill)?;
-                continue;
-            }
+            Target::Through(_) => return write_atomic(path, fill),
             Target::File(real) => real,
         };
         let tmp = temp_path(&real);
         let pending = Pending::new(tmp.clone());
-        write_temp(&tmp, fill).map_err(io_err)?;
-        done.push((pending, real, path));
-    }
-    for (mut pending, real, path) in done {
-        std::fs::rename(&pending.tmp, &real).map_err(|source| OutputError::Io {
+        write_temp(&tmp, fill).map_err(|source| OutputError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        pending.renamed = true;
+        self.done.push((pending, real, path.to_path_buf()));
+        Ok(())
     }
-    Ok(())
+
+    /// Write `bytes` as `path` into its temporary.
+    pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+        self.write(path, |w| w.write_all(bytes))
+    }
+
+    /// Rename every temporary onto its target, in the order written.
+    pub fn commit(self) -> Result<(), OutputError> {
+        for (mut pending, real, path) in self.done {
+            std::fs::rename(&pending.tmp, &real)
+                .map_err(|source| OutputError::Io { path, source })?;
+            pending.renamed = true;
+        }
+        Ok(())
+    }
 }
 
 /// Write bytes atomically.

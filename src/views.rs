@@ -15,8 +15,9 @@ pub const TEETH_PICTURE_PX: usize = 420;
 /// when no fault has a body to show): healthy, and beside it with the first
 /// fault on that wheel's tooth 0 — its crack at the deepest, or its stump
 /// when the break leaves one — under the run's force per unit face width
-/// `T / (r_b1 b)` at mid path ([`crate::fe::picture`]). `None` if a body
-/// cannot be built (the recording then shows no picture).
+/// `T / (r_b1 b)` at mid path ([`crate::fe::picture`]); the two bodies are
+/// built in parallel. `None` if the healthy body cannot be built (the
+/// recording then shows no picture); a faulty body that cannot leaves its panel out.
 pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
     use crate::fe::picture::{Panel, teeth_picture};
     use crate::fe::{FeOptions, Tooth0, ToothFe};
@@ -36,10 +37,11 @@ pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
         ..FeOptions::for_module(pair.normal_module_m)
     };
     let rc = pair.contact_radii(pair.roll_start_m + 0.5 * pair.path_of_contact_m())[i];
-    let healthy = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).ok()?;
-    let faulty = match fault.map(|f| &f.kind) {
-        Some(FaultKind::Crack(c)) => Some((
-            ToothFe::cracked(
+    // The two bodies in parallel.
+    let (healthy, faulty) = rayon::join(
+        || ToothFe::new(g, &case.material, Tooth0::Healthy, opt).ok(),
+        || match fault.map(|f| &f.kind) {
+            Some(FaultKind::Crack(c)) => ToothFe::cracked(
                 g,
                 &case.material,
                 &crate::gear::fault::Crack {
@@ -49,11 +51,9 @@ pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
                 },
                 opt,
             )
-            .ok()?,
-            format!("cracked {:.2} mm", c.depth_m * 1e3),
-        )),
-        Some(FaultKind::Breakage(b)) if b.break_radius_m(g, 0.0) > rc + 0.3e-3 => Some((
-            ToothFe::new(
+            .ok()
+            .map(|fe| (fe, format!("cracked {:.2} mm", c.depth_m * 1e3))),
+            Some(FaultKind::Breakage(b)) if b.break_radius_m(g, 0.0) > rc + 0.3e-3 => ToothFe::new(
                 g,
                 &case.material,
                 Tooth0::Broken {
@@ -61,11 +61,12 @@ pub fn teeth(case: &Case) -> Option<crate::fe::picture::TeethPicture> {
                 },
                 opt,
             )
-            .ok()?,
-            "broken".to_string(),
-        )),
-        _ => None,
-    };
+            .ok()
+            .map(|fe| (fe, "broken".to_string())),
+            _ => None,
+        },
+    );
+    let healthy = healthy?;
     let who = if i == 0 { "pinion" } else { "gear" };
     let mut panels = vec![Panel {
         fe: &healthy,

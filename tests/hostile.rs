@@ -816,6 +816,69 @@ fn the_sweep_tables_are_written_all_or_nothing() {
     no_temporary(d);
 }
 
+/// `run`'s outputs are one set (cause 10): a disk that fills while the CSV
+/// files are written leaves the old summary and every old CSV, not the new
+/// summary beside old tables, and no temporary.
+#[test]
+fn the_run_outputs_are_written_all_or_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = d.join("csv");
+    std::fs::create_dir(&csv).unwrap();
+    let summary = d.join("summary.json");
+    let names = ["response_healthy.csv", "indicators.csv"];
+    std::fs::write(&summary, "old summary\n").unwrap();
+    for n in names {
+        std::fs::write(csv.join(n), "old\n").unwrap();
+    }
+    // The summary (a few kB) fits; the first response CSV (MBs) does not.
+    let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("gearscope"))
+        .args(["run", "--no-recording", "--quiet", "--summary"])
+        .arg(&summary)
+        .arg("--csv")
+        .arg(&csv)
+        .env("GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES", "200000")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), "old summary\n");
+    for n in names {
+        assert_eq!(
+            std::fs::read_to_string(csv.join(n)).unwrap(),
+            "old\n",
+            "{n}"
+        );
+    }
+    no_temporary(d);
+    no_temporary(&csv);
+    // Without the full disk the whole set is new.
+    let r = run(a![
+        "run",
+        "--no-recording",
+        "--quiet",
+        "--summary",
+        summary,
+        "--csv",
+        csv
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(
+        std::fs::read_to_string(&summary)
+            .unwrap()
+            .contains("conditions")
+    );
+    for n in names {
+        assert_ne!(
+            std::fs::read_to_string(csv.join(n)).unwrap(),
+            "old\n",
+            "{n}"
+        );
+    }
+}
+
 /// A valid MAT file (one compressed and one plain 100-sample matrix) and a
 /// valid 16-bit WAV, with the 32-bit words at the positions `claims` picks
 /// overwritten by the values it gives: sizes, dimensions and types that lie.

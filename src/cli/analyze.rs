@@ -250,8 +250,11 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             .map_or(f64::NAN, |r| healthy.na4_star(*r));
         (trend, star, base.diagnosis.revolutions)
     });
+    // The spectrum CSV and the dashboard are one set: renamed together
+    // after the last is complete (all or nothing).
+    let mut set = gearscope::io::OutputSet::default();
     if let Some(p) = &a.spectrum_csv {
-        gearscope::io::write_atomic(p, |w| {
+        set.write(p, |w| {
             use std::io::Write;
             writeln!(w, "freq_hz,amplitude")?;
             for (f, v) in d.spectrum.freq_hz.iter().zip(&d.spectrum.amplitude) {
@@ -301,13 +304,27 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         Some(what) => Some(simulate(what, &a, &sig)?),
         None => None,
     };
+    let rrd = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     if let Some(sink) = sink {
-        dashboard(&a, &sig, &m, base.as_ref(), sim.as_ref(), &sink)?;
+        dashboard(
+            &a,
+            &sig,
+            &m,
+            base.as_ref(),
+            sim.as_ref(),
+            &sink,
+            rrd.clone(),
+        )?;
+        if let Sink::File(p) = &sink {
+            let bytes = std::mem::take(&mut *rrd.lock().unwrap_or_else(|e| e.into_inner()));
+            set.write_bytes(p, &bytes)?;
+        }
     } else if a.simulate.is_some() && !a.json {
         println!(
             "(--simulate: the model is shown beside the measurement in the dashboard; add --out F.rrd)"
         );
     }
+    set.commit()?;
     Ok(())
 }
 
@@ -378,17 +395,19 @@ fn dashboard(
     base: Option<&measured::Measured>,
     sim: Option<&Simulated>,
     sink: &Sink,
+    rrd: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
 ) -> Result<()> {
     #[cfg(not(feature = "viz"))]
     {
-        let _ = (a, sig, m, base, sim, sink);
+        let _ = (a, sig, m, base, sim, sink, rrd);
         Err(super::no_viz("the dashboard"))
     }
     #[cfg(feature = "viz")]
     {
         use gearscope::viz::{MeasuredTrace, Sink as VSink};
         let sink = match sink {
-            Sink::File(p) => VSink::File(p.clone()),
+            // Encoded in memory: the caller writes it with the other outputs.
+            Sink::File(_) => VSink::Memory(rrd),
             Sink::Spawn => VSink::Spawn,
             Sink::Connect(u) => VSink::Connect(u.clone()),
         };

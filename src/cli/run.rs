@@ -52,11 +52,19 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
         ensure_folder("--csv", d)?;
     }
     let t0 = std::time::Instant::now();
+    // The recording, the summary and the CSV files are one set: written to
+    // temporaries, renamed together after the last (all or nothing).
+    let rrd = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let result = if a.no_recording {
         run_headless(&case, a.quiet)?
     } else {
-        run_recording(&case, &a)?
+        run_recording(&case, &a, rrd.clone())?
     };
+    let mut set = gearscope::io::OutputSet::default();
+    if !streaming && !a.no_recording {
+        let bytes = std::mem::take(&mut *rrd.lock().unwrap_or_else(|p| p.into_inner()));
+        set.write_bytes(&a.out, &bytes)?;
+    }
     if !a.quiet {
         println!("{}", gearscope::analysis::headline_table(&case, &result));
         println!("{}", gearscope::analysis::indicator_table(&result));
@@ -74,22 +82,6 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
                     s.rotation_frequency_hz
                 );
             }
-        }
-        if a.no_recording {
-            eprintln!(
-                "computed in {:.2} s (no recording)",
-                t0.elapsed().as_secs_f64()
-            );
-        } else if streaming {
-            eprintln!("streamed in {:.2} s", t0.elapsed().as_secs_f64());
-        } else {
-            let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
-            eprintln!(
-                "wrote {} ({:.1} MB) in {:.2} s",
-                a.out.display(),
-                size as f64 / 1e6,
-                t0.elapsed().as_secs_f64()
-            );
         }
     }
     if let Some(p) = &a.summary {
@@ -135,23 +127,48 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
                 "validity": c.validity,
             })).collect::<Vec<_>>(),
         });
-        gearscope::io::write_string_atomic(p, &serde_json::to_string_pretty(&v)?)?;
+        let text = serde_json::to_string_pretty(&v)?;
+        set.write_bytes(p, text.as_bytes())?;
     }
     if let Some(d) = &a.csv {
-        write_csv_folder(d, &case, &result)?;
+        write_csv_folder(d, &case, &result, &mut set)?;
+    }
+    set.commit()?;
+    if !a.quiet {
+        if a.no_recording {
+            eprintln!(
+                "computed in {:.2} s (no recording)",
+                t0.elapsed().as_secs_f64()
+            );
+        } else if streaming {
+            eprintln!("streamed in {:.2} s", t0.elapsed().as_secs_f64());
+        } else {
+            let size = std::fs::metadata(&a.out).map(|m| m.len()).unwrap_or(0);
+            eprintln!(
+                "wrote {} ({:.1} MB) in {:.2} s",
+                a.out.display(),
+                size as f64 / 1e6,
+                t0.elapsed().as_secs_f64()
+            );
+        }
     }
     Ok(())
 }
 
 /// `--csv DIR`: each condition's response, spectra and acceleration PSD, and
-/// the indicators.
-fn write_csv_folder(d: &Path, case: &Case, result: &gearscope::analysis::RunResult) -> Result<()> {
+/// the indicators, into the command's output `set`.
+fn write_csv_folder(
+    d: &Path,
+    case: &Case,
+    result: &gearscope::analysis::RunResult,
+    set: &mut gearscope::io::OutputSet,
+) -> Result<()> {
     for c in std::iter::once(&result.healthy).chain(result.faulty.iter()) {
         let r = &c.response;
-        gearscope::io::write_atomic(&d.join(format!("response_{}.csv", c.label)), |w| {
+        set.write(&d.join(format!("response_{}.csv", c.label)), |w| {
             write_response_csv(w, r)
         })?;
-        gearscope::io::write_atomic(&d.join(format!("spectrum_{}.csv", c.label)), |w| {
+        set.write(&d.join(format!("spectrum_{}.csv", c.label)), |w| {
             write_spectrum_csv(w, c)
         })?;
     }
@@ -170,13 +187,13 @@ fn write_csv_folder(d: &Path, case: &Case, result: &gearscope::analysis::RunResu
             freq_hz: Fixed(f),
             acceleration_psd_m2_s4_per_hz: Sci(v),
         });
-        gearscope::io::write_atomic(&d.join(format!("psd_{}.csv", c.label)), |w| {
+        set.write(&d.join(format!("psd_{}.csv", c.label)), |w| {
             write_rows(w, rows)
         })?;
     }
-    gearscope::io::write_string_atomic(
+    set.write_bytes(
         &d.join("indicators.csv"),
-        &gearscope::analysis::indicator_csv(result),
+        gearscope::analysis::indicator_csv(result).as_bytes(),
     )?;
     Ok(())
 }
@@ -254,7 +271,13 @@ fn write_spectrum_csv(
 }
 
 #[cfg(feature = "viz")]
-pub(crate) fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
+/// The run with its recording: streamed to a viewer, or encoded into `rrd`
+/// for the caller to write with the other outputs.
+pub(crate) fn run_recording(
+    case: &Case,
+    a: &RunArgs,
+    rrd: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+) -> Result<gearscope::analysis::RunResult> {
     use gearscope::viz::Sink;
     let look = gearscope::viz::Look {
         layout: a.layout.into(),
@@ -263,7 +286,7 @@ pub(crate) fn run_recording(case: &Case, a: &RunArgs) -> Result<gearscope::analy
     let sink = match (&a.connect, a.spawn) {
         (Some(url), _) => Sink::Connect(url.clone()),
         (None, true) => Sink::Spawn,
-        (None, false) => Sink::File(a.out.clone()),
+        (None, false) => Sink::Memory(rrd),
     };
     // A viewer that is not there is found before the work.
     gearscope::viz::check_sink(&sink)?;
@@ -286,6 +309,10 @@ pub(crate) fn run_headless(case: &Case, quiet: bool) -> Result<gearscope::analys
 }
 
 #[cfg(not(feature = "viz"))]
-pub(crate) fn run_recording(_case: &Case, _a: &RunArgs) -> Result<gearscope::analysis::RunResult> {
+pub(crate) fn run_recording(
+    _case: &Case,
+    _a: &RunArgs,
+    _rrd: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+) -> Result<gearscope::analysis::RunResult> {
     Err(super::no_viz("recordings"))
 }

@@ -203,6 +203,9 @@ pub enum Sink {
     Spawn,
     /// Stream to a running viewer (default URL when `None`).
     Connect(Option<String>),
+    /// Encode in memory and hand the bytes to the caller (who writes them
+    /// with the command's other outputs as one set, [`crate::io::OutputSet`]).
+    Memory(std::sync::Arc<std::sync::Mutex<Vec<u8>>>),
 }
 
 /// Whether an executable named `rerun` is on PATH.
@@ -236,6 +239,12 @@ pub fn send(
             fill(rec)?;
             let bytes = storage.drain_as_bytes().context("encoding the recording")?;
             crate::io::write_bytes_atomic(out, &bytes)?;
+        }
+        Sink::Memory(out) => {
+            let (rec, storage) = builder.memory().context("opening the recording")?;
+            fill(rec)?;
+            let bytes = storage.drain_as_bytes().context("encoding the recording")?;
+            *out.lock().unwrap_or_else(|p| p.into_inner()) = bytes;
         }
         Sink::Spawn => {
             if !viewer_on_path() {
