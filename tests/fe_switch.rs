@@ -272,13 +272,12 @@ fn the_beam_is_the_fe_where_the_beam_is_valid() {
     assert!(seed.iter().all(|r| *r > 1.04), "{seed:?}");
 }
 
-/// The energy the picture colours by is the body's: summed over the
-/// elements (centroid × area), it is Clapeyron's `½ fᵀu` of the same load
-/// within 3 % (the one-point rule on quadratic elements), healthy and cracked.
-#[test]
-fn the_pictures_energy_density_sums_to_the_work_of_the_load() {
-    use gearscope::fe::element::{Plane, elasticity, signed_area};
-    let case = Case::from_preset("seed-spur").expect("preset");
+/// The seed-spur pinion's body healthy and with a 1.5 mm crack at 45° from
+/// the critical section, and the contact radius at mid path.
+fn pinion_bodies() -> (&'static Case, ToothFe<'static>, ToothFe<'static>, f64) {
+    static CASE: std::sync::LazyLock<Case> =
+        std::sync::LazyLock::new(|| Case::from_preset("seed-spur").expect("preset"));
+    let case = &*CASE;
     let g = case.pair.pinion();
     let opt = FeOptions::for_module(case.pair.normal_module_m);
     let crack = Crack {
@@ -289,15 +288,27 @@ fn the_pictures_energy_density_sums_to_the_work_of_the_load() {
     let rc = case
         .pair
         .contact_radii(case.pair.roll_start_m + 0.5 * case.pair.path_of_contact_m())[0];
+    (
+        case,
+        ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy"),
+        ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked"),
+        rc,
+    )
+}
+
+/// The energy the picture colours by is the body's: summed over the
+/// elements (centroid × area), it is Clapeyron's `½ fᵀu` of the same load
+/// within 3 % (the one-point rule on quadratic elements), healthy and cracked.
+#[test]
+fn the_pictures_energy_density_sums_to_the_work_of_the_load() {
+    use gearscope::fe::element::{Plane, elasticity, signed_area};
+    let (case, healthy, cracked, rc) = pinion_bodies();
     let d = elasticity(
         case.material.youngs_modulus_pa,
         case.material.poisson_ratio,
         Plane::Stress,
     );
-    for fe in [
-        ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy"),
-        ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked"),
-    ] {
+    for fe in [healthy, cracked] {
         let f = fe.load_vector(rc).expect("load");
         let u = fe.displacements(rc).expect("solve");
         let work = 0.5 * f.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
@@ -313,24 +324,11 @@ fn the_pictures_energy_density_sums_to_the_work_of_the_load() {
 }
 
 /// The picture: two panels side by side, drawn (opaque pixels in each),
-/// a magnification of 1, 2 or 5 × 10ⁿ, and the cracked tooth storing more
-/// energy at its densest point than the healthy one.
+/// a magnification of 1, 2 or 5 × 10ⁿ.
 #[test]
 fn the_teeth_picture_draws_both_panels() {
     use gearscope::fe::picture::{Panel, teeth_picture};
-    let case = Case::from_preset("seed-spur").expect("preset");
-    let g = case.pair.pinion();
-    let opt = FeOptions::for_module(case.pair.normal_module_m);
-    let crack = Crack {
-        depth_m: 1.5e-3,
-        angle_rad: 45f64.to_radians(),
-        start: CrackStart::CriticalSection,
-    };
-    let healthy = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("healthy");
-    let cracked = ToothFe::cracked(g, &case.material, &crack, opt).expect("cracked");
-    let rc = case
-        .pair
-        .contact_radii(case.pair.roll_start_m + 0.5 * case.pair.path_of_contact_m())[0];
+    let (case, healthy, cracked, rc) = pinion_bodies();
     let one = |fe: &ToothFe| {
         teeth_picture(
             &[Panel {
