@@ -137,9 +137,8 @@ pub fn teeth_picture(
         .flat_map(|((u, _), p)| {
             let m = &p.fe.model.mesh;
             (0..m.nodes.len())
-                .filter(|&k| inside(m.nodes[k]))
-                .map(|k| u[2 * k].hypot(u[2 * k + 1]))
-                .collect::<Vec<_>>()
+                .filter(move |&k| inside(m.nodes[k]))
+                .map(move |k| u[2 * k].hypot(u[2 * k + 1]))
         })
         .fold(0.0f64, f64::max);
     let magnification = if u_max > 0.0 {
@@ -184,22 +183,13 @@ pub fn teeth_picture(
                 0.0
             };
             let fill = ramp(level);
-            let (c0, c1) = (
-                v.iter()
-                    .map(|p| p[0])
-                    .fold(f64::INFINITY, f64::min)
-                    .floor()
-                    .max(0.0) as usize,
-                v.iter().map(|p| p[0]).fold(0.0, f64::max).ceil() as usize,
-            );
-            let (r0, r1) = (
-                v.iter()
-                    .map(|p| p[1])
-                    .fold(f64::INFINITY, f64::min)
-                    .floor()
-                    .max(0.0) as usize,
-                v.iter().map(|p| p[1]).fold(0.0, f64::max).ceil() as usize,
-            );
+            // The triangle's pixel span along x (k = 0) or y (k = 1).
+            let span = |k: usize| {
+                let lo = v.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+                let hi = v.iter().map(|p| p[k]).fold(0.0, f64::max);
+                (lo.floor().max(0.0) as usize, hi.ceil() as usize)
+            };
+            let ((c0, c1), (r0, r1)) = (span(0), span(1));
             for r in r0..=r1.min(height_px.saturating_sub(1)) {
                 for c in c0..=c1.min(width_px.saturating_sub(1)) {
                     let l = barycentric(v, [c as f64 + 0.5, r as f64 + 0.5]);

@@ -230,7 +230,7 @@ impl MeshModel {
                             start: c.start,
                         };
                         let t = match &model.fe {
-                            Some(fe) => model.fe_table(&fe.cracked(f.on, f.tooth, q)),
+                            Some(fe) => model.fe_table(fe, &fe.cracked(f.on, f.tooth, q)),
                             None => model.table(f.on, Some(&crack)),
                         };
                         model.cracked.push(((f.on, f.tooth, j), t));
@@ -241,11 +241,8 @@ impl MeshModel {
         model
     }
 
-    /// The roll table of finite-element compliances `at` the FE positions.
-    fn fe_table(&self, at: &[f64]) -> ToothTable {
-        let Some(fe) = &self.fe else {
-            return ToothTable { terms: vec![] };
-        };
+    /// The roll table of finite-element compliances `at` the positions of `fe`.
+    fn fe_table(&self, fe: &fe_tables::FeTables, at: &[f64]) -> ToothTable {
         let terms = roll_grid(self.path)
             .iter()
             .map(|&s| ToothTerms {
@@ -260,7 +257,7 @@ impl MeshModel {
     fn table(&self, member: Member, crack: Option<&crate::gear::fault::Crack>) -> ToothTable {
         let i = member.index();
         if let (Some(fe), None) = (&self.fe, crack) {
-            return self.fe_table(&fe.healthy[i]);
+            return self.fe_table(fe, &fe.healthy[i]);
         }
         let m = ToothModel::new(
             &self.pair.gears[i],
