@@ -4,14 +4,20 @@ scripts/check-course.sh:
 
 1. every link and every recording of the landing page and of each lesson
    page answers 200 from the server (no broken link);
-2. a lesson's numbers equal `gearscope run --summary` of the same case;
-3. headless Chromium, driven over the DevTools protocol, opens the landing
-   page and one lesson's "open in the viewer" link, and the viewer shows the
-   recording's views (the picture differs from the loading screen: more than
-   a fifth of its pixels off the background, several distinct colours),
-   not the loading screen or an error.
+2. a lesson's numbers equal `gearscope run --summary` of the same case; the
+   growing crack's equal `gearscope sweep` of the sweep file the page offers;
+   the measured lesson's equal `gearscope analyze` of the records the page
+   offers, and those records equal what scripts/synthetic-measurement.py
+   writes;
+3. headless Chromium, driven over the DevTools protocol with the system's
+   colour scheme set to light, opens the landing page and one lesson's "open
+   in the viewer" link, and the viewer shows the recording's views (the
+   picture differs from the loading screen: more than a fifth of its pixels
+   off the background, several distinct colours), not the loading screen or
+   an error, in the dark theme its white labels are drawn for (a dark
+   background).
 
-usage: check-course.py --site URL --dir DIR --gearscope BIN --out OUT_DIR [--lesson N] [--wait S]
+usage: check-course.py --site URL --gearscope BIN --out OUT_DIR [--lesson N] [--wait S]
 """
 
 import argparse
@@ -106,6 +112,68 @@ def check_numbers(site, gs, out):
     fm = f"{s['mesh_frequency_hz']:.0f} Hz"
     assert fm in page, f"lesson-4.html does not show {fm}"
     print(f"numbers: {checked} figures of the seed lessons equal `gearscope run --summary` (f_m {fm} on the page)")
+    check_grow(site, gs, out, course)
+    check_measured(site, gs, out, course)
+
+
+def close(got, want, what, rel=1e-9):
+    assert abs(got - want) <= rel * max(1.0, abs(want)), f"{what}: the page has {got}, the command gives {want}"
+
+
+def check_grow(site, gs, out, course):
+    """The growing crack's figures against `gearscope sweep` of the page's sweep file."""
+    i, lesson = next((i, l) for i, l in enumerate(course["lessons"]) if "grow" in l["figures"])
+    n = i + 1
+    sweep = f"{out}/lesson-{n}-sweep.toml"
+    open(sweep, "wb").write(fetch(site + f"recordings/lesson-{n}-sweep.toml")[1])
+    subprocess.run([gs, "sweep", sweep, "--out-dir", f"{out}/grow", "--quiet"], check=True, stdout=subprocess.DEVNULL)
+    rows = [json.loads(l) for l in open(f"{out}/grow/sweep.jsonl") if l.strip()]
+    rows = [r for r in rows if "values" in r]
+    last = max(rows, key=lambda r: r["values"][0])
+    g = lesson["figures"]["grow"]
+    checked = 0
+    for k, v in g.items():
+        if k.startswith("faulty_"):
+            close(v["value"], last[k[len("faulty_"):]], f"lesson {n}: {k}")
+            checked += 1
+    assert checked >= 6, f"lesson {n}: {checked} indicators"
+    assert g["largest_size"]["value"] == last["values"][0]
+    print(f"numbers: lesson {n}'s {checked} indicators at the deepest crack equal `gearscope sweep` of its sweep file ({g['verdict']['text']})")
+
+
+def check_measured(site, gs, out, course):
+    """The measured lesson against `gearscope analyze` of the page's records, and the records against the script."""
+    i, lesson = next((i, l) for i, l in enumerate(course["lessons"]) if "measured" in l["figures"])
+    n = i + 1
+    paths = {}
+    for what in ("measured", "baseline"):
+        paths[what] = f"{out}/lesson-{n}-{what}.csv"
+        open(paths[what], "wb").write(fetch(site + f"recordings/lesson-{n}-{what}.csv")[1])
+        script = f"{out}/script-{what}.csv"
+        here = __file__.rsplit("/", 1)[0]
+        subprocess.run([sys.executable, f"{here}/synthetic-measurement.py", script]
+                       + (["--healthy"] if what == "baseline" else []), check=True)
+        a, b = open(paths[what]).read().splitlines(), open(script).read().splitlines()
+        assert len(a) == len(b) and a[0] == b[0], f"{what}: {len(a)} lines against the script's {len(b)}"
+        worst = max(abs(float(x) - float(y)) for la, lb in zip(a[1:], b[1:]) for x, y in zip(la.split(","), lb.split(",")))
+        assert worst <= 1.01e-5, f"{what}: differs from scripts/synthetic-measurement.py by {worst}"
+        same = sum(la == lb for la, lb in zip(a, b))
+        print(f"records: lesson {n}'s {what} record equals scripts/synthetic-measurement.py ({same} of {len(a)} lines byte for byte, largest difference {worst:g})")
+    r = subprocess.run([gs, "analyze", paths["measured"], "--rpm", "3785", "--teeth", "19", "--column", "accel",
+                        "--baseline", paths["baseline"], "--json"], check=True, capture_output=True, text=True)
+    j = json.loads(r.stdout)
+    m = lesson["figures"]["measured"]
+    d = j["diagnosis"]
+    close(m["speed_rpm"]["value"], j["speed"]["rpm"], "speed_rpm")
+    close(m["mesh_frequency"]["value"], d["mesh_frequency_hz"], "mesh_frequency")
+    close(m["rotation_frequency"]["value"], d["rotation_frequency_hz"], "rotation_frequency")
+    close(m["na4_star"]["value"], j["na4_star"], "na4_star")
+    for k in ("kurtosis", "fm4", "na4", "crest_factor"):
+        close(m[k]["value"], d["indicators"][k], k)
+    page = fetch(site + f"lesson-{n}.html")[1].decode()
+    rpm = f"{j['speed']['rpm']:.4g} rpm"
+    assert rpm in page, f"lesson-{n}.html does not show {rpm}"
+    print(f"numbers: lesson {n}'s figures equal `gearscope analyze --json` of its records (speed {rpm} on the page)")
 
 
 class Browser:
@@ -153,8 +221,8 @@ def check_browser(site, out, port, lesson, wait):
     b.call("Page.enable")
     b.call("Runtime.enable")
     b.call("Emulation.setDeviceMetricsOverride", width=1280, height=800, deviceScaleFactor=1, mobile=False)
-    # The viewer follows the system's colour scheme; the course is read in its dark theme.
-    b.call("Emulation.setEmulatedMedia", features=[{"name": "prefers-color-scheme", "value": "dark"}])
+    # A student whose system is light: the site's viewer still opens dark.
+    b.call("Emulation.setEmulatedMedia", features=[{"name": "prefers-color-scheme", "value": "light"}])
     b.call("Page.navigate", url=site + "index.html")
     time.sleep(3)
     b.shot(f"{out}/course-landing.png")
@@ -180,6 +248,12 @@ def check_browser(site, out, port, lesson, wait):
     took = time.time() - t0
     print(f"viewer: lesson {lesson}'s recording shown after {took:.0f} s: {off:.0%} of pixels off the background, {colours} colour cells ({out}/course-viewer.png)")
     assert off > 0.2 and colours > 20, "the viewer shows no recording (loading screen or error)"
+    small = img.resize((320, 200))
+    px = [small.getpixel((x, y)) for y in range(small.height) for x in range(small.width)]
+    bg = max(set(px), key=px.count)
+    lum = 0.2126 * bg[0] + 0.7152 * bg[1] + 0.0722 * bg[2]
+    print(f"viewer: background {bg} (luminance {lum:.0f} of 255) with the system set to light")
+    assert lum < 80, f"the viewer opened light (background {bg}): the white labels do not read"
 
 
 def main():

@@ -212,13 +212,27 @@ fn analyze_signal(path: &Path, s: &Signal, a: &AnalyzeArgs) -> Result<measured::
 }
 
 pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
+    analyze_and_write(&a, true).map(|_| ())
+}
+
+/// What `analyze` found: the record's analysis, its baseline's, NA4* against the baseline.
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+pub(crate) struct Analysed {
+    pub measured: measured::Measured,
+    pub baseline: Option<measured::Measured>,
+    pub na4_star: Option<f64>,
+}
+
+/// `analyze` with its outputs (the spectrum CSV, the dashboard) written;
+/// `print`: the terminal report (or `--json`) too.
+pub(crate) fn analyze_and_write(a: &AnalyzeArgs, print: bool) -> Result<Analysed> {
     for p in a.spectrum_csv.iter().chain(&a.out) {
         gearscope::io::check_writable_target(p)?;
     }
-    let sig = read_signal(&a.file, &a)?;
+    let sig = read_signal(&a.file, a)?;
     // The baseline is read (and refused, if it must be) before any analysis.
     let base_sig = match &a.baseline {
-        Some(b) => Some((b, read_signal(b, &a)?)),
+        Some(b) => Some((b, read_signal(b, a)?)),
         None => None,
     };
     if let Some(n) = a.welch
@@ -229,14 +243,14 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             sig.x.len()
         )));
     }
-    let m = analyze_signal(&a.file, &sig, &a)?;
+    let m = analyze_signal(&a.file, &sig, a)?;
     let d = &m.diagnosis;
     let psd = a
         .welch
         .map(|n| gearscope::signal::welch_psd(&sig.x, sig.fs, n));
     // The healthy baseline, analysed the same way.
     let base = match base_sig {
-        Some((b, s)) => Some(analyze_signal(b, &s, &a)?),
+        Some((b, s)) => Some(analyze_signal(b, &s, a)?),
         None => None,
     };
     // NA4 with the running baseline from a healthy recording, then this one.
@@ -272,7 +286,7 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         })?;
     }
     let fr = d.rotation_frequency_hz;
-    if a.json {
+    if print && a.json {
         let v = serde_json::json!({
             "channel": sig.name,
             "sample_rate_hz": sig.fs,
@@ -288,8 +302,8 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             "na4_star": na4.as_ref().map(|n| n.1),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
-    } else {
-        print_text(&sig, &m, na4.as_ref(), psd.as_ref(), &unit_of(&a));
+    } else if print {
+        print_text(&sig, &m, na4.as_ref(), psd.as_ref(), &unit_of(a));
     }
     let sink = match (&a.connect, a.spawn, &a.out) {
         (Some(url), _, _) => Some(Sink::Connect(url.clone())),
@@ -303,13 +317,13 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         gearscope::viz::check_sink(&gearscope::viz::Sink::Connect(u.clone()))?;
     }
     let sim = match &a.simulate {
-        Some(what) => Some(simulate(what, &a, &sig)?),
+        Some(what) => Some(simulate(what, a, &sig)?),
         None => None,
     };
     let rrd = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     if let Some(sink) = sink {
         dashboard(
-            &a,
+            a,
             &sig,
             &m,
             base.as_ref(),
@@ -321,13 +335,18 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             let bytes = std::mem::take(&mut *rrd.lock().unwrap_or_else(|e| e.into_inner()));
             set.write_bytes(p, &bytes)?;
         }
-    } else if a.simulate.is_some() && !a.json {
+    } else if a.simulate.is_some() && !a.json && print {
         println!(
             "(--simulate: the model is shown beside the measurement in the dashboard; add --out F.rrd)"
         );
     }
     set.commit()?;
-    Ok(())
+    let na4_star = na4.as_ref().map(|n| n.1);
+    Ok(Analysed {
+        measured: m,
+        baseline: base,
+        na4_star,
+    })
 }
 
 /// Where a dashboard goes.

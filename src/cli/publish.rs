@@ -10,6 +10,8 @@ use anyhow::Result;
 use clap::Args;
 
 use super::*;
+#[cfg(feature = "viz")]
+use gearscope::course::MeasuredLesson;
 use gearscope::course::{self, Course};
 
 #[derive(Debug, Args)]
@@ -43,6 +45,40 @@ fn course_of(a: &PublishArgs) -> Result<Course> {
         None => course::BUILT_IN.to_string(),
     };
     Course::from_toml(&text).map_err(|e| UsageError(e.to_string()).into())
+}
+
+/// A measured lesson's file is copied into the site for the students to
+/// download: at most this many bytes (a site a student loads stays small).
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+const MAX_COPIED_BYTES: u64 = 100 << 20;
+
+/// What a lesson's recording is made of, checked before any work.
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+enum Plan {
+    /// Cases (one, or two to six compared), further cases, the layout.
+    Runs(
+        Vec<gearscope::config::Case>,
+        Vec<gearscope::config::Case>,
+        LayoutArg,
+    ),
+    /// A measured record's dashboard in its layout.
+    Measured(super::analyze::DashboardArg),
+}
+
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+fn dashboard_of(s: Option<&str>, lesson: usize) -> Result<super::analyze::DashboardArg> {
+    use super::analyze::DashboardArg as D;
+    Ok(match s {
+        None | Some("dashboard") => D::Dashboard,
+        Some("spectra") => D::Spectra,
+        Some("trend") => D::Trend,
+        Some(other) => {
+            return Err(UsageError(format!(
+                "lessons file: lesson {lesson}: layout = \"{other}\"; allowed for a measured lesson: dashboard, spectra, trend"
+            ))
+            .into());
+        }
+    })
 }
 
 #[cfg_attr(not(feature = "viz"), allow(dead_code))]
@@ -85,27 +121,52 @@ fn write_site(a: &PublishArgs) -> Result<()> {
     let c = course_of(a)?;
     // Every case and layout checked before any work.
     let mut lessons = Vec::new();
+    let mut e = gearscope::budget::Estimate::default();
     for (i, l) in c.lessons.iter().enumerate() {
+        let context = || format!("lessons file: lesson {}", i + 1);
         let load = |names: &[String]| {
             names
                 .iter()
                 .map(|n| load_either(n))
                 .collect::<Result<Vec<_>>>()
-                .with_context(|| format!("lessons file: lesson {}", i + 1))
+                .with_context(context)
         };
-        lessons.push((
-            load(&l.cases)?,
-            load(&l.also)?,
-            layout_of(l.layout.as_deref(), i + 1)?,
-        ));
-    }
-    let mut e = gearscope::budget::run(&lessons[0].0[0]);
-    for (cases, also, _) in &lessons {
-        for k in cases.iter().chain(also) {
-            e = e.and(gearscope::budget::run(k));
+        if let Some(g) = &l.grow {
+            let base = load_either(&g.base).with_context(context)?;
+            e = e.and(gearscope::budget::run(&base).times(g.values.len() as f64, false));
+        }
+        lessons.push(match &l.measured {
+            Some(m) => {
+                for f in m.baseline.iter().chain([&m.file]) {
+                    if MeasuredLesson::synthetic(f).is_none() && !Path::new(f).is_file() {
+                        return Err(UsageError(format!(
+                            "lessons file: lesson {}: measured file `{f}` is not a readable file; allowed: a file, `{}` or `{}`",
+                            i + 1,
+                            course::measured::SYNTHETIC,
+                            course::measured::SYNTHETIC_HEALTHY
+                        ))
+                        .into());
+                    }
+                }
+                if let Some(s) = &m.simulate {
+                    e = e.and(gearscope::budget::run(&load_either(s).with_context(context)?));
+                }
+                Plan::Measured(dashboard_of(l.layout.as_deref(), i + 1)?)
+            }
+            None => Plan::Runs(
+                load(&l.cases)?,
+                load(&l.also)?,
+                layout_of(l.layout.as_deref(), i + 1)?,
+            ),
+        });
+        if let Some(Plan::Runs(cases, also, _)) = lessons.last() {
+            for k in cases.iter().chain(also) {
+                e = e.and(gearscope::budget::run(k));
+            }
         }
     }
     within_budget("publish", &e)?;
+    let cache = gearscope::analysis::Cache::default();
     std::fs::create_dir_all(a.dir.join("recordings"))
         .and_then(|()| std::fs::create_dir_all(a.dir.join("viewer")))
         .map_err(|e| {
@@ -117,14 +178,33 @@ fn write_site(a: &PublishArgs) -> Result<()> {
     let bar = spinner(a.quiet);
     let mut summary = Vec::new();
     let mut json = Vec::new();
-    for (i, (l, (cases, also, layout))) in c.lessons.iter().zip(&lessons).enumerate() {
+    for (i, (l, plan)) in c.lessons.iter().zip(&lessons).enumerate() {
+        let rec = a.dir.join(course::recording_file(i));
+        let progress = |s: &str| bar.set_message(format!("lesson {}: {s}", i + 1));
+        let (cases, also, layout) = match plan {
+            Plan::Runs(cases, also, layout) => (cases, also, layout),
+            Plan::Measured(layout) => {
+                let Some(m) = &l.measured else { continue };
+                progress("the measured record");
+                let (figs, extra) = measured_lesson(m, l, i, &a.dir, *layout)?;
+                let mb = std::fs::metadata(&rec).map_or(0.0, |m| m.len() as f64 / 1e6);
+                let html = course::lesson_html(&c, i, &figs, Some(&extra), mb)
+                    .map_err(|e| UsageError(e.to_string()))?;
+                gearscope::io::write_string_atomic(&a.dir.join(course::lesson_file(i)), &html)?;
+                summary.push(format!(
+                    "  lesson {}: {} ({mb:.1} MB recording)",
+                    i + 1,
+                    l.title
+                ));
+                json.push(lesson_json(l, i, &figs));
+                continue;
+            }
+        };
         let look = Look {
             layout: (*layout).into(),
             show: l.show.clone(),
         };
-        let rec = a.dir.join(course::recording_file(i));
         let sink = Sink::File(rec.clone());
-        let progress = |s: &str| bar.set_message(format!("lesson {}: {s}", i + 1));
         let mut results = if cases.len() == 1 {
             vec![gearscope::viz::record(&cases[0], &sink, &look, &progress)?]
         } else {
@@ -134,7 +214,7 @@ fn write_site(a: &PublishArgs) -> Result<()> {
         for k in also {
             results.push(gearscope::analysis::run(k, &Default::default(), &progress)?);
         }
-        let figs: course::CaseFigures = l
+        let mut figs: course::CaseFigures = l
             .cases
             .iter()
             .chain(&l.also)
@@ -142,6 +222,18 @@ fn write_site(a: &PublishArgs) -> Result<()> {
             .zip(&results)
             .map(|((n, k), r)| (n.clone(), course::figures(k, r)))
             .collect();
+        let grown = match &l.grow {
+            Some(g) => {
+                let sync_progress = |s: &str| bar.set_message(format!("lesson {}: {s}", i + 1));
+                let run = course::grow::run(g, Path::new("."), &cache, &sync_progress)
+                    .map_err(|e| UsageError(e.to_string()))?;
+                figs.push(("grow".into(), run.figures()));
+                let sweep = format!("recordings/lesson-{}-sweep.toml", i + 1);
+                gearscope::io::write_string_atomic(&a.dir.join(&sweep), &g.sweep_toml())?;
+                Some((run, sweep))
+            }
+            None => None,
+        };
         let runs: Vec<(String, &gearscope::analysis::RunResult)> = l
             .cases
             .iter()
@@ -149,7 +241,23 @@ fn write_site(a: &PublishArgs) -> Result<()> {
             .cloned()
             .zip(results.iter())
             .collect();
-        let chart = l.chart.map(|ch| course::chart_svg(ch, &runs));
+        let mut chart = match (l.chart, &grown) {
+            (Some(course::Chart::Grow), Some((g, _))) => Some(g.chart_svg()),
+            (Some(ch), _) => Some(course::chart_svg(ch, &runs)),
+            (None, _) => None,
+        };
+        if let Some((_, sweep)) = &grown {
+            chart
+                .get_or_insert_default()
+                .push_str(&course::downloads_html(
+                    &[(sweep.as_str(), "the sweep of the sizes")],
+                    &format!(
+                        "gearscope sweep {} --out-dir results/",
+                        sweep.trim_start_matches("recordings/")
+                    ),
+                    "sweep",
+                ));
+        }
         let mb = std::fs::metadata(&rec).map_or(0.0, |m| m.len() as f64 / 1e6);
         let html = course::lesson_html(&c, i, &figs, chart.as_deref(), mb)
             .map_err(|e| UsageError(e.to_string()))?;
@@ -159,12 +267,7 @@ fn write_site(a: &PublishArgs) -> Result<()> {
             i + 1,
             l.title
         ));
-        json.push(serde_json::json!({
-            "title": l.title,
-            "page": course::lesson_file(i),
-            "recording": course::recording_file(i),
-            "figures": figs.iter().map(|(n, m)| (n.clone(), serde_json::to_value(m).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
-        }));
+        json.push(lesson_json(l, i, &figs));
     }
     bar.finish_and_clear();
     let version = env!("CARGO_PKG_VERSION");
@@ -177,8 +280,9 @@ fn write_site(a: &PublishArgs) -> Result<()> {
     )?;
     let viewer = re_web_viewer_server::WebViewerData::load(None)
         .map_err(|e| anyhow::anyhow!("the built-in web viewer: {e}"))?;
+    let index = dark_viewer_index(viewer.index_html())?;
     for (name, bytes) in [
-        ("index.html", viewer.index_html()),
+        ("index.html", index.as_bytes()),
         ("re_viewer.js", viewer.viewer_js()),
         ("re_viewer_bg.wasm", viewer.viewer_wasm()),
         ("sw.js", viewer.sw_js()),
@@ -204,6 +308,133 @@ fn write_site(a: &PublishArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The script the site's viewer page runs first: it answers the viewer's
+/// question for the system's colour scheme (`matchMedia("(prefers-color-scheme:
+/// dark)")`, which the viewer's eframe shell asks at start and listens to)
+/// with "dark", whatever the student's system says, so the recordings, whose
+/// self-drawn labels are white, open in the dark theme they are drawn for.
+/// The viewer's own theme menu still switches it.
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+const DARK_SCRIPT: &str = "<script>(function(){const mm=window.matchMedia.bind(window);window.matchMedia=function(q){if(/prefers-color-scheme/.test(q)){return {matches:/dark/.test(q),media:q,onchange:null,addListener(){},removeListener(){},addEventListener(){},removeEventListener(){},dispatchEvent(){return false;}};}return mm(q);};})();</script>";
+
+/// The web viewer's `index.html` with [`DARK_SCRIPT`] first in its head.
+#[cfg_attr(not(feature = "viz"), allow(dead_code))]
+fn dark_viewer_index(index: &[u8]) -> Result<String> {
+    let html = std::str::from_utf8(index)
+        .map_err(|e| anyhow::anyhow!("the built-in web viewer's index.html is not UTF-8: {e}"))?;
+    let at = html
+        .find("<head>")
+        .map(|i| i + "<head>".len())
+        .ok_or_else(|| anyhow::anyhow!("the built-in web viewer's index.html has no <head>"))?;
+    Ok(format!("{}{DARK_SCRIPT}{}", &html[..at], &html[at..]))
+}
+
+/// A lesson's entry in `course.json`: its page, recording and figures.
+#[cfg(feature = "viz")]
+fn lesson_json(l: &course::Lesson, i: usize, figs: &course::CaseFigures) -> serde_json::Value {
+    serde_json::json!({
+        "title": l.title,
+        "page": course::lesson_file(i),
+        "recording": course::recording_file(i),
+        "figures": figs.iter().map(|(n, m)| (n.clone(), serde_json::to_value(m).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
+    })
+}
+
+/// A measured lesson: its record and baseline written into the site
+/// (`recordings/lesson-N-measured.csv`, `…-baseline.csv`; a teacher's file
+/// keeps its extension), analysed as `gearscope analyze` does with the
+/// dashboard as the lesson's recording. Returns the figures (`measured`)
+/// and the page's downloads with the command that repeats the analysis.
+#[cfg(feature = "viz")]
+fn measured_lesson(
+    m: &MeasuredLesson,
+    l: &course::Lesson,
+    i: usize,
+    dir: &Path,
+    layout: super::analyze::DashboardArg,
+) -> Result<(course::CaseFigures, String)> {
+    let place = |what: &str, name: &str| -> Result<String> {
+        let ext = match MeasuredLesson::synthetic(name) {
+            Some(_) => "csv".to_string(),
+            None => Path::new(name)
+                .extension()
+                .map_or_else(|| "csv".to_string(), |e| e.to_string_lossy().into_owned()),
+        };
+        let rel = format!("recordings/lesson-{}-{what}.{ext}", i + 1);
+        match MeasuredLesson::synthetic(name) {
+            Some(healthy) => gearscope::io::write_string_atomic(
+                &dir.join(&rel),
+                &gearscope::measured::synthetic::csv(healthy, m.seconds.unwrap_or(2.0)),
+            )?,
+            None => {
+                let bytes = gearscope::io::read_bounded(
+                    Path::new(name),
+                    MAX_COPIED_BYTES,
+                    "the largest measured file a course copies for its students",
+                )
+                .map_err(|e| UsageError(format!("lessons file: lesson {}: {e}", i + 1)))?;
+                gearscope::io::write_bytes_atomic(&dir.join(&rel), &bytes)?;
+            }
+        }
+        Ok(rel)
+    };
+    let file = place("measured", &m.file)?;
+    let baseline = match &m.baseline {
+        Some(b) => Some(place("baseline", b)?),
+        None => None,
+    };
+    let args = super::analyze::AnalyzeArgs {
+        file: dir.join(&file),
+        rpm: m.rpm,
+        teeth: m.teeth,
+        sample_rate: None,
+        column: m.column.clone(),
+        tach: None,
+        pulses_per_rev: 1,
+        rpm_search: 2.0,
+        mesh: Vec::new(),
+        window: super::analyze::WindowArg::Hann,
+        baseline: baseline.as_ref().map(|b| dir.join(b)),
+        welch: None,
+        spectrum_csv: None,
+        json: false,
+        out: Some(dir.join(course::recording_file(i))),
+        spawn: false,
+        connect: None,
+        unit: None,
+        show: l.show.clone(),
+        layout,
+        simulate: m.simulate.clone(),
+    };
+    let r = super::analyze::analyze_and_write(&args, false)?;
+    let figs = vec![(
+        "measured".to_string(),
+        course::measured::figures(&r.measured, r.baseline.as_ref(), r.na4_star),
+    )];
+    let short = |p: &str| p.trim_start_matches("recordings/").to_string();
+    let mut cmd = format!(
+        "gearscope analyze {} --rpm {} --teeth {}",
+        short(&file),
+        m.rpm,
+        m.teeth
+    );
+    if let Some(c) = &m.column {
+        cmd += &format!(" --column {c}");
+    }
+    if let Some(b) = &baseline {
+        cmd += &format!(" --baseline {}", short(b));
+    }
+    if let Some(s) = &m.simulate {
+        cmd += &format!(" --simulate {s}");
+    }
+    cmd += " --out dash.rrd";
+    let mut files = vec![(file.as_str(), "the record")];
+    if let Some(b) = &baseline {
+        files.push((b.as_str(), "its healthy baseline"));
+    }
+    Ok((figs, course::downloads_html(&files, &cmd, "analysis")))
 }
 
 /// Bytes of the files under `dir`.
@@ -303,6 +534,15 @@ fn serve(dir: &Path, port: u16) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_viewer_page_runs_the_dark_theme_script_before_anything_else() {
+        let page = dark_viewer_index(b"<!doctype html><html><head><title>x</title><script src=\"re_viewer.js\"></script></head></html>").unwrap();
+        let dark = page.find("prefers-color-scheme").unwrap();
+        assert!(dark < page.find("re_viewer.js").unwrap());
+        assert!(page.starts_with("<!doctype html><html><head><script>"));
+        assert!(dark_viewer_index(b"<html><body></body></html>").is_err());
+    }
 
     #[test]
     fn requests_stay_inside_the_site() {

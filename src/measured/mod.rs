@@ -8,6 +8,7 @@
 pub mod input;
 pub mod mat;
 pub mod speed;
+pub mod synthetic;
 pub mod train;
 pub mod wav;
 

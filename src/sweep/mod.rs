@@ -91,6 +91,11 @@ impl Sweep {
     pub fn from_toml(text: &str, dir: &Path) -> Result<Sweep, ConfigError> {
         let f: SweepFile = toml::from_str(text)
             .map_err(|e| ConfigError::Parse(crate::config::toml_message(&e)))?;
+        Sweep::from_file(&f, dir)
+    }
+
+    /// Check a parsed sweep description (as [`Sweep::from_toml`]).
+    pub fn from_file(f: &SweepFile, dir: &Path) -> Result<Sweep, ConfigError> {
         let base_text = match crate::presets::get(&f.base) {
             Some(t) => t.to_string(),
             None => crate::io::read_text_bounded(

@@ -13,8 +13,14 @@ use serde::Deserialize;
 use crate::analysis::RunResult;
 use crate::config::Case;
 
+pub mod grow;
+pub mod measured;
+
+pub use grow::{Grow, GrowRun};
+pub use measured::MeasuredLesson;
+
 /// The built-in course.
-pub const BUILT_IN: &str = include_str!("../assets/course/course.toml");
+pub const BUILT_IN: &str = include_str!("../../assets/course/course.toml");
 
 /// A course: a title, an introduction and its lessons, in order.
 #[derive(Debug, Clone, Deserialize)]
@@ -34,6 +40,7 @@ pub struct Course {
 #[serde(deny_unknown_fields)]
 pub struct Lesson {
     pub title: String,
+    #[serde(default)]
     pub cases: Vec<String>,
     /// Further cases whose figures (and curves in the picture) the lesson
     /// quotes, computed without a recording (keeps the recording one run).
@@ -50,6 +57,14 @@ pub struct Lesson {
     pub chart: Option<Chart>,
     #[serde(default, rename = "question")]
     pub questions: Vec<Question>,
+    /// A fault grown over sizes: its figures are `{grow.NAME}`, its picture `chart = "grow"`.
+    #[serde(default)]
+    pub grow: Option<Grow>,
+    /// A measured record analysed as `gearscope analyze` does (the lesson's
+    /// recording is its dashboard; `cases` stays empty): its figures are
+    /// `{measured.NAME}`.
+    #[serde(default)]
+    pub measured: Option<MeasuredLesson>,
 }
 
 /// The picture on a lesson's page, drawn from the first case's run (and the
@@ -63,6 +78,8 @@ pub enum Chart {
     Dte,
     /// Acceleration spectrum of the faulty condition up to 3.5 f_m, dB.
     Spectrum,
+    /// The indicators over their healthy values against the fault's size (`[lesson.grow]`).
+    Grow,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -90,6 +107,13 @@ pub enum CourseError {
         key: String,
         known: String,
     },
+    #[error("lessons file: lesson {lesson}: {key} = {value}; allowed: {allowed}")]
+    Grow {
+        lesson: usize,
+        key: String,
+        value: String,
+        allowed: String,
+    },
 }
 
 /// Cases a lesson may hold (a comparison holds 2 to 6 runs).
@@ -105,6 +129,35 @@ impl Course {
             return Err(CourseError::Empty);
         }
         for (i, l) in c.lessons.iter().enumerate() {
+            let bad = |key: &str, value: &str, allowed: &str| CourseError::Grow {
+                lesson: i + 1,
+                key: key.to_string(),
+                value: value.to_string(),
+                allowed: allowed.to_string(),
+            };
+            if let Some(g) = &l.grow {
+                g.check(i + 1)?;
+            } else if l.chart == Some(Chart::Grow) {
+                return Err(bad("chart", "\"grow\"", "a lesson with [lesson.grow]"));
+            }
+            if let Some(m) = &l.measured {
+                m.check(i + 1)?;
+                if !l.cases.is_empty() || !l.also.is_empty() || l.grow.is_some() {
+                    return Err(bad(
+                        "cases",
+                        &format!("{:?}", l.cases),
+                        "none in a lesson with [lesson.measured] (its recording is the record's dashboard)",
+                    ));
+                }
+                if l.chart.is_some() {
+                    return Err(bad(
+                        "chart",
+                        "given",
+                        "none in a lesson with [lesson.measured]",
+                    ));
+                }
+                continue;
+            }
             if l.cases.is_empty() || l.cases.len() > MAX_CASES || l.also.len() > MAX_CASES {
                 return Err(CourseError::Cases {
                     lesson: i + 1,
@@ -118,20 +171,48 @@ impl Course {
 }
 
 /// A figure of a run: its value in the display unit, the unit and what it is.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Figure {
     pub value: f64,
     pub unit: &'static str,
-    pub words: &'static str,
+    pub words: String,
+    /// A figure that is a word (an indicator's name, "not within the
+    /// range"): shown instead of the value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
 }
+
+impl Figure {
+    /// A number in its display unit.
+    pub fn number(value: f64, unit: &'static str, words: impl Into<String>) -> Figure {
+        Figure {
+            value,
+            unit,
+            words: words.into(),
+            text: None,
+        }
+    }
+    /// A word (its value NaN).
+    pub fn word(text: impl Into<String>, words: impl Into<String>) -> Figure {
+        Figure {
+            value: f64::NAN,
+            unit: "",
+            words: words.into(),
+            text: Some(text.into()),
+        }
+    }
+}
+
+/// The figures of one case (or of a lesson's sweep or measured record), by name.
+pub type Figures = BTreeMap<String, Figure>;
 
 /// The figures a lesson can quote, of one case and its run (display units:
 /// Hz, mm, µm, N/µm, ms, dB; dimensionless ratios bare).
-pub fn figures(case: &Case, r: &RunResult) -> BTreeMap<&'static str, Figure> {
-    let mut f = BTreeMap::new();
-    let mut put = |k: &'static str, value: f64, unit: &'static str, words: &'static str| {
+pub fn figures(case: &Case, r: &RunResult) -> Figures {
+    let mut f = Figures::new();
+    let mut put = |k: &str, value: f64, unit: &'static str, words: &str| {
         if value.is_finite() {
-            f.insert(k, Figure { value, unit, words });
+            f.insert(k.to_string(), Figure::number(value, unit, words));
         }
     };
     let p = &case.pair;
@@ -300,9 +381,22 @@ pub fn figures(case: &Case, r: &RunResult) -> BTreeMap<&'static str, Figure> {
     f
 }
 
+/// Four significant digits without trailing zeros (1.5, not 1.500).
+pub fn digits(v: f64) -> String {
+    let t = crate::report::sig4(v);
+    if t.contains('.') && !t.contains(['e', 'E']) {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
 /// A figure as a person reads it: four significant digits and its unit.
 pub fn show(f: &Figure) -> String {
-    let v = crate::report::sig4(f.value);
+    if let Some(t) = &f.text {
+        return t.clone();
+    }
+    let v = digits(f.value);
     match f.unit {
         "" => v,
         "°" | "%" => format!("{v}{}", f.unit),
@@ -311,7 +405,7 @@ pub fn show(f: &Figure) -> String {
 }
 
 /// The figures of a lesson's cases, by case name.
-pub type CaseFigures = Vec<(String, BTreeMap<&'static str, Figure>)>;
+pub type CaseFigures = Vec<(String, Figures)>;
 
 /// Replace every `{figure}` (the first case's) and `{case.figure}` in
 /// `text` by the figure with its unit; an unknown name is an error naming
@@ -336,7 +430,7 @@ pub fn fill(text: &str, lesson: usize, figs: &CaseFigures) -> Result<String, Cou
             None => {
                 let known = figs
                     .first()
-                    .map(|(_, m)| m.keys().copied().collect::<Vec<_>>().join(", "))
+                    .map(|(_, m)| m.keys().map(String::as_str).collect::<Vec<_>>().join(", "))
                     .unwrap_or_default();
                 return Err(CourseError::UnknownFigure {
                     lesson,
@@ -388,7 +482,8 @@ a{color:#6cb4ff}h1,h2{font-weight:600}
 details{background:#1b1e22;border-radius:6px;padding:8px 14px;margin:8px 0}
 summary{cursor:pointer}svg{background:#16191c;border-radius:6px;max-width:100%;height:auto}
 table{border-collapse:collapse}td,th{padding:4px 12px;border-bottom:1px solid #333;text-align:left}
-nav{display:flex;justify-content:space-between;margin-top:24px}.note{color:#aaa;font-size:15px}";
+nav{display:flex;justify-content:space-between;margin-top:24px}.note{color:#aaa;font-size:15px}
+pre{background:#1b1e22;border-radius:6px;padding:8px 14px;overflow-x:auto;white-space:pre-wrap;font-size:14px}";
 
 /// The script that points each "open in the viewer" link at the viewer with
 /// the recording's absolute URL (the viewer reads a bare relative name as a
@@ -434,6 +529,21 @@ pub fn lesson_file(i: usize) -> String {
 /// The recording of lesson `i` (from 0), relative to the site.
 pub fn recording_file(i: usize) -> String {
     format!("recordings/lesson-{}.rrd", i + 1)
+}
+
+/// The files a page offers for download (site-relative links and what they
+/// are) and the command that repeats the lesson's computation on them.
+pub fn downloads_html(files: &[(&str, &str)], command: &str, what: &str) -> String {
+    let links: Vec<String> = files
+        .iter()
+        .map(|(href, label)| format!("<a href=\"{}\">{}</a>", escape(href), escape(label)))
+        .collect();
+    format!(
+        "<p class=\"note\">Download {} and repeat the {} yourself (from the download folder):</p>\n<pre>{}</pre>\n",
+        links.join(" and "),
+        escape(what),
+        escape(command)
+    )
 }
 
 /// A lesson's page: its filled text, its picture, the link that opens its
@@ -542,7 +652,7 @@ pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -
             "<line x1=\"{xp:.1}\" y1=\"{t}\" x2=\"{xp:.1}\" y2=\"{:.1}\" stroke=\"#333\"/><text x=\"{xp:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\">{}</text>",
             h - bm,
             h - bm + 17.0,
-            crate::report::sig4(x)
+            digits(x)
         );
     }
     for y in ticks(y0, y1, 5) {
@@ -553,7 +663,7 @@ pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -
             w - r,
             l - 6.0,
             yp + 4.0,
-            crate::report::sig4(y)
+            digits(y)
         );
     }
     let _ = writeln!(
@@ -609,7 +719,8 @@ const COLOURS: [[&str; 2]; 6] = [
 ];
 
 /// The picture of `chart` from the runs `(name, result)`: each run's
-/// healthy and faulty curves (the faulty one where a run has it).
+/// healthy and faulty curves (the faulty one where a run has it); empty for
+/// [`Chart::Grow`], which is drawn from its growth ([`GrowRun::chart_svg`]).
 pub fn chart_svg(chart: Chart, runs: &[(String, &RunResult)]) -> String {
     let mut series: Vec<Series> = Vec::new();
     let many = runs.len() > 1;
@@ -660,6 +771,7 @@ pub fn chart_svg(chart: Chart, runs: &[(String, &RunResult)]) -> String {
                     one(f, "faulty", col[1]);
                 }
             }
+            Chart::Grow => {}
             Chart::Spectrum => {
                 let c = r.faulty.as_ref().unwrap_or(&r.healthy);
                 let fmax = 3.5 * r.mesh_frequency_hz;
@@ -700,6 +812,8 @@ pub fn chart_svg(chart: Chart, runs: &[(String, &RunResult)]) -> String {
             "level [dB re 1 µm/s²]",
             &series,
         ),
+        // Drawn from the growth's runs, not from cases: [`GrowRun::chart_svg`].
+        Chart::Grow => String::new(),
     }
 }
 
@@ -718,21 +832,13 @@ mod tests {
     fn placeholders_take_the_named_cases_figure_and_unknown_ones_are_refused() {
         let mut a = BTreeMap::new();
         a.insert(
-            "mesh_frequency",
-            Figure {
-                value: 1198.583,
-                unit: "Hz",
-                words: "",
-            },
+            "mesh_frequency".to_string(),
+            Figure::number(1198.583, "Hz", ""),
         );
         let mut b = BTreeMap::new();
         b.insert(
-            "mesh_frequency",
-            Figure {
-                value: 2000.0,
-                unit: "Hz",
-                words: "",
-            },
+            "mesh_frequency".to_string(),
+            Figure::number(2000.0, "Hz", ""),
         );
         let figs: CaseFigures = vec![("seed".into(), a), ("other".into(), b)];
         assert_eq!(
@@ -771,5 +877,44 @@ mod tests {
         );
         let e = Course::from_toml(&text).unwrap_err().to_string();
         assert!(e.contains("7 cases") && e.contains("1 to 6"), "{e}");
+        let lesson = |body: &str| {
+            Course::from_toml(&format!(
+                "title = \"x\"\nintro = \"y\"\n[[lesson]]\ntitle = \"a\"\ntext = \"t\"\n{body}"
+            ))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+        };
+        let measured = "[lesson.measured]\nfile = \"synthetic\"\nrpm = 3785.0\nteeth = 19\n";
+        assert_eq!(lesson(measured), Ok(()));
+        let e = lesson(&format!("cases = [\"seed\"]\n{measured}")).unwrap_err();
+        assert!(
+            e.contains("lesson 1") && e.contains("cases") && e.contains("none"),
+            "{e}"
+        );
+        let e = lesson(&measured.replace("3785.0", "-1.0")).unwrap_err();
+        assert!(
+            e.contains("measured.rpm = -1") && e.contains("(0, 1e6]"),
+            "{e}"
+        );
+        let e = lesson("cases = [\"seed\"]\nchart = \"grow\"\n").unwrap_err();
+        assert!(e.contains("chart") && e.contains("[lesson.grow]"), "{e}");
+    }
+
+    /// The built-in course holds the six lessons the course promises: a
+    /// growing fault (lesson 5) and a measured record (lesson 6) among them.
+    #[test]
+    fn the_built_in_course_grows_a_crack_and_diagnoses_a_measured_record() {
+        let c = Course::from_toml(BUILT_IN).unwrap();
+        assert_eq!(c.lessons.len(), 6);
+        let g = c.lessons[4].grow.as_ref().unwrap();
+        assert!(g.keys[0].contains("crack_depth_mm") && g.values.len() >= 5);
+        assert_eq!(c.lessons[4].chart, Some(Chart::Grow));
+        let m = c.lessons[5].measured.as_ref().unwrap();
+        assert_eq!(MeasuredLesson::synthetic(&m.file), Some(false));
+        assert_eq!(
+            m.baseline.as_deref().and_then(MeasuredLesson::synthetic),
+            Some(true)
+        );
+        assert!(c.lessons[5].cases.is_empty());
     }
 }
