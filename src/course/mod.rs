@@ -483,6 +483,7 @@ details{background:#1b1e22;border-radius:6px;padding:8px 14px;margin:8px 0}
 summary{cursor:pointer}svg{background:#16191c;border-radius:6px;max-width:100%;height:auto}
 table{border-collapse:collapse}td,th{padding:4px 12px;border-bottom:1px solid #333;text-align:left}
 nav{display:flex;justify-content:space-between;margin-top:24px}.note{color:#aaa;font-size:15px}
+.lessons{list-style:none;padding-left:0}.lessons li{margin:6px 0}
 pre{background:#1b1e22;border-radius:6px;padding:8px 14px;overflow-x:auto;white-space:pre-wrap;font-size:14px}";
 
 /// The script that points each "open in the viewer" link at the viewer with
@@ -501,7 +502,7 @@ fn page(title: &str, body: &str) -> String {
 /// The landing page: the course's title, introduction and its lessons.
 pub fn landing_html(course: &Course, version: &str) -> String {
     let mut b = format!(
-        "<h1>{}</h1>\n{}<ol>\n",
+        "<h1>{}</h1>\n{}<ul class=\"lessons\">\n",
         escape(&course.title),
         paragraphs(&course.intro)
     );
@@ -515,7 +516,7 @@ pub fn landing_html(course: &Course, version: &str) -> String {
     }
     let _ = write!(
         b,
-        "</ol>\n<p class=\"note\">Made by gearscope {} with the Rerun web viewer of the same version, served from this folder (no internet needed). Every number on these pages is computed by gearscope's own run of the lesson's case.</p>\n",
+        "</ul>\n<p class=\"note\">Made by gearscope {} with the Rerun web viewer of the same version, served from this folder (no internet needed). Every number on these pages is computed by gearscope's own run of the lesson's case.</p>\n",
         escape(version)
     );
     page(&course.title, &b)
