@@ -322,15 +322,7 @@ pub(crate) fn analyze_and_write(a: &AnalyzeArgs, print: bool) -> Result<Analysed
     };
     let rrd = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     if let Some(sink) = sink {
-        dashboard(
-            a,
-            &sig,
-            &m,
-            base.as_ref(),
-            sim.as_ref(),
-            &sink,
-            rrd.clone(),
-        )?;
+        dashboard(a, &sig, &m, base.as_ref(), sim.as_ref(), &sink, rrd.clone())?;
         if let Sink::File(p) = &sink {
             let bytes = std::mem::take(&mut *rrd.lock().unwrap_or_else(|e| e.into_inner()));
             set.write_bytes(p, &bytes)?;

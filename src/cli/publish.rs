@@ -115,11 +115,9 @@ pub(crate) fn cmd_publish(a: PublishArgs) -> Result<()> {
     ))
 }
 
+/// Every lesson's cases, files and layout checked, and the work estimated, before any work.
 #[cfg(feature = "viz")]
-fn write_site(a: &PublishArgs) -> Result<()> {
-    use gearscope::viz::{Look, Sink};
-    let c = course_of(a)?;
-    // Every case and layout checked before any work.
+fn plan(c: &Course) -> Result<(Vec<Plan>, gearscope::budget::Estimate)> {
     let mut lessons = Vec::new();
     let mut e = gearscope::budget::Estimate::default();
     for (i, l) in c.lessons.iter().enumerate() {
@@ -135,7 +133,7 @@ fn write_site(a: &PublishArgs) -> Result<()> {
             let base = load_either(&g.base).with_context(context)?;
             e = e.and(gearscope::budget::run(&base).times(g.values.len() as f64, false));
         }
-        lessons.push(match &l.measured {
+        let plan = match &l.measured {
             Some(m) => {
                 for f in m.baseline.iter().chain([&m.file]) {
                     if MeasuredLesson::synthetic(f).is_none() && !Path::new(f).is_file() {
@@ -149,22 +147,29 @@ fn write_site(a: &PublishArgs) -> Result<()> {
                     }
                 }
                 if let Some(s) = &m.simulate {
-                    e = e.and(gearscope::budget::run(&load_either(s).with_context(context)?));
+                    e = e.and(gearscope::budget::run(
+                        &load_either(s).with_context(context)?,
+                    ));
                 }
                 Plan::Measured(dashboard_of(l.layout.as_deref(), i + 1)?)
             }
-            None => Plan::Runs(
-                load(&l.cases)?,
-                load(&l.also)?,
-                layout_of(l.layout.as_deref(), i + 1)?,
-            ),
-        });
-        if let Some(Plan::Runs(cases, also, _)) = lessons.last() {
-            for k in cases.iter().chain(also) {
-                e = e.and(gearscope::budget::run(k));
+            None => {
+                let (cases, also) = (load(&l.cases)?, load(&l.also)?);
+                for k in cases.iter().chain(&also) {
+                    e = e.and(gearscope::budget::run(k));
+                }
+                Plan::Runs(cases, also, layout_of(l.layout.as_deref(), i + 1)?)
             }
-        }
+        };
+        lessons.push(plan);
     }
+    Ok((lessons, e))
+}
+
+#[cfg(feature = "viz")]
+fn write_site(a: &PublishArgs) -> Result<()> {
+    let c = course_of(a)?;
+    let (lessons, e) = plan(&c)?;
     within_budget("publish", &e)?;
     let cache = gearscope::analysis::Cache::default();
     std::fs::create_dir_all(a.dir.join("recordings"))
@@ -179,87 +184,20 @@ fn write_site(a: &PublishArgs) -> Result<()> {
     let mut summary = Vec::new();
     let mut json = Vec::new();
     for (i, (l, plan)) in c.lessons.iter().zip(&lessons).enumerate() {
-        let rec = a.dir.join(course::recording_file(i));
         let progress = |s: &str| bar.set_message(format!("lesson {}: {s}", i + 1));
-        let (cases, also, layout) = match plan {
-            Plan::Runs(cases, also, layout) => (cases, also, layout),
-            Plan::Measured(layout) => {
-                let Some(m) = &l.measured else { continue };
+        let (figs, extra) = match (plan, &l.measured) {
+            (Plan::Measured(layout), Some(m)) => {
                 progress("the measured record");
-                let (figs, extra) = measured_lesson(m, l, i, &a.dir, *layout)?;
-                let mb = std::fs::metadata(&rec).map_or(0.0, |m| m.len() as f64 / 1e6);
-                let html = course::lesson_html(&c, i, &figs, Some(&extra), mb)
-                    .map_err(|e| UsageError(e.to_string()))?;
-                gearscope::io::write_string_atomic(&a.dir.join(course::lesson_file(i)), &html)?;
-                summary.push(format!(
-                    "  lesson {}: {} ({mb:.1} MB recording)",
-                    i + 1,
-                    l.title
-                ));
-                json.push(lesson_json(l, i, &figs));
-                continue;
+                measured_lesson(m, l, i, &a.dir, *layout)?
             }
-        };
-        let look = Look {
-            layout: (*layout).into(),
-            show: l.show.clone(),
-        };
-        let sink = Sink::File(rec.clone());
-        let mut results = if cases.len() == 1 {
-            vec![gearscope::viz::record(&cases[0], &sink, &look, &progress)?]
-        } else {
-            let refs: Vec<&gearscope::config::Case> = cases.iter().collect();
-            gearscope::viz::record_compare(&refs, &l.cases, &sink, &look, &progress)?
-        };
-        for k in also {
-            results.push(gearscope::analysis::run(k, &Default::default(), &progress)?);
-        }
-        let mut figs: course::CaseFigures = l
-            .cases
-            .iter()
-            .chain(&l.also)
-            .zip(cases.iter().chain(also))
-            .zip(&results)
-            .map(|((n, k), r)| (n.clone(), course::figures(k, r)))
-            .collect();
-        let grown = match &l.grow {
-            Some(g) => {
-                let sync_progress = |s: &str| bar.set_message(format!("lesson {}: {s}", i + 1));
-                let run = course::grow::run(g, Path::new("."), &cache, &sync_progress)
-                    .map_err(|e| UsageError(e.to_string()))?;
-                figs.push(("grow".into(), run.figures()));
-                let sweep = format!("recordings/lesson-{}-sweep.toml", i + 1);
-                gearscope::io::write_string_atomic(&a.dir.join(&sweep), &g.sweep_toml())?;
-                Some((run, sweep))
+            (Plan::Runs(cases, also, layout), _) => {
+                runs_lesson(l, i, (cases, also, *layout), &a.dir, &cache, &progress)?
             }
-            None => None,
+            (Plan::Measured(_), None) => continue,
         };
-        let runs: Vec<(String, &gearscope::analysis::RunResult)> = l
-            .cases
-            .iter()
-            .chain(&l.also)
-            .cloned()
-            .zip(results.iter())
-            .collect();
-        let mut chart = match (l.chart, &grown) {
-            (Some(course::Chart::Grow), Some((g, _))) => Some(g.chart_svg()),
-            (Some(ch), _) => Some(course::chart_svg(ch, &runs)),
-            (None, _) => None,
-        };
-        if let Some((_, sweep)) = &grown {
-            chart
-                .get_or_insert_default()
-                .push_str(&course::downloads_html(
-                    &[(sweep.as_str(), "the sweep of the sizes")],
-                    &format!(
-                        "gearscope sweep {} --out-dir results/",
-                        sweep.trim_start_matches("recordings/")
-                    ),
-                    "sweep",
-                ));
-        }
+        let rec = a.dir.join(course::recording_file(i));
         let mb = std::fs::metadata(&rec).map_or(0.0, |m| m.len() as f64 / 1e6);
-        let html = course::lesson_html(&c, i, &figs, chart.as_deref(), mb)
+        let html = course::lesson_html(&c, i, &figs, extra.as_deref(), mb)
             .map_err(|e| UsageError(e.to_string()))?;
         gearscope::io::write_string_atomic(&a.dir.join(course::lesson_file(i)), &html)?;
         summary.push(format!(
@@ -278,21 +216,7 @@ fn write_site(a: &PublishArgs) -> Result<()> {
         "course.json",
         &serde_json::to_string_pretty(&serde_json::json!({"title": c.title, "lessons": json}))?,
     )?;
-    let viewer = re_web_viewer_server::WebViewerData::load(None)
-        .map_err(|e| anyhow::anyhow!("the built-in web viewer: {e}"))?;
-    let index = dark_viewer_index(viewer.index_html())?;
-    for (name, bytes) in [
-        ("index.html", index.as_bytes()),
-        ("re_viewer.js", viewer.viewer_js()),
-        ("re_viewer_bg.wasm", viewer.viewer_wasm()),
-        ("sw.js", viewer.sw_js()),
-        ("favicon.ico", viewer.favicon()),
-        ("apple-touch-icon.png", viewer.apple_touch_icon()),
-        ("signed-in.html", viewer.signed_in_html()),
-        ("signed-out.html", viewer.signed_out_html()),
-    ] {
-        gearscope::io::write_bytes_atomic(&a.dir.join("viewer").join(name), bytes)?;
-    }
+    write_viewer(&a.dir.join("viewer"))?;
     if !a.quiet {
         println!("{}: {} lessons", c.title, c.lessons.len());
         for s in &summary {
@@ -331,6 +255,95 @@ fn dark_viewer_index(index: &[u8]) -> Result<String> {
     Ok(format!("{}{DARK_SCRIPT}{}", &html[..at], &html[at..]))
 }
 
+/// A lesson of runs: its recording (one case, or two to six compared), its
+/// further cases, its growing fault; returns the figures and the page's
+/// picture (with the growth's sweep file to download).
+#[cfg(feature = "viz")]
+fn runs_lesson(
+    l: &course::Lesson,
+    i: usize,
+    (cases, also, layout): (
+        &[gearscope::config::Case],
+        &[gearscope::config::Case],
+        LayoutArg,
+    ),
+    dir: &Path,
+    cache: &gearscope::analysis::Cache,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<(course::CaseFigures, Option<String>)> {
+    use gearscope::viz::{Look, Sink};
+    let look = Look {
+        layout: layout.into(),
+        show: l.show.clone(),
+    };
+    let sink = Sink::File(dir.join(course::recording_file(i)));
+    let mut results = if cases.len() == 1 {
+        vec![gearscope::viz::record(&cases[0], &sink, &look, progress)?]
+    } else {
+        let refs: Vec<&gearscope::config::Case> = cases.iter().collect();
+        gearscope::viz::record_compare(&refs, &l.cases, &sink, &look, progress)?
+    };
+    for k in also {
+        results.push(gearscope::analysis::run(k, &Default::default(), progress)?);
+    }
+    let names: Vec<&String> = l.cases.iter().chain(&l.also).collect();
+    let mut figs: course::CaseFigures = names
+        .iter()
+        .zip(cases.iter().chain(also))
+        .zip(&results)
+        .map(|((n, k), r)| ((*n).clone(), course::figures(k, r)))
+        .collect();
+    let runs: Vec<(String, &gearscope::analysis::RunResult)> = names
+        .iter()
+        .map(|n| (*n).clone())
+        .zip(results.iter())
+        .collect();
+    let mut chart = l.chart.map(|ch| course::chart_svg(ch, &runs));
+    if let Some(g) = &l.grow {
+        let run = course::grow::run(g, Path::new("."), cache, progress)
+            .map_err(|e| UsageError(e.to_string()))?;
+        figs.push(("grow".into(), run.figures()));
+        let sweep = format!("recordings/lesson-{}-sweep.toml", i + 1);
+        gearscope::io::write_string_atomic(&dir.join(&sweep), &g.sweep_toml())?;
+        if l.chart == Some(course::Chart::Grow) {
+            chart = Some(run.chart_svg());
+        }
+        chart
+            .get_or_insert_default()
+            .push_str(&course::downloads_html(
+                &[(sweep.as_str(), "the sweep of the sizes")],
+                &format!(
+                    "gearscope sweep {} --out-dir results/",
+                    sweep.trim_start_matches("recordings/")
+                ),
+                "sweep",
+            ));
+    }
+    Ok((figs, chart))
+}
+
+/// The version-matched web viewer from the binary's own assets, its page
+/// opening dark ([`dark_viewer_index`]).
+#[cfg(feature = "viz")]
+fn write_viewer(dir: &Path) -> Result<()> {
+    let viewer = re_web_viewer_server::WebViewerData::load(None)
+        .map_err(|e| anyhow::anyhow!("the built-in web viewer: {e}"))?;
+    let index = dark_viewer_index(viewer.index_html())?;
+    for (name, bytes) in [
+        ("index.html", index.as_bytes()),
+        ("re_viewer.js", viewer.viewer_js()),
+        ("re_viewer_bg.wasm", viewer.viewer_wasm()),
+        ("sw.js", viewer.sw_js()),
+        ("favicon.ico", viewer.favicon()),
+        ("apple-touch-icon.png", viewer.apple_touch_icon()),
+        ("signed-in.html", viewer.signed_in_html()),
+        ("signed-out.html", viewer.signed_out_html()),
+    ] {
+        gearscope::io::write_bytes_atomic(&dir.join(name), bytes)?;
+    }
+    Ok(())
+}
+
 /// A lesson's entry in `course.json`: its page, recording and figures.
 #[cfg(feature = "viz")]
 fn lesson_json(l: &course::Lesson, i: usize, figs: &course::CaseFigures) -> serde_json::Value {
@@ -354,7 +367,7 @@ fn measured_lesson(
     i: usize,
     dir: &Path,
     layout: super::analyze::DashboardArg,
-) -> Result<(course::CaseFigures, String)> {
+) -> Result<(course::CaseFigures, Option<String>)> {
     let place = |what: &str, name: &str| -> Result<String> {
         let ext = match MeasuredLesson::synthetic(name) {
             Some(_) => "csv".to_string(),
@@ -434,7 +447,7 @@ fn measured_lesson(
     if let Some(b) = &baseline {
         files.push((b.as_str(), "its healthy baseline"));
     }
-    Ok((figs, course::downloads_html(&files, &cmd, "analysis")))
+    Ok((figs, Some(course::downloads_html(&files, &cmd, "analysis"))))
 }
 
 /// Bytes of the files under `dir`.

@@ -13,9 +13,11 @@ use serde::Deserialize;
 use crate::analysis::RunResult;
 use crate::config::Case;
 
+pub mod chart;
 pub mod grow;
 pub mod measured;
 
+pub use chart::{Series, chart_svg, svg_chart};
 pub use grow::{Grow, GrowRun};
 pub use measured::MeasuredLesson;
 
@@ -210,71 +212,107 @@ pub type Figures = BTreeMap<String, Figure>;
 /// Hz, mm, µm, N/µm, ms, dB; dimensionless ratios bare).
 pub fn figures(case: &Case, r: &RunResult) -> Figures {
     let mut f = Figures::new();
-    let mut put = |k: &str, value: f64, unit: &'static str, words: &str| {
-        if value.is_finite() {
-            f.insert(k.to_string(), Figure::number(value, unit, words));
-        }
-    };
+    geometry_figures(&mut f, case, r);
+    stiffness_figures(&mut f, r);
+    response_figures(&mut f, r);
+    loaded_figures(&mut f, r);
+    f
+}
+
+/// One figure into `f`, unless it is not a number.
+fn put(f: &mut Figures, k: &str, value: f64, unit: &'static str, words: &str) {
+    if value.is_finite() {
+        f.insert(k.to_string(), Figure::number(value, unit, words));
+    }
+}
+
+/// The pair's geometry and the mesh's frequencies.
+fn geometry_figures(f: &mut Figures, case: &Case, r: &RunResult) {
     let p = &case.pair;
     let (fm, fr) = (r.mesh_frequency_hz, r.rotation_frequency_hz);
     put(
+        f,
         "pinion_teeth",
         f64::from(p.gears[0].teeth),
         "",
         "pinion teeth",
     );
-    put("gear_teeth", f64::from(p.gears[1].teeth), "", "gear teeth");
-    put("mesh_frequency", fm, "Hz", "mesh frequency f_m");
     put(
+        f,
+        "gear_teeth",
+        f64::from(p.gears[1].teeth),
+        "",
+        "gear teeth",
+    );
+    put(f, "mesh_frequency", fm, "Hz", "mesh frequency f_m");
+    put(
+        f,
         "rotation_frequency",
         fr,
         "Hz",
         "pinion rotation frequency f_r",
     );
     put(
+        f,
         "lower_sideband",
         fm - fr,
         "Hz",
         "first lower sideband f_m − f_r",
     );
     put(
+        f,
         "upper_sideband",
         fm + fr,
         "Hz",
         "first upper sideband f_m + f_r",
     );
-    put("revolution_period", 1e3 / fr, "ms", "one pinion revolution");
     put(
+        f,
+        "revolution_period",
+        1e3 / fr,
+        "ms",
+        "one pinion revolution",
+    );
+    put(
+        f,
         "contact_ratio_transverse",
         p.contact_ratio_transverse,
         "",
         "transverse contact ratio ε_α",
     );
-    put("overlap_ratio", p.overlap_ratio, "", "overlap ratio ε_β");
+    put(f, "overlap_ratio", p.overlap_ratio, "", "overlap ratio ε_β");
     put(
+        f,
         "contact_ratio_total",
         p.contact_ratio_total(),
         "",
         "total contact ratio ε_γ",
     );
     put(
+        f,
         "base_pitch",
         p.base_pitch_m * 1e3,
         "mm",
         "transverse base pitch",
     );
     put(
+        f,
         "path_of_contact",
         p.path_of_contact_m() * 1e3,
         "mm",
         "length of the path of contact",
     );
     put(
+        f,
         "helix_angle",
         p.helix_angle_rad.to_degrees(),
         "°",
         "helix angle β",
     );
+}
+
+/// The mesh stiffness, healthy and faulty (N/µm).
+fn stiffness_figures(f: &mut Figures, r: &RunResult) {
     let stats = |k: &[f64]| {
         let n = k.len().max(1) as f64;
         (
@@ -285,18 +323,21 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
     };
     let (mean, lo, hi) = stats(&r.stiffness.healthy.total_n_per_m);
     put(
+        f,
         "mean_stiffness",
         mean,
         "N/µm",
         "mean mesh stiffness, healthy",
     );
     put(
+        f,
         "min_stiffness",
         lo,
         "N/µm",
         "lowest mesh stiffness, healthy",
     );
     put(
+        f,
         "max_stiffness",
         hi,
         "N/µm",
@@ -305,26 +346,34 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
     if let Some(c) = &r.stiffness.faulty {
         let (_, lo, _) = stats(&c.total_n_per_m);
         put(
+            f,
             "faulty_min_stiffness",
             lo,
             "N/µm",
             "lowest mesh stiffness, faulty",
         );
         put(
+            f,
             "stiffness_loss",
             100.0 * (1.0 - lo / mean),
             "%",
             "the faulty lowest stiffness below the healthy mean",
         );
     }
+}
+
+/// The dynamic response's peaks and indicators.
+fn response_figures(f: &mut Figures, r: &RunResult) {
     let h = &r.healthy;
     put(
+        f,
         "max_dte_healthy",
         h.peaks.max_dte_m * 1e6,
         "µm",
         "max dynamic transmission error, healthy",
     );
     put(
+        f,
         "kurtosis_healthy",
         h.indicators.kurtosis,
         "",
@@ -332,38 +381,53 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
     );
     if let Some(c) = &r.faulty {
         put(
+            f,
             "max_dte_faulty",
             c.peaks.max_dte_m * 1e6,
             "µm",
             "max dynamic transmission error, faulty",
         );
         put(
+            f,
             "kurtosis_faulty",
             c.indicators.kurtosis,
             "",
             "kurtosis of the acceleration, faulty",
         );
-        put("na4_faulty", c.indicators.na4, "", "NA4, faulty");
-        put("fm4_faulty", c.indicators.fm4, "", "FM4, faulty");
+        put(f, "na4_faulty", c.indicators.na4, "", "NA4, faulty");
+        put(f, "fm4_faulty", c.indicators.fm4, "", "FM4, faulty");
         if let Some(s) = c.impulse_spacing_s {
-            put("impulse_interval", s * 1e3, "ms", "time between impulses");
+            put(
+                f,
+                "impulse_interval",
+                s * 1e3,
+                "ms",
+                "time between impulses",
+            );
         }
     }
+}
+
+/// The static loaded contact.
+fn loaded_figures(f: &mut Figures, r: &RunResult) {
     if let Some(l) = &r.loaded {
         let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         put(
+            f,
             "static_lte_healthy",
             max(&l.healthy.lte_m) * 1e6,
             "µm",
             "max static loaded transmission error, healthy",
         );
         put(
+            f,
             "extended_contact",
             (l.healthy.extended_m[0] + l.healthy.extended_m[1]) * 1e3,
             "mm",
             "contact beyond SAP and EAP under load, healthy",
         );
         put(
+            f,
             "loaded_contact_ratio",
             l.healthy.loaded_contact_ratio,
             "",
@@ -371,6 +435,7 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
         );
         if let Some(fl) = &l.faulty {
             put(
+                f,
                 "static_lte_faulty",
                 max(&fl.lte_m) * 1e6,
                 "µm",
@@ -378,7 +443,6 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
             );
         }
     }
-    f
 }
 
 /// Four significant digits without trailing zeros (1.5, not 1.500).
@@ -601,223 +665,6 @@ pub fn lesson_html(
     Ok(page(&l.title, &b))
 }
 
-/// A series of a chart: name, colour (CSS), abscissae, ordinates.
-pub type Series = (String, &'static str, Vec<f64>, Vec<f64>);
-
-/// Round ticks (1, 2 or 5 × 10ⁿ) over `[lo, hi]`, about `n` of them.
-fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    let span = (hi - lo).abs().max(1e-300);
-    let raw = span / n.max(1) as f64;
-    let p = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * p)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * p);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
-/// A line chart as SVG, 860 × 300 px: axes with round ticks, titles, a legend.
-pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -> String {
-    let (w, h, l, r, t, bm) = (860.0, 300.0, 70.0, 20.0, 40.0, 50.0);
-    let fin = |v: &f64| v.is_finite();
-    let all = |f: fn(&Series) -> &Vec<f64>| {
-        series
-            .iter()
-            .flat_map(move |s| f(s).iter().copied())
-            .filter(fin)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            })
-    };
-    let (x0, x1) = all(|s| &s.2);
-    let (mut y0, mut y1) = all(|s| &s.3);
-    if !(x0.is_finite() && x1 > x0 && y0.is_finite()) {
-        return String::new();
-    }
-    let pad = 0.05 * (y1 - y0).max(1e-12);
-    y0 -= pad;
-    y1 += pad;
-    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
-    let py = |y: f64| h - bm - (y - y0) / (y1 - y0) * (h - t - bm);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" font-family=\"system-ui,sans-serif\" font-size=\"13\" role=\"img\" aria-label=\"{t0}\">\n<text x=\"{l}\" y=\"22\" fill=\"#e6e6e6\" font-size=\"15\">{t0}</text>\n",
-        t0 = escape(title)
-    );
-    for x in ticks(x0, x1, 8) {
-        let xp = px(x);
-        let _ = writeln!(
-            s,
-            "<line x1=\"{xp:.1}\" y1=\"{t}\" x2=\"{xp:.1}\" y2=\"{:.1}\" stroke=\"#333\"/><text x=\"{xp:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\">{}</text>",
-            h - bm,
-            h - bm + 17.0,
-            digits(x)
-        );
-    }
-    for y in ticks(y0, y1, 5) {
-        let yp = py(y);
-        let _ = writeln!(
-            s,
-            "<line x1=\"{l}\" y1=\"{yp:.1}\" x2=\"{:.1}\" y2=\"{yp:.1}\" stroke=\"#333\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"end\">{}</text>",
-            w - r,
-            l - 6.0,
-            yp + 4.0,
-            digits(y)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\">{}</text><text x=\"16\" y=\"{:.1}\" fill=\"#bbb\" text-anchor=\"middle\" transform=\"rotate(-90 16 {:.1})\">{}</text>",
-        (l + w - r) / 2.0,
-        h - 10.0,
-        escape(x_title),
-        (t + h - bm) / 2.0,
-        (t + h - bm) / 2.0,
-        escape(y_title)
-    );
-    let mut lx = w - r;
-    for (name, colour, xs, ys) in series.iter().rev() {
-        let pts: Vec<String> = xs
-            .iter()
-            .zip(ys)
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|(x, y)| format!("{:.1},{:.1}", px(*x), py(*y)))
-            .collect();
-        let _ = writeln!(
-            s,
-            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\" points=\"{}\"/>",
-            pts.join(" ")
-        );
-        let tw = 8.0 * name.chars().count() as f64 + 24.0;
-        lx -= tw;
-        let _ = writeln!(
-            s,
-            "<rect x=\"{:.1}\" y=\"12\" width=\"12\" height=\"4\" fill=\"{colour}\"/><text x=\"{:.1}\" y=\"19\" fill=\"#e6e6e6\">{}</text>",
-            lx,
-            lx + 16.0,
-            escape(name)
-        );
-    }
-    s += "</svg>";
-    s
-}
-
-/// Thin a curve to at most about `n` points, every peak kept ([`crate::views::min_max`]).
-fn thin(x: &[f64], y: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    let len = x.len().min(y.len());
-    crate::views::min_max(&x[..len], &y[..len], n / 2)
-}
-
-const COLOURS: [[&str; 2]; 6] = [
-    ["#2ca02c", "#d62728"],
-    ["#1f77b4", "#ff7f0e"],
-    ["#9467bd", "#e377c2"],
-    ["#17becf", "#bcbd22"],
-    ["#8c564b", "#7f7f7f"],
-    ["#aec7e8", "#ffbb78"],
-];
-
-/// The picture of `chart` from the runs `(name, result)`: each run's
-/// healthy and faulty curves (the faulty one where a run has it); empty for
-/// [`Chart::Grow`], which is drawn from its growth ([`GrowRun::chart_svg`]).
-pub fn chart_svg(chart: Chart, runs: &[(String, &RunResult)]) -> String {
-    let mut series: Vec<Series> = Vec::new();
-    let many = runs.len() > 1;
-    let label = |name: &str, cond: &str| {
-        if many {
-            format!("{name} {cond}")
-        } else {
-            cond.to_string()
-        }
-    };
-    for (k, (name, r)) in runs.iter().enumerate() {
-        let col = COLOURS[k.min(COLOURS.len() - 1)];
-        match chart {
-            Chart::Stiffness => {
-                let rev = std::f64::consts::TAU;
-                let mut one = |c: &crate::stiffness::StiffnessCurve, cond: &str, colour| {
-                    let (x, y): (Vec<f64>, Vec<f64>) = c
-                        .angle_rad
-                        .iter()
-                        .zip(&c.total_n_per_m)
-                        .filter(|(a, _)| **a <= rev)
-                        .map(|(a, k)| (a.to_degrees(), k * 1e-6))
-                        .unzip();
-                    let (x, y) = thin(&x, &y, 1500);
-                    series.push((label(name, cond), colour, x, y));
-                };
-                one(&r.stiffness.healthy, "healthy", col[0]);
-                if let Some(f) = &r.stiffness.faulty {
-                    one(f, "faulty", col[1]);
-                }
-            }
-            Chart::Dte => {
-                let fr = r.rotation_frequency_hz;
-                let mut one = |c: &crate::analysis::Condition, cond: &str, colour| {
-                    let t = &c.response.time_s;
-                    let t_end = t.last().copied().unwrap_or(0.0);
-                    let (x, y): (Vec<f64>, Vec<f64>) = t
-                        .iter()
-                        .zip(&c.response.dte_m)
-                        .filter(|(s, _)| **s >= t_end - 2.0 / fr)
-                        .map(|(s, d)| (s * 1e3, d * 1e6))
-                        .unzip();
-                    let (x, y) = thin(&x, &y, 1500);
-                    series.push((label(name, cond), colour, x, y));
-                };
-                one(&r.healthy, "healthy", col[0]);
-                if let Some(f) = &r.faulty {
-                    one(f, "faulty", col[1]);
-                }
-            }
-            Chart::Grow => {}
-            Chart::Spectrum => {
-                let c = r.faulty.as_ref().unwrap_or(&r.healthy);
-                let fmax = 3.5 * r.mesh_frequency_hz;
-                let s = &c.spectrum_acc;
-                let (x, y): (Vec<f64>, Vec<f64>) = s
-                    .freq_hz
-                    .iter()
-                    .zip(&s.amplitude)
-                    .filter(|(f, _)| **f > 0.0 && **f <= fmax)
-                    .map(|(f, a)| (*f, 20.0 * (a / 1e-6).max(1e-12).log10()))
-                    .unzip();
-                let (x, y) = thin(&x, &y, 1500);
-                let cond = if r.faulty.is_some() {
-                    "faulty"
-                } else {
-                    "healthy"
-                };
-                series.push((label(name, cond), col[1], x, y));
-            }
-        }
-    }
-    match chart {
-        Chart::Stiffness => svg_chart(
-            "Mesh stiffness over one pinion revolution",
-            "pinion angle [°]",
-            "stiffness [N/µm]",
-            &series,
-        ),
-        Chart::Dte => svg_chart(
-            "Dynamic transmission error, the last two pinion revolutions",
-            "time [ms]",
-            "DTE [µm]",
-            &series,
-        ),
-        Chart::Spectrum => svg_chart(
-            "Acceleration spectrum up to 3.5 mesh harmonics",
-            "frequency [Hz]",
-            "level [dB re 1 µm/s²]",
-            &series,
-        ),
-        // Drawn from the growth's runs, not from cases: [`GrowRun::chart_svg`].
-        Chart::Grow => String::new(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -854,16 +701,6 @@ mod tests {
         let e = fill("{mesh_freq}", 3, &figs).unwrap_err().to_string();
         assert!(e.contains("lesson 3") && e.contains("mesh_freq") && e.contains("mesh_frequency"));
         assert!(fill("{nobody.mesh_frequency}", 1, &figs).is_err());
-    }
-
-    #[test]
-    fn ticks_are_round_and_inside_the_range() {
-        let t = ticks(0.0, 360.0, 8);
-        assert_eq!(t, vec![0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0, 350.0]);
-        // A span of 0.06 in about 5 steps: steps of 0.02 (the round step at
-        // or above 0.012), only those inside the range.
-        let t = ticks(-0.013, 0.047, 5);
-        assert_eq!(t, vec![0.0, 0.02, 0.04]);
     }
 
     #[test]
