@@ -77,6 +77,23 @@ pub fn energy_densities(fe: &ToothFe, d: &[[f64; 3]; 3], u: &[f64]) -> Vec<f64> 
         .collect()
 }
 
+/// The magnification that draws the largest displacement `u_max` at 4 % of
+/// the window's height `window`, rounded down to 1, 2 or 5 × 10ⁿ (1 for no
+/// displacement).
+fn magnification_for(window: f64, u_max: f64) -> f64 {
+    if u_max > 0.0 {
+        let raw = 0.04 * window / u_max;
+        let e = 10f64.powf(raw.log10().floor());
+        [5.0, 2.0, 1.0]
+            .into_iter()
+            .map(|k| k * e)
+            .find(|&k| k <= raw)
+            .unwrap_or(e)
+    } else {
+        1.0
+    }
+}
+
 /// Draw `panels`, each loaded by `force_per_width_n_per_m` at contact
 /// radius `rc` of tooth 0, `height_px` tall.
 pub fn teeth_picture(
@@ -129,8 +146,7 @@ pub fn teeth_picture(
                 .map(|(_, &w)| w)
         })
         .fold(0.0f64, f64::max);
-    // Magnify the largest displacement in the window to 4 % of its height,
-    // rounded down to 1, 2 or 5 × 10ⁿ.
+    // The largest displacement in the window, drawn at 4 % of its height.
     let u_max = solved
         .iter()
         .zip(panels)
@@ -141,17 +157,7 @@ pub fn teeth_picture(
                 .map(move |k| u[2 * k].hypot(u[2 * k + 1]))
         })
         .fold(0.0f64, f64::max);
-    let magnification = if u_max > 0.0 {
-        let raw = 0.04 * (x1 - x0) / u_max;
-        let e = 10f64.powf(raw.log10().floor());
-        [5.0, 2.0, 1.0]
-            .into_iter()
-            .map(|k| k * e)
-            .find(|&k| k <= raw)
-            .unwrap_or(e)
-    } else {
-        1.0
-    };
+    let magnification = magnification_for(x1 - x0, u_max);
     let mut rgba = vec![0u8; width_px * height_px * 4];
     let mut names = Vec::new();
     for (k, (p, (u, w))) in panels.iter().zip(&solved).enumerate() {
