@@ -31,6 +31,20 @@ fn stiffness_revolution_healthy_and_faulty(bencher: divan::Bencher) {
     bencher.bench(|| (m.curve(false, 1), m.curve(true, 1)));
 }
 
+/// The faulty revolution at 0.1° and 64 slices with the seed's broken tooth
+/// listed `n` times: the time 999 more faults add over the fault checks
+/// `budget::stiffness` counts for them is the time of one check
+/// (`S_PER_FAULT_CHECK`; the count itself is tested against the code's
+/// lookups in `budget::tests::the_stiffness_estimate_covers_the_fault_count`).
+#[divan::bench(args = [1, 1000], sample_count = 5)]
+fn stiffness_1000_faults(bencher: divan::Bencher, n: usize) {
+    let c = seed();
+    let faults: Vec<_> = std::iter::repeat_n(c.faults[0].clone(), n).collect();
+    let f = FaultMap::new(&faults);
+    let m = MeshModel::new(&c.pair, &c.material, &c.model, &f, 64);
+    bencher.bench(|| m.curve(true, 1));
+}
+
 /// The seed drivetrain with `model` (the mesh inertias of the paper's table)
 /// and its faulty stiffness curve.
 fn seed_faulty(model: DynamicModel) -> (Drivetrain, gearscope::stiffness::StiffnessCurve) {

@@ -211,6 +211,7 @@ mod tests {
     use super::*;
     use crate::config::Case;
     use crate::dynamics::SolverKind;
+    use simulation::stiffness_fault_checks;
 
     /// The measured-signal estimate against `scripts/analyze-10m.sh`: the
     /// 10-million-sample CSV (86 MB) and 16-bit WAV (20 MB) each peaked at
@@ -265,34 +266,65 @@ mod tests {
         assert_eq!(solver_factor(SolverKind::Rk4), 1.0);
     }
 
-    /// Every fault is looked up at every slice evaluation: the time 1000
-    /// faults add to the stiffness is on the upper side of what they cost
-    /// (the faster of two runs each, debug build: slower than the release
-    /// rates the estimate is for, so the check is strict).
+    /// The seed case with its fault block replaced by `block` repeated `n`
+    /// times (the seed's own block if `None`), its `slices = 0` (converged)
+    /// replaced by `model` (more keys of `[model]`).
+    fn with_faults(n: usize, block: Option<&str>, model: &str) -> Case {
+        seed_with(|t| {
+            let i = t.find("[[fault]]").unwrap();
+            let j = t.find("# What the paper").unwrap();
+            let b = block.unwrap_or(&t[i..j]);
+            format!("{}{}{}", &t[..i], b.repeat(n), &t[j..]).replace("slices = 0 ", model)
+        })
+    }
+
+    /// The faults the stiffness curves examine, counted (every scan of the
+    /// fault list adds its length, every cracked-table lookup one), in a
+    /// one-thread pool so that the count is this case's alone.
+    fn counted_lookups(case: &Case) -> f64 {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            crate::gear::fault::lookups::take();
+            std::hint::black_box(crate::stiffness::report(case));
+            crate::gear::fault::lookups::take() as f64
+        })
+    }
+
+    /// Every fault is looked up at every slice evaluation: the fault checks
+    /// the estimate counts for many faults (over one) are on the upper side
+    /// of the lookups the stiffness curves make, counted in the code, and
+    /// within a factor of 20 of them: for broken teeth (the seed's fault,
+    /// slices converged), spalls (also looked up under the contact) and
+    /// cracks (whose slice tables are looked up by tooth: a list scanned per
+    /// evaluation counted 6400 a slice for 50 cracks). No clock: the time of
+    /// one check (`S_PER_FAULT_CHECK`) is the benchmark `stiffness_1000_faults`'.
     #[test]
     fn the_stiffness_estimate_covers_the_fault_count() {
-        let with = |n: usize| {
-            seed_with(|t| {
-                let i = t.find("[[fault]]").unwrap();
-                let j = t.find("# What the paper").unwrap();
-                format!("{}{}{}", &t[..i], t[i..j].repeat(n), &t[j..])
-            })
-        };
-        let time = |c: &Case| {
-            (0..2)
-                .map(|_| {
-                    let t0 = std::time::Instant::now();
-                    std::hint::black_box(crate::stiffness::report(c));
-                    t0.elapsed().as_secs_f64()
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
-        let (one, many) = (with(1), with(1000));
-        let measured = time(&many) - time(&one);
-        let estimated = stiffness(&many).seconds() - stiffness(&one).seconds();
-        assert!(
-            estimated >= measured && estimated < 20.0 * measured.max(1e-3),
-            "1000 faults: estimated +{estimated:.2} s, measured +{measured:.2} s"
-        );
+        let spall = "[[fault]]\nname = \"s\"\nkind = \"spall\"\non = \"pinion\"\ntooth = 0\nspall_length_mm = 3.0\nspall_width_fraction = 0.6\nspall_centre_axial = 0.5\nspall_depth_um = 100.0\n\n";
+        let crack = "[[fault]]\nname = \"c\"\nkind = \"crack\"\non = \"pinion\"\ntooth = 3\ncrack_depth_mm = 1.0\ncrack_angle_deg = 45.0\n\n";
+        for (what, block, n, model) in [
+            ("broken teeth", None, 1000, "slices = 0\n"),
+            ("spalls", Some(spall), 1000, "slices = 16\n"),
+            // The beam: the finite elements would solve a body per crack.
+            (
+                "cracks",
+                Some(crack),
+                50,
+                "slices = 16\ntooth_compliance = \"pe\"\n",
+            ),
+        ] {
+            let (one, many) = (with_faults(1, block, model), with_faults(n, block, model));
+            assert_eq!(many.faults.len(), n);
+            assert_eq!(many.model.slices.is_none(), model.contains("= 0"));
+            let measured = counted_lookups(&many) - counted_lookups(&one);
+            let estimated = stiffness_fault_checks(&many) - stiffness_fault_checks(&one);
+            assert!(
+                estimated >= measured && estimated < 20.0 * measured,
+                "{n} {what}: estimated {estimated:.3e} fault checks, counted {measured:.3e}"
+            );
+        }
     }
 }

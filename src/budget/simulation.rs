@@ -125,8 +125,9 @@ pub fn solids(case: &Case) -> Estimate {
     }
 }
 
-/// The slice model and the healthy and faulty stiffness curves.
-pub fn stiffness(case: &Case) -> Estimate {
+/// Angles of the stiffness curves (healthy revolution, faulty period) and
+/// slice × angle evaluations (with the automatic convergence's).
+fn stiffness_evaluations(case: &Case) -> (f64, f64) {
     let n = slices(case);
     let per_rev = 2.0 * PI / case.model.angle_step_rad;
     let revs = revolutions(case);
@@ -139,11 +140,43 @@ pub fn stiffness(case: &Case) -> Estimate {
     } else {
         0.0
     };
-    let evaluations = angles * n + convergence;
+    (angles, angles * n + convergence)
+}
+
+/// Faults the stiffness curves look up, an upper count: at every angle each
+/// slice meets up to ⌈ε_α⌉ pairs (`MeshModel::for_each_slice`: the pairs
+/// whose roll position lies on the path of contact, ε_α base pitches long),
+/// and each slice in contact scans the fault list up to 5 times (whether
+/// there are spalls, the break radius of both teeth, the spall depth under
+/// both where there are spalls) and looks its two tooth tables up (one map
+/// lookup each, counted as one fault). Counted against the code's own
+/// lookups by `the_stiffness_estimate_covers_the_fault_count`.
+pub(crate) fn stiffness_fault_checks(case: &Case) -> f64 {
+    let pairs = case.pair.contact_ratio_transverse.ceil().max(1.0);
+    let faults = case.faults.len() as f64;
+    stiffness_evaluations(case).1 * pairs * (5.0 * faults + 2.0)
+}
+
+/// Crack faults, each a slice table per slice (at most one per tooth: the
+/// first crack listed on a tooth is the one it has).
+fn crack_tables(case: &Case) -> f64 {
+    let cracks = case
+        .faults
+        .iter()
+        .filter(|f| matches!(f.kind, crate::gear::FaultKind::Crack(_)))
+        .count() as f64;
+    let teeth = f64::from(case.pair.gears[0].teeth + case.pair.gears[1].teeth);
+    cracks.min(teeth) * slices(case)
+}
+
+/// The slice model and the healthy and faulty stiffness curves.
+pub fn stiffness(case: &Case) -> Estimate {
+    let n = slices(case);
+    let revs = revolutions(case);
+    let (angles, evaluations) = stiffness_evaluations(case);
     // Per angle: total, length, friction share and arm (5), up to 4 pair columns.
     let bytes = angles * 10.0 * 8.0 + n * 64.0 * 1024.0;
-    // Every faulty evaluation looks every fault up (twice: break and crack).
-    let fault_checks = 2.0 * evaluations * case.faults.len() as f64;
+    let fault_checks = stiffness_fault_checks(case);
     let mut parts = vec![];
     if case.model.tooth_compliance == crate::config::ToothCompliance::Fe {
         // Elements of a body: about 2700 + 60 z (the loaded tooth graded
@@ -175,7 +208,7 @@ pub fn stiffness(case: &Case) -> Estimate {
         count: evaluations,
         bytes,
         seconds: evaluations * S_PER_SLICE_ANGLE
-            + n * S_PER_SLICE_MODEL
+            + (n + crack_tables(case)) * S_PER_SLICE_MODEL
             + fault_checks * S_PER_FAULT_CHECK,
         keys: format!(
             "model.angle_step_deg = {}, model.slices = {}, {revs} revolutions of faults, {} faults",

@@ -307,6 +307,8 @@ impl FaultMap {
 
     /// Faults on a given tooth.
     pub fn on_tooth(&self, member: Member, tooth: u32) -> impl Iterator<Item = &FaultSpec> {
+        #[cfg(test)]
+        lookups::add(self.faults.len());
         self.faults
             .iter()
             .filter(move |f| f.on == member && (f.tooth == tooth || f.kind.all_teeth()))
@@ -384,6 +386,8 @@ impl FaultMap {
 
     /// Whether any fault is a worn profile.
     pub fn has_wear(&self) -> bool {
+        #[cfg(test)]
+        lookups::add(self.faults.len());
         self.faults
             .iter()
             .any(|f| matches!(f.kind, FaultKind::Wear(_)))
@@ -391,6 +395,8 @@ impl FaultMap {
 
     /// Whether any fault is a spall.
     pub fn has_spalls(&self) -> bool {
+        #[cfg(test)]
+        lookups::add(self.faults.len());
         self.faults
             .iter()
             .any(|f| matches!(f.kind, FaultKind::Spall(_)))
@@ -432,6 +438,27 @@ impl FaultMap {
             (false, true) => z2,
             (true, true) => lcm(z1, z2),
         }
+    }
+}
+
+/// A count of the faults the lookups examine, for the tests of the work
+/// estimate (`budget::stiffness` counts the fault checks of every slice
+/// evaluation): each scan of the fault list adds its length (an upper count
+/// of the faults visited: a `find` may stop early), per thread, so a test
+/// counting in a one-thread pool sees its own work only.
+#[cfg(test)]
+pub(crate) mod lookups {
+    use std::cell::Cell;
+    thread_local! {
+        static SCANNED: Cell<u64> = const { Cell::new(0) };
+    }
+    /// Count `n` faults (or fault tables) examined.
+    pub(crate) fn add(n: usize) {
+        SCANNED.with(|c| c.set(c.get() + n as u64));
+    }
+    /// The count since the last call, reset.
+    pub(crate) fn take() -> u64 {
+        SCANNED.with(|c| c.replace(0))
     }
 }
 

@@ -68,8 +68,11 @@ pub struct MeshModel {
     path: f64,
     hertz: f64,
     healthy: [ToothTable; 2],
-    /// Cracked tables: (member, tooth, slice) → table.
-    cracked: Vec<((Member, u32, usize), ToothTable)>,
+    /// Cracked tables: (member, tooth, slice) → table (the first crack
+    /// listed on a tooth; a map, so a slice evaluation finds its table in one
+    /// lookup however many cracks there are: a list scanned per evaluation
+    /// made 50 cracks cost 6400 comparisons a slice).
+    cracked: std::collections::HashMap<(Member, u32, usize), ToothTable>,
     /// Quadrature panels used (per beam segment) and the convergence change.
     pub quad_panels: usize,
     pub quad_change: f64,
@@ -218,7 +221,7 @@ impl MeshModel {
             // Per unit face width: the contact line of a slice is Δb / cos β_b long.
             hertz: hertz_compliance(mat) * pair.base_helix_angle_rad.cos(),
             healthy: [ToothTable { terms: vec![] }, ToothTable { terms: vec![] }],
-            cracked: Vec::new(),
+            cracked: std::collections::HashMap::new(),
             quad_panels: panels,
             quad_change: change,
             fe,
@@ -232,7 +235,9 @@ impl MeshModel {
                 for j in 0..slices {
                     let u = (j as f64 + 0.5) / slices as f64;
                     let q = c.depth_at(u);
-                    if q > 0.0 {
+                    // The first crack listed on a tooth is the one it has (as
+                    // `FaultMap::crack`): a later one's table is not built.
+                    if q > 0.0 && !model.cracked.contains_key(&(f.on, f.tooth, j)) {
                         let crack = crate::gear::fault::Crack {
                             depth_m: q,
                             angle_rad: c.angle_rad,
@@ -242,7 +247,7 @@ impl MeshModel {
                             Some(fe) => model.fe_table(fe, &fe.cracked(f.on, f.tooth, q)),
                             None => model.table(f.on, Some(&crack)),
                         };
-                        model.cracked.push(((f.on, f.tooth, j), t));
+                        model.cracked.insert((f.on, f.tooth, j), t);
                     }
                 }
             }
@@ -319,10 +324,10 @@ impl MeshModel {
 
     /// The table of `member`'s tooth `tooth` in slice `j` (cracked or healthy).
     fn tooth_table(&self, member: Member, tooth: u32, j: usize) -> &ToothTable {
+        #[cfg(test)]
+        crate::gear::fault::lookups::add(1);
         self.cracked
-            .iter()
-            .find(|((m, t, jj), _)| *m == member && *t == tooth && *jj == j)
-            .map(|(_, t)| t)
+            .get(&(member, tooth, j))
             .unwrap_or(&self.healthy[member.index()])
     }
 
