@@ -113,6 +113,29 @@ fn with_planners<R>(n: usize, f: impl FnOnce(&mut Planners) -> R) -> R {
     })
 }
 
+/// The largest length `m ≤ n` (at least 1) whose prime factors are 2, 3,
+/// 5, 7 and 11 and at most one of 13, 17, 19, 23, 29 and 31: the radices
+/// and butterflies rustfft 6.4 plans directly (`PartialFactors` and
+/// `is_butterfly` in its AVX planner). The other factors of a length are
+/// transformed together as one base FFT, by Bluestein's algorithm unless
+/// they are a single small prime: a base of up to the whole length
+/// (`n = 317 × 6623`, 2.1 M samples) whose padded inner transform
+/// (≥ 2n − 1) and chirp every plan keeps; `analyze` at 2.1 M samples
+/// peaked at 998 MB (475 B a sample), 351 MB at a smooth length. At most
+/// 2.7 % of `n` is dropped (37 → 36), 1.1 % above 1000, 0.3 % above 100 000
+/// (computed over every `n` up to 10⁸).
+pub fn fast_fft_len_at_most(n: usize) -> usize {
+    let fast = |mut m: usize| {
+        for p in [2, 3, 5, 7, 11] {
+            while m.is_multiple_of(p) {
+                m /= p;
+            }
+        }
+        matches!(m, 1 | 13 | 17 | 19 | 23 | 29 | 31)
+    };
+    (1..=n.max(1)).rev().find(|&m| fast(m)).unwrap_or(1)
+}
+
 fn rfft(buf: &mut [f64]) -> Vec<Complex<f64>> {
     let r2c = with_planners(buf.len(), |p| p.real.plan_fft_forward(buf.len()));
     let mut out = r2c.make_output_vec();
@@ -638,5 +661,36 @@ pub fn sidebands(s: &Spectrum, fm: f64, fr: f64, harmonics: i32, orders: i32) ->
         lines,
         measured_spacing_hz: spacing,
         sideband_ratio: ratio,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Lengths worked by hand: 37 (prime) → 36 = 2²·3²; 13 is a butterfly;
+    /// 169 = 13² has two → 168 = 2³·3·7; 1 000 003 (prime): 1 000 002 =
+    /// 2·3·166 667 and 1 000 001 = 101·9901 are not → 10⁶ = 2⁶·5⁶; for
+    /// 2 099 491 = 317·6623 (the 998 MB record) the bound and the factors.
+    #[test]
+    fn fast_lengths_drop_only_what_the_planner_cannot_factor() {
+        for (n, m) in [
+            (37, 36),
+            (13, 13),
+            (26, 26),
+            (169, 168),
+            (1_000_003, 1_000_000),
+            (1, 1),
+            (0, 1),
+        ] {
+            assert_eq!(super::fast_fft_len_at_most(n), m, "{n}");
+        }
+        let m = super::fast_fft_len_at_most(2_099_491);
+        assert!(m <= 2_099_491 && m as f64 > 0.997 * 2_099_491.0, "{m}");
+        let mut r = m;
+        for p in [2, 3, 5, 7, 11] {
+            while r % p == 0 {
+                r /= p;
+            }
+        }
+        assert!(r <= 31, "{m}: {r} left");
     }
 }

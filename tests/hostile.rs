@@ -420,6 +420,53 @@ fn sparse_wav(path: &Path, samples: u32) {
     f.set_len(h.len() as u64 + 2 * samples as u64).unwrap();
 }
 
+/// A 16-bit mono WAV at 20 kHz of `samples` samples: a z = 19 mesh tone at
+/// 3785 rpm with its second harmonic and shaft-rate modulation.
+fn tone_wav(path: &Path, samples: u32) {
+    sparse_wav(path, samples);
+    let fr = 3785.0 / 60.0;
+    let data: Vec<u8> = (0..samples)
+        .flat_map(|i| {
+            let th = 2.0 * std::f64::consts::PI * fr * f64::from(i) / 20_000.0;
+            let v = (1.0 + 0.2 * th.cos()) * (19.0 * th).cos() + 0.3 * (38.0 * th).cos();
+            ((v / 4.0 * 32767.0) as i16).to_le_bytes()
+        })
+        .collect();
+    let mut f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    use std::io::Seek;
+    f.seek(std::io::SeekFrom::Start(44)).unwrap();
+    f.write_all(&data).unwrap();
+}
+
+/// Issue 25 (the estimate against the FFT lengths): 2.1 M samples at
+/// 20 kHz and 3785 rpm resample to 317 samples a revolution and 6623
+/// revolutions, 2 099 491 = 317 × 6623 samples, which the FFT planner took
+/// whole by Bluestein's algorithm: 998 MB peak (release) against the
+/// estimate's 542 MB. The revolutions are cut to a count the planner
+/// factors (6615 = 3³·5·7²): 375 MB. The child's peak (getrusage through
+/// `time`) is under the estimate.
+#[test]
+fn the_analyze_estimate_covers_a_record_of_awkward_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = dir.path().join("x.wav");
+    let n = 2_100_000u32;
+    tone_wav(&x, n);
+    let r = analyze(&x, &["--rpm-search", "0"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let size = std::fs::metadata(&x).unwrap().len() as f64;
+    let est = gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6;
+    assert!(
+        r.peak_mb * 1.048_576 < est,
+        "peak {:.0} MB, estimated {est:.0} MB",
+        r.peak_mb * 1.048_576
+    );
+    assert!(
+        r.stdout.contains("6615 revolutions × 317 samples"),
+        "{}",
+        r.stdout
+    );
+}
+
 /// A WAV header whose data chunk claims what the file does not hold: 2³¹
 /// samples (beyond the budget's values), 2²⁰ samples in a 300-byte file
 /// (reserved 8 MB for them before reading one; found by tests/fuzz_readers),

@@ -233,6 +233,14 @@ pub fn analyze(x: &[f64], fs: f64, opts: &Options) -> Result<Measured, MeasuredE
             (y, fs2, spr, used)
         }
     };
+    // Whole revolutions, as many as keep the record's length cheap to
+    // transform: a revolution count the FFT planner factors into its own
+    // radices (`signal::fast_fft_len_at_most`), so that its Bluestein base,
+    // if any, is the revolution's own factors, not the record's; at most
+    // 2.7 % of the revolutions are dropped, 1.1 % above 1000.
+    let mut angular = angular;
+    let revs = signal::fast_fft_len_at_most(angular.len() / spr.max(1));
+    angular.truncate(revs * spr);
     let fr = fs2 / spr as f64;
     let diagnosis = analysis::diagnose(&angular, fs2, fr, opts.teeth, opts.window);
     let tsa = signal::tsa(&angular, spr);

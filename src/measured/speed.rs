@@ -40,8 +40,14 @@ pub struct Refined {
 /// about 1 % of a bin for Hann: Smith & Serra, ICMC 1987; Grandke, IEEE
 /// Trans. Instrum. Meas. 32 (1983) 350), and `f` is the amplitude-weighted
 /// mean of `f_o / o`.
+///
+/// The spectrum is of the first [`signal::fast_fft_len_at_most`] samples
+/// (a length the FFT plans cheaply: 1 000 003 samples, a prime, held 240 MB
+/// against 170 MB for 1 000 000; at most 0.7 % of the samples dropped above
+/// 10 000 of them, 0.3 % above 100 000).
 pub fn refine(x: &[f64], fs: f64, nominal_hz: f64, orders: &[f64], search: f64) -> Refined {
-    let sp = signal::amplitude_spectrum(x, fs, Window::Hann);
+    let n = signal::fast_fft_len_at_most(x.len()).min(x.len());
+    let sp = signal::amplitude_spectrum(&x[..n], fs, Window::Hann);
     refine_in(&sp, nominal_hz, orders, search)
 }
 
