@@ -2,7 +2,8 @@
 //! so a failed run leaves no half file and never replaces a good one.
 //!
 //! Temporary files being written are registered, so that an interrupt
-//! (Ctrl-C: the binary calls [`remove_pending`] from its handler) removes them.
+//! (Ctrl-C: the binary calls [`interrupt`] from its handler) removes them
+//! and can say which outputs are complete.
 //!
 //! Testing hook: with the environment variable
 //! `GEARSCOPE_INJECT_DISK_FULL_AFTER_BYTES=N`, outputs fail with
@@ -16,19 +17,103 @@ use std::sync::Mutex;
 /// Temporary files currently being written.
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// Remove every temporary file still being written, for the thread that
-/// handles a termination signal and exits right after: the registry stays
-/// locked until the process exits, so no writer creates a temporary after
-/// the removal (a temporary is created and registered under the lock) and
-/// no set is renamed half (a commit renames under the lock): an interrupt
-/// comes before the first rename of a set or after its last.
-pub fn remove_pending() {
+/// Outputs completed so far (renamed onto their targets or written through),
+/// counted under the registry's lock.
+static COMPLETED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Set under the registry's lock once the command has its result
+/// ([`finish`]): a termination signal after it is ignored.
+static FINISHED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// What a termination signal found when it stopped the process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stopped {
+    /// Temporaries being written, removed.
+    pub removed: usize,
+    /// Outputs completed before the signal (their targets hold them whole).
+    pub completed: usize,
+}
+
+/// For the thread that handles a termination signal: `None` once the
+/// command has its result ([`finish`]; the signal is ignored and the program
+/// exits as it would have), else remove every temporary still being written
+/// and say how many, with the outputs already complete; the caller exits
+/// then. The registry stays locked until the process exits, so no writer
+/// creates a temporary after the removal (a temporary is created and
+/// registered under the lock) and no set is renamed half (a commit renames
+/// under the lock): an interrupt comes before the first rename of a set or
+/// after its last.
+pub fn interrupt() -> Option<Stopped> {
     let mut list = pending_list();
+    if FINISHED.load(std::sync::atomic::Ordering::SeqCst) {
+        return None;
+    }
+    let removed = list.len();
     for p in list.drain(..) {
         let _ = std::fs::remove_file(p);
     }
+    let completed = COMPLETED.load(std::sync::atomic::Ordering::SeqCst);
     // Never unlocked: the caller exits.
     std::mem::forget(list);
+    test_hook_handled();
+    Some(Stopped { removed, completed })
+}
+
+/// [`interrupt`], for a handler that exits whatever it finds.
+pub fn remove_pending() {
+    let _ = interrupt();
+}
+
+/// The command has its result (its outputs committed, or its error decided):
+/// a termination signal from now on is ignored ([`interrupt`] returns
+/// `None`) and the program exits with the command's own status. Waits for a
+/// signal being handled: if [`interrupt`] came first, it never returns (the
+/// signal's thread exits the process).
+pub fn finish() {
+    let _list = pending_list();
+    FINISHED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Testing hook: with `GEARSCOPE_TEST_SIGNAL_AT=commit:N` the process sends
+/// itself signal N right after an output set is committed (the window a late
+/// Ctrl-C falls in), `finish:N` right after [`finish`]; the hook then waits
+/// (up to 10 s) until the signal was handled, so that what the program does
+/// with it is deterministic.
+pub fn test_signal_hook(at: &str) {
+    let Ok(v) = std::env::var("GEARSCOPE_TEST_SIGNAL_AT") else {
+        return;
+    };
+    let Some(sig) = v
+        .strip_prefix(at)
+        .and_then(|r| r.strip_prefix(':'))
+        .and_then(|n| n.trim().parse::<i32>().ok())
+    else {
+        return;
+    };
+    #[cfg(unix)]
+    {
+        // SAFETY: signalling our own process.
+        unsafe {
+            libc::kill(libc::getpid(), sig);
+        }
+        let t0 = std::time::Instant::now();
+        while !HOOK_HANDLED.load(std::sync::atomic::Ordering::SeqCst)
+            && t0.elapsed() < std::time::Duration::from_secs(10)
+        {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = sig;
+}
+
+/// Set when a signal was handled (for [`test_signal_hook`]'s wait).
+static HOOK_HANDLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The signal's thread has decided what to do with a signal (ignored it, or
+/// is about to exit).
+pub fn test_hook_handled() {
+    HOOK_HANDLED.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
 fn pending_list() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
@@ -222,7 +307,7 @@ struct Pending {
 
 impl Pending {
     /// Create the temporary `tmp` and register it, both under the
-    /// registry's lock (so [`remove_pending`] sees every temporary that exists).
+    /// registry's lock (so [`interrupt`] sees every temporary that exists).
     fn create(tmp: PathBuf) -> std::io::Result<(Pending, std::fs::File)> {
         let mut list = pending_list();
         let file = std::fs::File::create(&tmp)?;
@@ -287,19 +372,21 @@ where
                 fill(&mut w)?;
                 w.flush()
             })();
+            if result.is_ok() {
+                let _list = pending_list();
+                COMPLETED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            }
             return result.map_err(io_err);
         }
         Target::File(real) => real,
     };
-    let (mut pending, file) = Pending::create(temp_path(&real)).map_err(io_err)?;
-    let result = (|| {
-        write_temp(file, fill)?;
-        std::fs::rename(&pending.tmp, &real)?;
-        pending.renamed = true;
-        Ok(())
-    })();
-    drop(pending);
-    result.map_err(io_err)
+    // A set of one: renamed under the registry's lock, counted complete.
+    let (pending, file) = Pending::create(temp_path(&real)).map_err(io_err)?;
+    write_temp(file, fill).map_err(io_err)?;
+    let set = OutputSet {
+        done: vec![(pending, real, path.to_path_buf())],
+    };
+    set.commit()
 }
 
 /// An input could not be read within its bound.
@@ -604,7 +691,7 @@ pub fn write_set_atomic(outputs: Vec<(&Path, Fill<'_>)>) -> Result<(), OutputErr
 /// temporary as it is ready ([`OutputSet::write`]), and only
 /// [`OutputSet::commit`], after the last, renames them onto their targets.
 /// Dropped without a commit (an error, a full disk, a panic) or interrupted
-/// (SIGINT, SIGTERM, SIGHUP: [`remove_pending`]), it leaves every target as
+/// (SIGINT, SIGTERM, SIGHUP: [`interrupt`]), it leaves every target as
 /// it was. A device or FIFO is written through at its turn (it cannot be
 /// renamed onto).
 #[derive(Default)]
@@ -639,7 +726,7 @@ impl OutputSet {
     }
 
     /// Rename every temporary onto its target, in the order written, under
-    /// the registry's lock: a termination signal ([`remove_pending`]) comes
+    /// the registry's lock: a termination signal ([`interrupt`]) comes
     /// before the first rename (every target old) or after the last (every
     /// target new), never between.
     pub fn commit(mut self) -> Result<(), OutputError> {
@@ -653,7 +740,10 @@ impl OutputSet {
             pending.renamed = true;
             list.retain(|q| q != &pending.tmp);
             pending.registered = false;
+            COMPLETED.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         }
+        drop(list);
+        test_signal_hook("commit");
         Ok(())
     }
 }

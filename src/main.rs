@@ -1,7 +1,8 @@
 //! gearscope command-line program: parses arguments, calls the library, prints.
 //! Exit codes: 0 success, 2 bad input (config, arguments, output path, full
-//! disk), 130/143/129 interrupted by SIGINT/SIGTERM/SIGHUP (temporary outputs
-//! removed), 1 other failures.
+//! disk), 130/143/129 interrupted by SIGINT/SIGTERM/SIGHUP before the command
+//! had its result (temporary outputs removed, the line says which outputs are
+//! complete; a signal after it is ignored), 1 other failures.
 
 mod cli;
 
@@ -22,9 +23,10 @@ fn main() -> ExitCode {
     cli::handle_termination_signals();
     #[cfg(not(unix))]
     let _ = ctrlc::set_handler(|| {
-        gearscope::io::remove_pending();
-        eprintln!("interrupted: the outputs being written were removed");
-        std::process::exit(130);
+        if let Some(stopped) = gearscope::io::interrupt() {
+            eprintln!("interrupted: {}", cli::stopped_text(stopped));
+            std::process::exit(130);
+        }
     });
     let args = match cli::parse_args(std::env::args_os()) {
         Ok(a) => a,
@@ -40,7 +42,12 @@ fn main() -> ExitCode {
     // A reader that closes stdout early loses the printed text, never a file output.
     #[cfg(unix)]
     let shield = cli::shield_stdout();
-    let code = match cli::run(args) {
+    let result = cli::run(args);
+    // The result is decided: a signal from here on is ignored (the outputs
+    // committed are complete; an error's were removed), the status stands.
+    gearscope::io::finish();
+    gearscope::io::test_signal_hook("finish");
+    let code = match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line: the chain joined by ": ".

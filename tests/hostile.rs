@@ -1292,12 +1292,76 @@ fn a_signal_while_the_outputs_are_written_leaves_no_temporary() {
             .filter(|p| std::fs::read_to_string(p).unwrap() == "old\n")
             .count();
         match o.status.code() {
+            // All old and said so, or (the signal after the commit) all new
+            // and said complete.
             Some(c) if c == code => assert!(
-                old == 0 || old == 8,
-                "signal {sig} at {after}: {old} of 8 old"
+                (old == 8 && !err.contains("complete"))
+                    || (old == 0 && err.contains("8 outputs written before are complete")),
+                "signal {sig} at {after}: {old} of 8 old: {err}"
             ),
             Some(0) => assert_eq!(old, 0),
             c => panic!("signal {sig} at {after}: {c:?} {err}"),
+        }
+    }
+}
+
+/// A signal right after `run`'s outputs are committed (the testing hook
+/// `GEARSCOPE_TEST_SIGNAL_AT=commit:N` sends it there and waits until it is
+/// handled) says the outputs are complete, not that they were removed, and
+/// every one is new; one after the command has its result
+/// (`finish:N`) is ignored: exit 0, nothing said. Before, both printed
+/// "the outputs being written were removed" and exited 143/130.
+#[test]
+fn a_signal_after_the_outputs_are_committed_tells_the_truth() {
+    let names = [
+        "response_healthy.csv",
+        "spectrum_healthy.csv",
+        "response_faulty.csv",
+        "spectrum_faulty.csv",
+        "psd_healthy.csv",
+        "psd_faulty.csv",
+        "indicators.csv",
+    ];
+    for (at, sig, code) in [
+        ("commit", libc::SIGTERM, 143),
+        ("commit", libc::SIGINT, 130),
+        ("finish", libc::SIGTERM, 0),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let (summary, csv) = (dir.path().join("s.json"), dir.path().join("csv"));
+        std::fs::create_dir(&csv).unwrap();
+        std::fs::write(&summary, "old\n").unwrap();
+        for n in names {
+            std::fs::write(csv.join(n), "old\n").unwrap();
+        }
+        let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("gearscope"))
+            .args(["run", "--no-recording", "--quiet", "--summary"])
+            .arg(&summary)
+            .arg("--csv")
+            .arg(&csv)
+            .env("GEARSCOPE_TEST_SIGNAL_AT", format!("{at}:{sig}"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{at}:{sig}: {err}");
+        let old = std::iter::once(summary.clone())
+            .chain(names.iter().map(|n| csv.join(n)))
+            .filter(|p| std::fs::read_to_string(p).unwrap() == "old\n")
+            .count();
+        assert_eq!(old, 0, "{at}:{sig}: {old} of 8 old");
+        no_temporary(dir.path());
+        no_temporary(&csv);
+        if code == 0 {
+            assert_eq!(err.trim(), "", "{at}:{sig}");
+        } else {
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+            assert!(
+                err.contains(
+                    "no output was being written; the 8 outputs written before are complete"
+                ),
+                "{at}:{sig}: {err}"
+            );
+            assert!(!err.contains("removed"), "{err}");
         }
     }
 }

@@ -127,9 +127,40 @@ pub fn signal_exit(sig: i32) -> (u8, &'static str) {
     }
 }
 
+/// What an interrupted command left, in words: the outputs it was writing
+/// removed, or none being written, and those complete before.
+pub fn stopped_text(s: gearscope::io::Stopped) -> String {
+    let n = |k: usize| {
+        if k == 1 {
+            "1 output".to_string()
+        } else {
+            format!("{k} outputs")
+        }
+    };
+    match (s.removed, s.completed) {
+        (0, 0) => "stopped before any output was written".into(),
+        (0, c) => format!(
+            "no output was being written; the {} written before are complete",
+            n(c)
+        ),
+        (r, 0) => format!(
+            "the {} being written were removed; no output was written",
+            n(r)
+        ),
+        (r, c) => format!(
+            "the {} being written were removed; the {} written before are complete",
+            n(r),
+            n(c)
+        ),
+    }
+}
+
 /// SIGINT, SIGTERM (Slurm's `scancel` and time limit) and SIGHUP (a closed
 /// terminal): every temporary output being written is removed and the
-/// program exits with 128 + the signal's number (130, 143, 129). The signals
+/// program exits with 128 + the signal's number (130, 143, 129), saying
+/// which outputs were removed and which are complete. Once the command has
+/// its result (`gearscope::io::finish`, called by `main`), a signal is
+/// ignored: the outputs are complete and the command's status stands. The signals
 /// are blocked here, in the main thread before any other thread starts (so
 /// every thread inherits the mask; a spawned process gets a clear mask from
 /// the standard library), and one thread takes them with `sigwait`, where it
@@ -157,9 +188,14 @@ pub fn handle_termination_signals() {
                 if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
                     continue;
                 }
-                gearscope::io::remove_pending();
+                // After the command's result: ignored (its outputs are
+                // complete and its status stands).
+                let Some(stopped) = gearscope::io::interrupt() else {
+                    gearscope::io::test_hook_handled();
+                    continue;
+                };
                 let (code, words) = signal_exit(sig);
-                eprintln!("{words}: the outputs being written were removed (outputs completed before are kept)");
+                eprintln!("{words}: {}", stopped_text(stopped));
                 std::process::exit(i32::from(code));
             }
         });
