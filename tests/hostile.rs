@@ -467,6 +467,97 @@ fn the_analyze_estimate_covers_a_record_of_awkward_length() {
     );
 }
 
+/// A 16-bit two-channel WAV at 20 kHz of `frames` frames: the tone of
+/// [`tone_wav`] and a tachometer pulse every `every` samples.
+fn tach_wav(path: &Path, frames: u32, every: u32) {
+    let mut h = Vec::new();
+    h.extend(b"RIFF");
+    h.extend((36 + 4 * frames).to_le_bytes());
+    h.extend(b"WAVEfmt ");
+    h.extend(16u32.to_le_bytes());
+    h.extend(1u16.to_le_bytes());
+    h.extend(2u16.to_le_bytes());
+    h.extend(20_000u32.to_le_bytes());
+    h.extend(80_000u32.to_le_bytes());
+    h.extend(4u16.to_le_bytes());
+    h.extend(16u16.to_le_bytes());
+    h.extend(b"data");
+    h.extend((4 * frames).to_le_bytes());
+    let fr = 3785.0 / 60.0;
+    for i in 0..frames {
+        let th = 2.0 * std::f64::consts::PI * fr * f64::from(i) / 20_000.0;
+        let v = (1.0 + 0.2 * th.cos()) * (19.0 * th).cos();
+        h.extend(((v / 4.0 * 32767.0) as i16).to_le_bytes());
+        h.extend((if i % every == 0 { 20_000i16 } else { 0 }).to_le_bytes());
+    }
+    std::fs::write(path, h).unwrap();
+}
+
+/// Cause 5 (analyze), estimate against measure: the speed comb of 32
+/// `--mesh` stages is in the estimate (refused under a budget that the same
+/// file without stages runs in); a tachometer pulse every 2 samples at 32
+/// pulses a revolution (the most pulses a signal can have, at a speed the
+/// sample rate resolves) and a `--baseline` beside the recording peak under
+/// the estimate (measured release: 164 MB against 516 MB for the
+/// tachometer, 217 MB against 516 MB for the baseline).
+#[test]
+fn the_stages_the_tachometer_and_the_baseline_are_in_the_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = dir.path().join("x.wav");
+    tone_wav(&x, 200_000);
+    // Reading 200 000 samples is estimated at 0.3 s, their speed comb with
+    // 32 stages at ±20 % at 0.5 s, without stages at 7 ms: 0.4 s lets the
+    // second through and not the first.
+    let budget = ["--rpm-search", "20", "--max-minutes", "0.00667"];
+    let r = analyze(&x, &budget);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let mut args = budget.to_vec();
+    for k in 0..32 {
+        args.push("--mesh");
+        args.push(["100:100", "98:98", "96:96", "94:94"][k % 4]);
+    }
+    let r = analyze(&x, &args);
+    refused(&r, &["speed comb", "--mesh 32 stages", "beyond the budget"]);
+
+    let t = dir.path().join("t.wav");
+    tach_wav(&t, 1_000_000, 2);
+    let r = analyze(
+        &t,
+        &["--tach", "2", "--column", "1", "--pulses-per-rev", "32"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("tachometer"), "{}", r.stdout);
+    let size = std::fs::metadata(&t).unwrap().len() as f64;
+    let est = gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6;
+    let peak = r.peak_mb * 1.048_576;
+    assert!(
+        peak < est,
+        "tachometer: peak {peak:.0} MB, estimated {est:.0} MB"
+    );
+
+    let (a, b) = (dir.path().join("a.wav"), dir.path().join("b.wav"));
+    tone_wav(&a, 1_000_000);
+    tone_wav(&b, 1_000_003);
+    let r = analyze(
+        &a,
+        &["--rpm-search", "0", "--baseline", b.to_str().unwrap()],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("NA4*"), "{}", r.stdout);
+    let est: f64 = [&a, &b]
+        .iter()
+        .map(|p| {
+            let size = std::fs::metadata(p).unwrap().len() as f64;
+            gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6
+        })
+        .sum();
+    let peak = r.peak_mb * 1.048_576;
+    assert!(
+        peak < est,
+        "baseline: peak {peak:.0} MB, estimated {est:.0} MB"
+    );
+}
+
 /// A WAV header whose data chunk claims what the file does not hold: 2³¹
 /// samples (beyond the budget's values), 2²⁰ samples in a 300-byte file
 /// (reserved 8 MB for them before reading one; found by tests/fuzz_readers),

@@ -18,7 +18,7 @@ mod inputs;
 mod simulation;
 
 pub use inputs::{
-    ANALYZE_BYTES_PER_SAMPLE, analyze, analyze_max_bytes, file_bytes_per_sample, tables,
+    ANALYZE_BYTES_PER_SAMPLE, analyze, analyze_max_bytes, file_bytes_per_sample, speed_comb, tables,
 };
 pub use simulation::{
     condition, contact, gap_tables, run, solids, solver_factor, steps_per_mesh, stiffness, sweep,
@@ -325,6 +325,44 @@ mod tests {
                 estimated >= measured && estimated < 20.0 * measured,
                 "{n} {what}: estimated {estimated:.3e} fault checks, counted {measured:.3e}"
             );
+        }
+    }
+
+    /// The speed comb sums every line of every stage at every trial speed:
+    /// the estimate's count is on the upper side of the lines the refinement
+    /// evaluates (counted in the code) and within a factor of 20, with no
+    /// stage and with 32 (the most `--mesh` allows; each of order 38 to 100,
+    /// so that their lines are distinct), at `--rpm-search` 2 and 20 %.
+    #[test]
+    fn the_speed_comb_estimate_covers_the_stages() {
+        use crate::measured::train::{Stage, Train};
+        let (fs, rpm, teeth, n) = (20_000.0, 3785.0, 19u32, 200_000usize);
+        let fr = rpm / 60.0 * 0.992;
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                let th = 2.0 * std::f64::consts::PI * fr * i as f64 / fs;
+                (1.0 + 0.2 * th.cos()) * (19.0 * th).cos()
+            })
+            .collect();
+        let many: Vec<Stage> = (0..32)
+            .map(|k| Stage {
+                driving: 100 - 2 * k,
+                driven: 100 - 2 * k,
+            })
+            .collect();
+        for stages in [&[][..], &many[..]] {
+            for search in [0.02, 0.2] {
+                let orders = crate::measured::comb_orders(teeth as usize, &Train::new(stages));
+                crate::measured::speed::comb::take();
+                crate::measured::speed::refine(&x, fs, rpm / 60.0, &orders, search);
+                let counted = crate::measured::speed::comb::take() as f64;
+                let est = speed_comb(n as f64, fs, rpm, teeth, stages, search).parts[0].count;
+                assert!(
+                    est >= counted && est < 20.0 * counted,
+                    "{} stages at ±{search}: estimated {est:.3e} lines, counted {counted:.3e}",
+                    stages.len()
+                );
+            }
         }
     }
 }

@@ -221,6 +221,21 @@ pub(crate) fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
         Some(b) => Some((b, read_signal(b, &a)?)),
         None => None,
     };
+    // The speed comb's work, from the samples read (with a tachometer there is none).
+    if a.tach.is_none() {
+        let mut e = gearscope::budget::Estimate::default();
+        for s in std::iter::once(&sig).chain(base_sig.as_ref().map(|(_, s)| s)) {
+            e = e.and(gearscope::budget::speed_comb(
+                s.x.len() as f64,
+                s.fs,
+                a.rpm,
+                a.teeth,
+                &a.mesh,
+                a.rpm_search / 100.0,
+            ));
+        }
+        within_budget(&format!("analyze {} (speed comb)", a.file.display()), &e)?;
+    }
     if let Some(n) = a.welch
         && !(16..=sig.x.len()).contains(&n)
     {

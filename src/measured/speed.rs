@@ -75,7 +75,11 @@ pub fn refine_in(sp: &signal::Spectrum, nominal_hz: f64, orders: &[f64], search:
     let step = 0.25 * df / o_max;
     let n = ((2.0 * search * nominal_hz / step).ceil() as usize).clamp(1, 2_000_000);
     let lo = nominal_hz * (1.0 - search);
-    let score = |f: f64| orders.iter().map(|o| amp_at(o * f)).sum::<f64>();
+    let score = |f: f64| {
+        #[cfg(test)]
+        comb::add(orders.len());
+        orders.iter().map(|o| amp_at(o * f)).sum::<f64>()
+    };
     let (mut best, mut best_s) = (nominal_hz, f64::NEG_INFINITY);
     let mut best_i = 0;
     for i in 0..=n {
@@ -132,6 +136,23 @@ pub fn refine_in(sp: &signal::Spectrum, nominal_hz: f64, orders: &[f64], search:
         search,
         at_edge,
         line_order,
+    }
+}
+
+/// A count of the comb's line evaluations (one interpolated amplitude each),
+/// for the test of the work estimate (`budget::speed_comb`), per thread.
+#[cfg(test)]
+pub(crate) mod comb {
+    use std::cell::Cell;
+    thread_local! {
+        static LINES: Cell<u64> = const { Cell::new(0) };
+    }
+    pub(crate) fn add(n: usize) {
+        LINES.with(|c| c.set(c.get() + n as u64));
+    }
+    /// The count since the last call, reset.
+    pub(crate) fn take() -> u64 {
+        LINES.with(|c| c.replace(0))
     }
 }
 
