@@ -59,11 +59,6 @@ pub fn interrupt() -> Option<Stopped> {
     Some(Stopped { removed, completed })
 }
 
-/// [`interrupt`], for a handler that exits whatever it finds.
-pub fn remove_pending() {
-    let _ = interrupt();
-}
-
 /// The command has its result (its outputs committed, or its error decided):
 /// a termination signal from now on is ignored ([`interrupt`] returns
 /// `None`) and the program exits with the command's own status. Waits for a

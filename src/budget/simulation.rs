@@ -34,7 +34,12 @@ const S_PER_SAMPLE_ANALYSIS: f64 = 0.25e-6;
 
 /// Looking one fault up for one slice at one angle (`FaultMap::break_radius`
 /// and `crack` filter every fault for each slice evaluation and gap row):
-/// a compare of member and tooth, about 1 ns; taken as 2 ns (upper side).
+/// a compare of member and tooth. The benchmark `stiffness_1000_faults`
+/// (release, 2 cores): a faulty revolution at 64 slices took 875 ms more
+/// with 1000 broken teeth than with one (897 against 21.6 ms median), for
+/// 2.3e9 checks as `stiffness_fault_checks` counts them (0.38 ns each) and
+/// about 0.7e9 the code makes (1.3 ns each, the ratio of
+/// `the_stiffness_estimate_covers_the_fault_count`); taken as 2 ns.
 const S_PER_FAULT_CHECK: f64 = 2e-9;
 
 /// RK4 steps one Dormand–Prince step of tolerance `rtol` costs, in
