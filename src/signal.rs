@@ -687,7 +687,7 @@ mod tests {
         assert!(m <= 2_099_491 && m as f64 > 0.997 * 2_099_491.0, "{m}");
         let mut r = m;
         for p in [2, 3, 5, 7, 11] {
-            while r % p == 0 {
+            while r.is_multiple_of(p) {
                 r /= p;
             }
         }
