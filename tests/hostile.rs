@@ -420,6 +420,144 @@ fn sparse_wav(path: &Path, samples: u32) {
     f.set_len(h.len() as u64 + 2 * samples as u64).unwrap();
 }
 
+/// A 16-bit mono WAV at 20 kHz of `samples` samples: a z = 19 mesh tone at
+/// 3785 rpm with its second harmonic and shaft-rate modulation.
+fn tone_wav(path: &Path, samples: u32) {
+    sparse_wav(path, samples);
+    let fr = 3785.0 / 60.0;
+    let data: Vec<u8> = (0..samples)
+        .flat_map(|i| {
+            let th = 2.0 * std::f64::consts::PI * fr * f64::from(i) / 20_000.0;
+            let v = (1.0 + 0.2 * th.cos()) * (19.0 * th).cos() + 0.3 * (38.0 * th).cos();
+            ((v / 4.0 * 32767.0) as i16).to_le_bytes()
+        })
+        .collect();
+    let mut f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
+    use std::io::Seek;
+    f.seek(std::io::SeekFrom::Start(44)).unwrap();
+    f.write_all(&data).unwrap();
+}
+
+/// Issue 25 (the estimate against the FFT lengths): 2.1 M samples at
+/// 20 kHz and 3785 rpm resample to 317 samples a revolution and 6623
+/// revolutions, 2 099 491 = 317 × 6623 samples, which the FFT planner took
+/// whole by Bluestein's algorithm: 998 MB peak (release) against the
+/// estimate's 542 MB. The revolutions are cut to a count the planner
+/// factors (6615 = 3³·5·7²): 375 MB. The child's peak (getrusage through
+/// `time`) is under the estimate.
+#[test]
+fn the_analyze_estimate_covers_a_record_of_awkward_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = dir.path().join("x.wav");
+    let n = 2_100_000u32;
+    tone_wav(&x, n);
+    let r = analyze(&x, &["--rpm-search", "0"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let size = std::fs::metadata(&x).unwrap().len() as f64;
+    let est = gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6;
+    assert!(
+        r.peak_mb * 1.048_576 < est,
+        "peak {:.0} MB, estimated {est:.0} MB",
+        r.peak_mb * 1.048_576
+    );
+    assert!(
+        r.stdout.contains("6615 revolutions × 317 samples"),
+        "{}",
+        r.stdout
+    );
+}
+
+/// A 16-bit two-channel WAV at 20 kHz of `frames` frames: the tone of
+/// [`tone_wav`] and a tachometer pulse every `every` samples.
+fn tach_wav(path: &Path, frames: u32, every: u32) {
+    let mut h = Vec::new();
+    h.extend(b"RIFF");
+    h.extend((36 + 4 * frames).to_le_bytes());
+    h.extend(b"WAVEfmt ");
+    h.extend(16u32.to_le_bytes());
+    h.extend(1u16.to_le_bytes());
+    h.extend(2u16.to_le_bytes());
+    h.extend(20_000u32.to_le_bytes());
+    h.extend(80_000u32.to_le_bytes());
+    h.extend(4u16.to_le_bytes());
+    h.extend(16u16.to_le_bytes());
+    h.extend(b"data");
+    h.extend((4 * frames).to_le_bytes());
+    let fr = 3785.0 / 60.0;
+    for i in 0..frames {
+        let th = 2.0 * std::f64::consts::PI * fr * f64::from(i) / 20_000.0;
+        let v = (1.0 + 0.2 * th.cos()) * (19.0 * th).cos();
+        h.extend(((v / 4.0 * 32767.0) as i16).to_le_bytes());
+        h.extend((if i % every == 0 { 20_000i16 } else { 0 }).to_le_bytes());
+    }
+    std::fs::write(path, h).unwrap();
+}
+
+/// Cause 5 (analyze), estimate against measure: the speed comb of 32
+/// `--mesh` stages is in the estimate (refused under a budget that the same
+/// file without stages runs in); a tachometer pulse every 2 samples at 32
+/// pulses a revolution (the most pulses a signal can have, at a speed the
+/// sample rate resolves) and a `--baseline` beside the recording peak under
+/// the estimate (measured release: 164 MB against 516 MB for the
+/// tachometer, 217 MB against 516 MB for the baseline).
+#[test]
+fn the_stages_the_tachometer_and_the_baseline_are_in_the_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let x = dir.path().join("x.wav");
+    tone_wav(&x, 200_000);
+    // Reading 200 000 samples is estimated at 0.3 s, their speed comb with
+    // 32 stages at ±20 % at 0.5 s, without stages at 7 ms: 0.4 s lets the
+    // second through and not the first.
+    let budget = ["--rpm-search", "20", "--max-minutes", "0.00667"];
+    let r = analyze(&x, &budget);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let mut args = budget.to_vec();
+    for k in 0..32 {
+        args.push("--mesh");
+        args.push(["100:100", "98:98", "96:96", "94:94"][k % 4]);
+    }
+    let r = analyze(&x, &args);
+    refused(&r, &["speed comb", "--mesh 32 stages", "beyond the budget"]);
+
+    let t = dir.path().join("t.wav");
+    tach_wav(&t, 1_000_000, 2);
+    let r = analyze(
+        &t,
+        &["--tach", "2", "--column", "1", "--pulses-per-rev", "32"],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("tachometer"), "{}", r.stdout);
+    let size = std::fs::metadata(&t).unwrap().len() as f64;
+    let est = gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6;
+    let peak = r.peak_mb * 1.048_576;
+    assert!(
+        peak < est,
+        "tachometer: peak {peak:.0} MB, estimated {est:.0} MB"
+    );
+
+    let (a, b) = (dir.path().join("a.wav"), dir.path().join("b.wav"));
+    tone_wav(&a, 1_000_000);
+    tone_wav(&b, 1_000_003);
+    let r = analyze(
+        &a,
+        &["--rpm-search", "0", "--baseline", b.to_str().unwrap()],
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("NA4*"), "{}", r.stdout);
+    let est: f64 = [&a, &b]
+        .iter()
+        .map(|p| {
+            let size = std::fs::metadata(p).unwrap().len() as f64;
+            gearscope::budget::analyze(size, 2.0).parts[0].bytes / 1e6
+        })
+        .sum();
+    let peak = r.peak_mb * 1.048_576;
+    assert!(
+        peak < est,
+        "baseline: peak {peak:.0} MB, estimated {est:.0} MB"
+    );
+}
+
 /// A WAV header whose data chunk claims what the file does not hold: 2³¹
 /// samples (beyond the budget's values), 2²⁰ samples in a 300-byte file
 /// (reserved 8 MB for them before reading one; found by tests/fuzz_readers),
@@ -1245,12 +1383,76 @@ fn a_signal_while_the_outputs_are_written_leaves_no_temporary() {
             .filter(|p| std::fs::read_to_string(p).unwrap() == "old\n")
             .count();
         match o.status.code() {
+            // All old and said so, or (the signal after the commit) all new
+            // and said complete.
             Some(c) if c == code => assert!(
-                old == 0 || old == 8,
-                "signal {sig} at {after}: {old} of 8 old"
+                (old == 8 && !err.contains("complete"))
+                    || (old == 0 && err.contains("8 outputs written before are complete")),
+                "signal {sig} at {after}: {old} of 8 old: {err}"
             ),
             Some(0) => assert_eq!(old, 0),
             c => panic!("signal {sig} at {after}: {c:?} {err}"),
+        }
+    }
+}
+
+/// A signal right after `run`'s outputs are committed (the testing hook
+/// `GEARSCOPE_TEST_SIGNAL_AT=commit:N` sends it there and waits until it is
+/// handled) says the outputs are complete, not that they were removed, and
+/// every one is new; one after the command has its result
+/// (`finish:N`) is ignored: exit 0, nothing said. Before, both printed
+/// "the outputs being written were removed" and exited 143/130.
+#[test]
+fn a_signal_after_the_outputs_are_committed_tells_the_truth() {
+    let names = [
+        "response_healthy.csv",
+        "spectrum_healthy.csv",
+        "response_faulty.csv",
+        "spectrum_faulty.csv",
+        "psd_healthy.csv",
+        "psd_faulty.csv",
+        "indicators.csv",
+    ];
+    for (at, sig, code) in [
+        ("commit", libc::SIGTERM, 143),
+        ("commit", libc::SIGINT, 130),
+        ("finish", libc::SIGTERM, 0),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let (summary, csv) = (dir.path().join("s.json"), dir.path().join("csv"));
+        std::fs::create_dir(&csv).unwrap();
+        std::fs::write(&summary, "old\n").unwrap();
+        for n in names {
+            std::fs::write(csv.join(n), "old\n").unwrap();
+        }
+        let o = std::process::Command::new(assert_cmd::cargo::cargo_bin("gearscope"))
+            .args(["run", "--no-recording", "--quiet", "--summary"])
+            .arg(&summary)
+            .arg("--csv")
+            .arg(&csv)
+            .env("GEARSCOPE_TEST_SIGNAL_AT", format!("{at}:{sig}"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{at}:{sig}: {err}");
+        let old = std::iter::once(summary.clone())
+            .chain(names.iter().map(|n| csv.join(n)))
+            .filter(|p| std::fs::read_to_string(p).unwrap() == "old\n")
+            .count();
+        assert_eq!(old, 0, "{at}:{sig}: {old} of 8 old");
+        no_temporary(dir.path());
+        no_temporary(&csv);
+        if code == 0 {
+            assert_eq!(err.trim(), "", "{at}:{sig}");
+        } else {
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+            assert!(
+                err.contains(
+                    "no output was being written; the 8 outputs written before are complete"
+                ),
+                "{at}:{sig}: {err}"
+            );
+            assert!(!err.contains("removed"), "{err}");
         }
     }
 }

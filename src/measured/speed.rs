@@ -40,8 +40,14 @@ pub struct Refined {
 /// about 1 % of a bin for Hann: Smith & Serra, ICMC 1987; Grandke, IEEE
 /// Trans. Instrum. Meas. 32 (1983) 350), and `f` is the amplitude-weighted
 /// mean of `f_o / o`.
+///
+/// The spectrum is of the first [`signal::fast_fft_len_at_most`] samples
+/// (a length the FFT plans cheaply: 1 000 003 samples, a prime, held 240 MB
+/// against 170 MB for 1 000 000; at most 0.7 % of the samples dropped above
+/// 10 000 of them, 0.3 % above 100 000).
 pub fn refine(x: &[f64], fs: f64, nominal_hz: f64, orders: &[f64], search: f64) -> Refined {
-    let sp = signal::amplitude_spectrum(x, fs, Window::Hann);
+    let n = signal::fast_fft_len_at_most(x.len()).min(x.len());
+    let sp = signal::amplitude_spectrum(&x[..n], fs, Window::Hann);
     refine_in(&sp, nominal_hz, orders, search)
 }
 
@@ -69,7 +75,11 @@ pub fn refine_in(sp: &signal::Spectrum, nominal_hz: f64, orders: &[f64], search:
     let step = 0.25 * df / o_max;
     let n = ((2.0 * search * nominal_hz / step).ceil() as usize).clamp(1, 2_000_000);
     let lo = nominal_hz * (1.0 - search);
-    let score = |f: f64| orders.iter().map(|o| amp_at(o * f)).sum::<f64>();
+    let score = |f: f64| {
+        #[cfg(test)]
+        comb::add(orders.len());
+        orders.iter().map(|o| amp_at(o * f)).sum::<f64>()
+    };
     let (mut best, mut best_s) = (nominal_hz, f64::NEG_INFINITY);
     let mut best_i = 0;
     for i in 0..=n {
@@ -126,6 +136,23 @@ pub fn refine_in(sp: &signal::Spectrum, nominal_hz: f64, orders: &[f64], search:
         search,
         at_edge,
         line_order,
+    }
+}
+
+/// A count of the comb's line evaluations (one interpolated amplitude each),
+/// for the test of the work estimate (`budget::speed_comb`), per thread.
+#[cfg(test)]
+pub(crate) mod comb {
+    use std::cell::Cell;
+    thread_local! {
+        static LINES: Cell<u64> = const { Cell::new(0) };
+    }
+    pub(crate) fn add(n: usize) {
+        LINES.with(|c| c.set(c.get() + n as u64));
+    }
+    /// The count since the last call, reset.
+    pub(crate) fn take() -> u64 {
+        LINES.with(|c| c.replace(0))
     }
 }
 
