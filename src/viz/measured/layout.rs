@@ -59,7 +59,7 @@ pub enum MeasuredLayout {
 /// A group of views: each holds one view per trace, side by side, and, but
 /// for the notes, tabs (`STACKS`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Group {
+pub(super) enum Group {
     Signals,
     Spectra,
     Other,
@@ -90,7 +90,7 @@ const TREND: LayoutTable = [
 ];
 
 impl MeasuredLayout {
-    fn table(self) -> &'static LayoutTable {
+    pub(super) fn table(self) -> &'static LayoutTable {
         match self {
             MeasuredLayout::Dashboard => &DASHBOARD,
             MeasuredLayout::Spectra => &SPECTRA,
@@ -99,7 +99,7 @@ impl MeasuredLayout {
     }
 
     /// The (width, height) shares of `group`'s cell.
-    fn share(self, group: Group) -> (f64, f64) {
+    pub(super) fn share(self, group: Group) -> (f64, f64) {
         self.table()
             .iter()
             .find_map(|(r, row)| row.iter().find(|(g, _)| *g == group).map(|(_, c)| (*c, *r)))
@@ -241,7 +241,7 @@ pub(super) fn blueprint(
 /// The properties of a per-revolution indicator's view: a value range
 /// without the start-up revolutions, whose transient would flatten the
 /// trend (NA4 reaches 10⁴ there); none for another kind of view.
-pub(super) fn indicator_props(
+fn indicator_props(
     kind: &str,
     t: &MeasuredTrace,
     traces: &[&MeasuredTrace],
@@ -279,12 +279,12 @@ pub(super) fn indicator_props(
 /// Revolutions a value range of the per-revolution indicators leaves out:
 /// the first tenth of the record, at least one (NA4's running baseline of
 /// the first few revolutions is a handful of samples: its NA4 reaches 10⁴).
-pub(super) fn startup_revolutions(n: usize) -> usize {
+fn startup_revolutions(n: usize) -> usize {
     (n / 10).max(1).min(n.saturating_sub(1))
 }
 
 /// The per-revolution figure an indicator stack shows.
-pub(super) fn indicator_of(kind: &str) -> Option<fn(&crate::measured::RevolutionFigures) -> f64> {
+fn indicator_of(kind: &str) -> Option<fn(&crate::measured::RevolutionFigures) -> f64> {
     match kind {
         "indicators/na4" => Some(|r| r.na4),
         "indicators/kurtosis" => Some(|r| r.kurtosis),

@@ -56,7 +56,7 @@ use crate::measured::Measured;
 
 mod layout;
 pub use layout::MeasuredLayout;
-use layout::{blueprint, indicator_of, shown, startup_revolutions};
+use layout::{Group, blueprint, shown};
 
 /// One signal on the dashboard.
 pub struct MeasuredTrace<'a> {
