@@ -5,7 +5,7 @@
 
 use serde::Deserialize;
 
-use super::{CourseError, Figure, Figures};
+use super::{CourseError, Figure, Figures, put};
 use crate::measured::Measured;
 
 /// The built-in records' names.
@@ -74,70 +74,53 @@ impl MeasuredLesson {
 /// `baseline_…`): the speed used, the train's lines, the indicators.
 pub fn figures(m: &Measured, base: Option<&Measured>, na4_star: Option<f64>) -> Figures {
     let mut f = Figures::new();
-    let mut put = |k: &str, value: f64, unit: &'static str, words: &str| {
-        if value.is_finite() {
-            f.insert(k.to_string(), Figure::number(value, unit, words));
-        }
-    };
     let d = &m.diagnosis;
     let (fm, fr) = (d.mesh_frequency_hz, d.rotation_frequency_hz);
     put(
+        &mut f,
         "nominal_rpm",
         m.speed.nominal_rpm,
         "rpm",
         "the nominal speed given",
     );
     put(
+        &mut f,
         "speed_rpm",
         m.speed.rpm,
         "rpm",
         "the speed the analysis used",
     );
     put(
+        &mut f,
         "speed_offset",
         100.0 * (m.speed.rpm / m.speed.nominal_rpm - 1.0),
         "%",
         "the speed used against the nominal one",
     );
-    put("mesh_frequency", fm, "Hz", "mesh frequency f_m");
+    super::mesh_lines(&mut f, fm, fr, "shaft");
     put(
-        "rotation_frequency",
-        fr,
-        "Hz",
-        "shaft rotation frequency f_r",
-    );
-    put(
-        "lower_sideband",
-        fm - fr,
-        "Hz",
-        "first lower sideband f_m − f_r",
-    );
-    put(
-        "upper_sideband",
-        fm + fr,
-        "Hz",
-        "first upper sideband f_m + f_r",
-    );
-    put("revolution_period", 1e3 / fr, "ms", "one revolution");
-    put(
+        &mut f,
         "sideband_spacing",
         d.sidebands.measured_spacing_hz,
         "Hz",
         "spacing of the lines that stand out around the mesh harmonics",
     );
     put(
+        &mut f,
         "revolutions",
         d.revolutions as f64,
         "",
         "whole revolutions analysed",
     );
     put(
+        &mut f,
         "sample_rate",
         d.sample_rate_hz,
         "Hz",
         "sample rate after resampling",
     );
     put(
+        &mut f,
         "na4_star",
         na4_star.unwrap_or(f64::NAN),
         "",
@@ -152,7 +135,7 @@ pub fn figures(m: &Measured, base: Option<&Measured>, na4_star: Option<f64>) -> 
                 if prefix.is_empty() { "" } else { "baseline " },
                 d.label
             );
-            put(&format!("{prefix}{}", d.id), (d.get)(i), "", &words);
+            put(&mut f, &format!("{prefix}{}", d.id), (d.get)(i), "", &words);
         }
     }
     f.insert(

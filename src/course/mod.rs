@@ -219,6 +219,35 @@ pub fn figures(case: &Case, r: &RunResult) -> Figures {
     f
 }
 
+/// The mesh frequency `fm`, the rotation frequency `fr` of `shaft`, the
+/// first sidebands and the revolution's period (ms).
+fn mesh_lines(f: &mut Figures, fm: f64, fr: f64, shaft: &str) {
+    put(f, "mesh_frequency", fm, "Hz", "mesh frequency f_m");
+    let words = format!("{shaft} rotation frequency f_r");
+    put(f, "rotation_frequency", fr, "Hz", &words);
+    put(
+        f,
+        "lower_sideband",
+        fm - fr,
+        "Hz",
+        "first lower sideband f_m − f_r",
+    );
+    put(
+        f,
+        "upper_sideband",
+        fm + fr,
+        "Hz",
+        "first upper sideband f_m + f_r",
+    );
+    put(
+        f,
+        "revolution_period",
+        1e3 / fr,
+        "ms",
+        &format!("one {shaft} revolution"),
+    );
+}
+
 /// One figure into `f`, unless it is not a number.
 fn put(f: &mut Figures, k: &str, value: f64, unit: &'static str, words: &str) {
     if value.is_finite() {
@@ -244,35 +273,7 @@ fn geometry_figures(f: &mut Figures, case: &Case, r: &RunResult) {
         "",
         "gear teeth",
     );
-    put(f, "mesh_frequency", fm, "Hz", "mesh frequency f_m");
-    put(
-        f,
-        "rotation_frequency",
-        fr,
-        "Hz",
-        "pinion rotation frequency f_r",
-    );
-    put(
-        f,
-        "lower_sideband",
-        fm - fr,
-        "Hz",
-        "first lower sideband f_m − f_r",
-    );
-    put(
-        f,
-        "upper_sideband",
-        fm + fr,
-        "Hz",
-        "first upper sideband f_m + f_r",
-    );
-    put(
-        f,
-        "revolution_period",
-        1e3 / fr,
-        "ms",
-        "one pinion revolution",
-    );
+    mesh_lines(f, fm, fr, "pinion");
     put(
         f,
         "contact_ratio_transverse",
