@@ -328,6 +328,48 @@ mod tests {
         }
     }
 
+    /// The loaded law's gap tables look the faults up at every row slice
+    /// they compute: the fault checks the estimate counts for many broken
+    /// teeth (over one) are on the upper side of the lookups counted in the
+    /// code while the tables are built, and within a factor of 20.
+    #[test]
+    fn the_gap_table_estimate_covers_the_fault_count() {
+        let checks = |c: &Case| {
+            gap_tables(c)
+                .parts
+                .iter()
+                .find(|p| p.what == simulation::GAP_FAULT_CHECKS)
+                .map_or(0.0, |p| p.count)
+        };
+        let counted = |c: &Case| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let st = crate::stiffness::report(c);
+                crate::gear::fault::lookups::take();
+                std::hint::black_box(crate::analysis::gap_tables(c, &st));
+                crate::gear::fault::lookups::take() as f64
+            })
+        };
+        // A coarse angle step keeps the debug build's count quick.
+        let coarse = |n: usize| {
+            let mut c = with_faults(n, None, "slices = 8 ");
+            c.model.angle_step_rad = 0.5f64.to_radians();
+            c
+        };
+        let (one, many) = (coarse(1), coarse(40));
+        assert_eq!(many.model.contact, crate::config::ContactLaw::Loaded);
+        let measured = counted(&many) - counted(&one);
+        let estimated = checks(&many) - checks(&one);
+        assert!(measured > 0.0, "no lookups counted");
+        assert!(
+            estimated >= measured && estimated < 20.0 * measured,
+            "40 broken teeth: estimated {estimated:.3e} fault checks in the gap tables, counted {measured:.3e}"
+        );
+    }
+
     /// The speed comb sums every line of every stage at every trial speed:
     /// the estimate's count is on the upper side of the lines the refinement
     /// evaluates (counted in the code) and within a factor of 20, with no

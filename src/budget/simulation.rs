@@ -273,23 +273,36 @@ pub fn gap_tables(case: &Case) -> Estimate {
     let in_reach = case.pair.contact_ratio_total().ceil();
     let breakpoints = 2.0 * rows * n * in_reach;
     let computed = 2.0 * (per_rev * revs.min(1.0) + rows) * n * pairs;
-    Estimate {
-        parts: vec![Part {
-            what: "gap tables (breakpoints)",
-            count: breakpoints,
-            bytes: breakpoints * 136.0 * 1.5,
-            seconds: computed
-                * (S_PER_GAP_ROW_SLICE + 2.0 * case.faults.len() as f64 * S_PER_FAULT_CHECK)
-                + 0.014 * (per_rev * revs / 3600.0) * n / 64.0,
-            keys: format!(
-                "model.angle_step_deg = {}, model.slices = {}, {} faults",
-                case.model.angle_step_rad.to_degrees(),
-                slices_text(case),
-                case.faults.len()
-            ),
-        }],
+    let keys = format!(
+        "model.angle_step_deg = {}, model.slices = {}, {} faults",
+        case.model.angle_step_rad.to_degrees(),
+        slices_text(case),
+        case.faults.len()
+    );
+    let mut parts = vec![Part {
+        what: "gap tables (breakpoints)",
+        count: breakpoints,
+        bytes: breakpoints * 136.0 * 1.5,
+        seconds: computed * S_PER_GAP_ROW_SLICE + 0.014 * (per_rev * revs / 3600.0) * n / 64.0,
+        keys: keys.clone(),
+    }];
+    // Every row slice computed looks the fault list up twice (the tooth's
+    // profile and its contact), each scan the list's length.
+    if !case.faults.is_empty() {
+        let checks = computed * 2.0 * case.faults.len() as f64;
+        parts.push(Part {
+            what: GAP_FAULT_CHECKS,
+            count: checks,
+            bytes: 0.0,
+            seconds: checks * S_PER_FAULT_CHECK,
+            keys,
+        });
     }
+    Estimate { parts }
 }
+
+/// The part of [`gap_tables`] that counts the fault lookups.
+pub const GAP_FAULT_CHECKS: &str = "gap tables (fault checks)";
 
 /// Steps per mesh period the solver will take (the automatic choice from the
 /// highest natural frequency at an upper stiffness, 2.5× the ISO mesh
