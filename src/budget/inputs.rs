@@ -5,7 +5,9 @@
 use super::{Estimate, Part, bytes_text};
 
 /// Peak memory of `analyze` per sample read: 2.47 GB for 10 million samples
-/// with the speed refined (`scripts/analyze-10m.sh`), rounded up. An upper
+/// with the speed refined (`scripts/analyze-10m.sh`), rounded up, as measured
+/// before the cut below; the same files now peak at 1.61 GB (161 B a
+/// sample, CSV and WAV alike), and the constant is kept on the upper side. An upper
 /// side at every length since the record is cut to a length the FFT plans
 /// cheaply (`signal::fast_fft_len_at_most`; before, 2.1 M samples at 317
 /// samples a revolution peaked at 998 MB, 475 B a sample): measured
@@ -21,7 +23,8 @@ use super::{Estimate, Part, bytes_text};
 pub const ANALYZE_BYTES_PER_SAMPLE: f64 = 256.0;
 /// Time of `analyze` per sample read, end to end (reading, speed, order
 /// tracking, spectra, indicators): 15.2 s for 10 million samples from a
-/// CSV (`scripts/analyze-10m.sh`, release, a busy 2-core machine).
+/// CSV (`scripts/analyze-10m.sh`, release, a busy 2-core machine; 7.8 s
+/// on a quieter one after the FFT-length cut).
 const S_PER_SAMPLE_MEASURED: f64 = 1.5e-6;
 
 /// Bytes a sample takes in a measured file, by its extension: a 16-bit WAV

@@ -215,14 +215,16 @@ mod tests {
 
     /// The measured-signal estimate against `scripts/analyze-10m.sh`: the
     /// 10-million-sample CSV (86 MB) and 16-bit WAV (20 MB) each peaked at
-    /// 2.47 GB; the estimate counts their samples from the file size and
-    /// lands within 10 % of that peak for both.
+    /// 2.47 GB before the FFT-length cut (1.61 GB after it); the estimate
+    /// counts their samples from the file size and lands within 10 % of the
+    /// former peak for both, on the upper side of the present one.
     #[test]
     fn the_analyze_estimate_matches_the_ten_million_sample_files() {
         for (file, bytes) in [("a.csv", 86e6), ("a.wav", 20e6)] {
             let e = analyze(bytes, file_bytes_per_sample(std::path::Path::new(file)));
             let mem = e.parts[0].bytes;
             assert!((mem / 2.47e9 - 1.0).abs() < 0.1, "{file}: {mem:e} B");
+            assert!(mem > 1.61e9, "{file}: {mem:e} B below the measured peak");
         }
     }
 
