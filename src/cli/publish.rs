@@ -19,7 +19,11 @@ pub struct PublishArgs {
     /// Folder to write the site into (created; files of a former course in it are replaced).
     pub dir: PathBuf,
     /// A lessons file of your own (TOML: title, intro, [[lesson]] with title, cases,
-    /// text, show, layout, chart and [[lesson.question]] ask/answer; see
+    /// also, text, show, layout, chart, [[lesson.question]] ask/answer, and
+    /// optionally [lesson.grow] (base, keys, values, label, indicators, rise: a
+    /// fault grown over sizes) or [lesson.measured] (file, baseline, rpm, teeth,
+    /// column, simulate, seconds: a record analysed as `analyze` does; file
+    /// "synthetic" or "synthetic-healthy" for the built-in records); see
     /// assets/course/course.toml). Default: the built-in course.
     #[arg(long, value_name = "FILE")]
     pub lessons: Option<PathBuf>,
