@@ -1180,6 +1180,30 @@ fn the_guide_writes_the_fault_in_words_and_this_pinions_orders() {
     assert!(g.contains(&format!("f_m = {fm:.1} Hz")), "{g}");
 }
 
+/// The summary's natural frequency at the mean mesh stiffness is the
+/// torsional model's analytic one, f = √(k̄ / m_e) / 2π (the one-mode
+/// reduction), below the stiffest instant's that sets the step; the guide
+/// and the expected resonance speed (f / z₁ · 60) say it.
+#[test]
+fn the_summary_gives_the_natural_frequency_at_the_mean_stiffness() {
+    let mut case = Case::from_preset("seed").unwrap();
+    case.dynamics.record_revolutions = Some(2);
+    let r = gearscope::analysis::run(&case, &Default::default(), &|_| {}).unwrap();
+    let k_mean = r.stiffness.healthy.mean();
+    let m_e = r.drivetrain.equivalent_mass_kg();
+    let analytic = (k_mean / m_e).sqrt() / std::f64::consts::TAU;
+    let (f, rpm) = gearscope::analysis::mean_stiffness_resonance(&r);
+    assert!((f / analytic - 1.0).abs() < 1e-9, "{f} against {analytic}");
+    assert!(f < r.healthy.response.natural_frequency_hz, "{f}");
+    assert!((rpm - f / 19.0 * 60.0).abs() < 1e-9);
+    let g = gearscope::analysis::markdown_summary(&case, &r).guide;
+    assert!(
+        g.contains(&format!("at the mean mesh stiffness it is {f:.0} Hz")),
+        "{g}"
+    );
+    assert!(g.contains(&format!("expected near {rpm:.0} rpm")), "{g}");
+}
+
 // ---------- work estimates ----------
 
 /// The work estimate counts what the run produces: the recorded samples of a

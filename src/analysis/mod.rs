@@ -23,7 +23,7 @@ pub use diagnosis::{
     shaft_frequency_hz, shaft_order,
 };
 pub use gaps::{GEAR_ERROR_TABLE_LIMIT_BYTES, gap_model, gap_tables, modifications};
-pub use markdown::{Markdown, markdown_summary};
+pub use markdown::{Markdown, markdown_summary, mean_stiffness_resonance};
 pub use summary::{headline_table, indicator_csv, indicator_table, sig4};
 
 use crate::config::Case;

@@ -98,8 +98,11 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
         let conds: Vec<_> = std::iter::once(&result.healthy)
             .chain(result.faulty.iter())
             .collect();
+        let (f_mean, resonance_rpm) = gearscope::analysis::mean_stiffness_resonance(&result);
         let v = serde_json::json!({
             "mesh_frequency_hz": result.mesh_frequency_hz,
+            "natural_frequency_mean_stiffness_hz": f_mean,
+            "primary_resonance_rpm": resonance_rpm,
             "rotation_frequency_hz": result.rotation_frequency_hz,
             "fault_shaft": result.shafts[0].name(),
             "fault_rotation_frequency_hz": result.fault_rotation_frequency_hz,
