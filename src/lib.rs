@@ -32,7 +32,6 @@ pub mod signal;
 pub mod stiffness;
 pub mod sweep;
 pub mod validity;
-pub mod views;
 #[cfg(feature = "viz")]
 pub mod viz;
 

@@ -14,6 +14,7 @@ mod diagnosis;
 mod gaps;
 mod markdown;
 mod summary;
+pub mod views;
 
 use std::sync::Arc;
 
@@ -407,7 +408,7 @@ pub fn run(
     let mut teeth = None;
     let result = rayon::in_place_scope(|s| {
         if opts.recording {
-            s.spawn(|_| teeth = crate::views::teeth(case));
+            s.spawn(|_| teeth = crate::analysis::views::teeth(case));
         }
         run_conditions(case, opts, progress)
     });
@@ -416,8 +417,8 @@ pub fn run(
         progress("animation frames");
         let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
         let (spectrogram, frames) = rayon::join(
-            || crate::views::spectrogram(cond, 3.5 * result.mesh_frequency_hz),
-            || crate::views::frames(case, &result),
+            || crate::analysis::views::spectrogram(cond, 3.5 * result.mesh_frequency_hz),
+            || crate::analysis::views::frames(case, &result),
         );
         result.views = Some(RecordingViews {
             spectrogram,
@@ -525,14 +526,14 @@ fn run_conditions(
     })
 }
 
-/// What a recording's animated and short-time views show ([`crate::views`]).
+/// What a recording's animated and short-time views show ([`crate::analysis::views`]).
 #[derive(Debug, Clone)]
 pub struct RecordingViews {
-    pub frames: crate::views::Frames,
+    pub frames: crate::analysis::views::Frames,
     /// Spectrogram of the faulty acceleration (the healthy one without a
     /// fault) up to 3.5 mesh harmonics.
-    pub spectrogram: crate::views::Spectrogram,
+    pub spectrogram: crate::analysis::views::Spectrogram,
     /// The finite-element picture of the loaded tooth, healthy and with its
-    /// crack or break ([`crate::views::teeth`]); `None` if it failed.
+    /// crack or break ([`crate::analysis::views::teeth`]); `None` if it failed.
     pub teeth: Option<crate::fe::picture::TeethPicture>,
 }

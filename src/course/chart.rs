@@ -109,10 +109,10 @@ pub fn svg_chart(title: &str, x_title: &str, y_title: &str, series: &[Series]) -
     s
 }
 
-/// Thin a curve to at most about `n` points, every peak kept ([`crate::views::min_max`]).
+/// Thin a curve to at most about `n` points, every peak kept ([`crate::analysis::views::min_max`]).
 fn thin(x: &[f64], y: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
     let len = x.len().min(y.len());
-    crate::views::min_max(&x[..len], &y[..len], n / 2)
+    crate::analysis::views::min_max(&x[..len], &y[..len], n / 2)
 }
 
 const COLOURS: [[&str; 2]; 6] = [

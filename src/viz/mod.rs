@@ -1,5 +1,5 @@
 //! The Rerun recording: the only module that imports `rerun`. It converts the
-//! plain results of [`crate::analysis`] and [`crate::views`] into Rerun
+//! plain results of [`crate::analysis`] and [`crate::analysis::views`] into Rerun
 //! archetypes, lays out a blueprint with stored view properties and saves the
 //! file atomically. It computes no physics.
 //!

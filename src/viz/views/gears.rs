@@ -235,7 +235,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
                 .columns_of_unit_batches()?,
         )?;
     }
-    let max_load = super::plane::max_load(fr);
+    let max_load = fr.max_load_n_per_m();
     let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
     let (s, co) = pair.working_pressure_angle_rad.sin_cos();
     // Unit vector along the line of action from T1 to T2: the pinion

@@ -19,7 +19,7 @@ use rerun::external::re_sdk_types::blueprint::components::Corner2D;
 
 use super::board::{Board, Property, prop};
 use super::{Ctx, Layout};
-use crate::views::SHOWN_REVOLUTIONS;
+use crate::analysis::views::SHOWN_REVOLUTIONS;
 
 /// The blueprint of `ctx` and the properties of its views; an error when
 /// `--show` names no view.
@@ -549,7 +549,7 @@ pub fn resample(t: &[f64], v: &[f64], at: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-pub use crate::views::min_max;
+pub use crate::analysis::views::min_max;
 
 #[cfg(test)]
 mod tests {

@@ -18,15 +18,6 @@ const ZONE: [u8; 3] = [150, 150, 150];
 const PITCH: [u8; 3] = [110, 110, 230];
 const TEXT: [u8; 3] = [200, 200, 200];
 
-/// The largest load per unit length over all frames, N/m (the colour scale's top).
-pub fn max_load(fr: &crate::views::Frames) -> f64 {
-    fr.contacts
-        .iter()
-        .flatten()
-        .map(|c| c.load_n_per_m)
-        .fold(0.0, f64::max)
-}
-
 /// Extent of the diagram in mm: (roll min, roll max) covering the zone and every contact.
 fn roll_extent(ctx: &Ctx) -> (f64, f64) {
     let pair = &ctx.main().case.pair;
@@ -235,7 +226,7 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         return Err(anyhow::anyhow!("the run computed no animation frames"));
     };
     let fr = &views.frames;
-    let top = max_load(fr);
+    let top = fr.max_load_n_per_m();
     log_legend(rec, &f, top)?;
     for (i, contacts) in fr.contacts.iter().enumerate() {
         rec.set_duration_secs("time", fr.time_s[i]);

@@ -17,7 +17,7 @@ const RANGE_DB: f64 = 60.0;
 /// Room right of the frame for the colour scale and its labels, px.
 pub(crate) const COLOUR_SCALE_PX: f64 = 76.0;
 
-fn axes(ctx: &Ctx, sg: &crate::views::Spectrogram) -> Axes {
+fn axes(ctx: &Ctx, sg: &crate::analysis::views::Spectrogram) -> Axes {
     let hop = match sg.time_s.as_slice() {
         [a, b, ..] => b - a,
         _ => 1e-3,
@@ -42,7 +42,7 @@ fn axes(ctx: &Ctx, sg: &crate::views::Spectrogram) -> Axes {
     .in_panel(w, h)
 }
 
-fn spectrogram<'a>(ctx: &'a Ctx) -> Option<&'a crate::views::Spectrogram> {
+fn spectrogram<'a>(ctx: &'a Ctx) -> Option<&'a crate::analysis::views::Spectrogram> {
     ctx.main().result.views.as_ref().map(|v| &v.spectrogram)
 }
 

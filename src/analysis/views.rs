@@ -134,6 +134,18 @@ pub struct Frames {
     pub slice_width_m: f64,
 }
 
+impl Frames {
+    /// The largest load per unit length over all frames, N/m (the top of
+    /// the load colour scale the 3D lines and the plane of action share).
+    pub fn max_load_n_per_m(&self) -> f64 {
+        self.contacts
+            .iter()
+            .flatten()
+            .map(|c| c.load_n_per_m)
+            .fold(0.0, f64::max)
+    }
+}
+
 /// `v` sampled on `n` equal steps over `period`, at angle `th` (periodic, linear).
 fn interpolate_periodic(v: &[f64], n: usize, th: f64, period: f64) -> f64 {
     if n == 0 {
