@@ -400,21 +400,29 @@ fn one_huge_csv_line_is_one_line() {
     assert!(r.peak_mb < 200.0, "peak {} MB", r.peak_mb);
 }
 
-/// A 16-bit mono WAV header claiming `samples`, its data sparse (zeros).
-fn sparse_wav(path: &Path, samples: u32) {
+/// The 44-byte header of a 16-bit PCM WAV at 20 kHz with `channels`
+/// channels claiming `frames` frames.
+fn wav_header(channels: u16, frames: u32) -> Vec<u8> {
+    let block = 2 * u32::from(channels);
     let mut h = Vec::new();
     h.extend(b"RIFF");
-    h.extend((36 + 2 * samples).to_le_bytes());
+    h.extend((36 + block * frames).to_le_bytes());
     h.extend(b"WAVEfmt ");
     h.extend(16u32.to_le_bytes());
     h.extend(1u16.to_le_bytes());
-    h.extend(1u16.to_le_bytes());
+    h.extend(channels.to_le_bytes());
     h.extend(20_000u32.to_le_bytes());
-    h.extend(40_000u32.to_le_bytes());
-    h.extend(2u16.to_le_bytes());
+    h.extend((20_000 * block).to_le_bytes());
+    h.extend((block as u16).to_le_bytes());
     h.extend(16u16.to_le_bytes());
     h.extend(b"data");
-    h.extend((2 * samples).to_le_bytes());
+    h.extend((block * frames).to_le_bytes());
+    h
+}
+
+/// A 16-bit mono WAV header claiming `samples`, its data sparse (zeros).
+fn sparse_wav(path: &Path, samples: u32) {
+    let h = wav_header(1, samples);
     std::fs::write(path, &h).unwrap();
     let f = std::fs::OpenOptions::new().write(true).open(path).unwrap();
     f.set_len(h.len() as u64 + 2 * samples as u64).unwrap();
@@ -470,19 +478,7 @@ fn the_analyze_estimate_covers_a_record_of_awkward_length() {
 /// A 16-bit two-channel WAV at 20 kHz of `frames` frames: the tone of
 /// [`tone_wav`] and a tachometer pulse every `every` samples.
 fn tach_wav(path: &Path, frames: u32, every: u32) {
-    let mut h = Vec::new();
-    h.extend(b"RIFF");
-    h.extend((36 + 4 * frames).to_le_bytes());
-    h.extend(b"WAVEfmt ");
-    h.extend(16u32.to_le_bytes());
-    h.extend(1u16.to_le_bytes());
-    h.extend(2u16.to_le_bytes());
-    h.extend(20_000u32.to_le_bytes());
-    h.extend(80_000u32.to_le_bytes());
-    h.extend(4u16.to_le_bytes());
-    h.extend(16u16.to_le_bytes());
-    h.extend(b"data");
-    h.extend((4 * frames).to_le_bytes());
+    let mut h = wav_header(2, frames);
     let fr = 3785.0 / 60.0;
     for i in 0..frames {
         let th = 2.0 * std::f64::consts::PI * fr * f64::from(i) / 20_000.0;
