@@ -169,23 +169,19 @@ pub(super) fn analyse(label: &'static str, r: Response, case: &Case, detail: Det
     let fs = r.sample_rate_hz();
     let order = shaft_order(case);
     let teeth = order.map(|m| case.pair.gears[m.index()].teeth);
-    let d = diagnose_with(
-        &r.acceleration_m_s2,
-        fs,
-        shaft_frequency_hz(case, order[0]),
-        teeth[0] as usize,
-        Window::Hann,
-        detail,
-    );
+    let on_shaft = |k: usize, detail| {
+        diagnose_with(
+            &r.acceleration_m_s2,
+            fs,
+            shaft_frequency_hz(case, order[k]),
+            teeth[k] as usize,
+            Window::Hann,
+            detail,
+        )
+    };
+    let d = on_shaft(0, detail);
     // The other shaft: its figures only (the spectra shown are the first's).
-    let other = diagnose_with(
-        &r.acceleration_m_s2,
-        fs,
-        shaft_frequency_hz(case, order[1]),
-        teeth[1] as usize,
-        Window::Hann,
-        Detail::Figures,
-    );
+    let other = on_shaft(1, Detail::Figures);
     let shafts = vec![
         shaft_analysis(order[0], teeth[0], &d, &r),
         shaft_analysis(order[1], teeth[1], &other, &r),
