@@ -66,12 +66,8 @@ pub struct Grow {
 impl Grow {
     /// Check the description (before any work); `lesson` numbers the message.
     pub fn check(&self, lesson: usize) -> Result<(), CourseError> {
-        let bad = |key: &str, value: String, allowed: &str| CourseError::Grow {
-            lesson,
-            key: key.to_string(),
-            value,
-            allowed: allowed.to_string(),
-        };
+        let bad =
+            |key: &str, value: String, allowed: &str| CourseError::key(lesson, key, value, allowed);
         if self.values.len() < 2
             || self.values.len() > MAX_SIZES
             || self.values.iter().any(|v| !v.is_finite())

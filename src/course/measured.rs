@@ -39,11 +39,8 @@ pub struct MeasuredLesson {
 impl MeasuredLesson {
     /// Check the description (before any work).
     pub fn check(&self, lesson: usize) -> Result<(), CourseError> {
-        let bad = |key: &str, value: String, allowed: &str| CourseError::Grow {
-            lesson,
-            key: format!("measured.{key}"),
-            value,
-            allowed: allowed.to_string(),
+        let bad = |key: &str, value: String, allowed: &str| {
+            CourseError::key(lesson, &format!("measured.{key}"), value, allowed)
         };
         if !(self.rpm.is_finite() && self.rpm > 0.0 && self.rpm <= 1e6) {
             return Err(bad("rpm", format!("{}", self.rpm), "(0, 1e6] rpm"));

@@ -110,12 +110,24 @@ pub enum CourseError {
         known: String,
     },
     #[error("lessons file: lesson {lesson}: {key} = {value}; allowed: {allowed}")]
-    Grow {
+    Key {
         lesson: usize,
         key: String,
         value: String,
         allowed: String,
     },
+}
+
+impl CourseError {
+    /// A lesson's key whose value is outside what is allowed.
+    pub fn key(lesson: usize, key: &str, value: impl Into<String>, allowed: &str) -> CourseError {
+        CourseError::Key {
+            lesson,
+            key: key.to_string(),
+            value: value.into(),
+            allowed: allowed.to_string(),
+        }
+    }
 }
 
 /// Cases a lesson may hold (a comparison holds 2 to 6 runs).
@@ -131,11 +143,8 @@ impl Course {
             return Err(CourseError::Empty);
         }
         for (i, l) in c.lessons.iter().enumerate() {
-            let bad = |key: &str, value: &str, allowed: &str| CourseError::Grow {
-                lesson: i + 1,
-                key: key.to_string(),
-                value: value.to_string(),
-                allowed: allowed.to_string(),
+            let bad = |key: &str, value: &str, allowed: &str| {
+                CourseError::key(i + 1, key, value, allowed)
             };
             if let Some(g) = &l.grow {
                 g.check(i + 1)?;
