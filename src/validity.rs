@@ -10,8 +10,9 @@
 //! * **Corner contact within half a base pitch** of the path's ends
 //!   ([`MAX_OUTSIDE_PITCHES`]). The loaded law takes a slice outside the
 //!   path as a rigid tip corner touching the other flank, its gap from the
-//!   undeformed profiles and its stiffness from the path's end
-//!   (gear-physics.md §9.2). Half a base pitch out the corner has rolled
+//!   undeformed profiles and each tooth's compliance at its own load point
+//!   (the contacted flank down to its form circle, the corner tooth at its
+//!   tip: [`crate::stiffness::span`]; gear-physics.md §9.2). Half a base pitch out the corner has rolled
 //!   halfway to where the next tooth's involute takes over; there the
 //!   deformed profiles, not the rigid ones, decide where the teeth touch,
 //!   and an independent rebuild of `seed-heavy` with the same gap tables
@@ -21,7 +22,7 @@
 //!   undeformed pair at the actual pinion angle, a small-displacement model
 //!   (linear elasticity of the teeth; Timoshenko & Goodier §1). 5 % of the
 //!   seed pair's 9.4 mm base pitch is 0.47 mm, three times the default
-//!   run's 162 µm.
+//!   run's 163 µm.
 //! * **Vibration velocity within 20 % of the base-circle speed**
 //!   ([`MAX_VELOCITY_SHARE`]): the mesh is evaluated at the rotation the
 //!   solver integrates, but the friction's sliding direction, the mesh

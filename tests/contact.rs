@@ -7,8 +7,8 @@ use common::{max_abs_diff, preset, with};
 use gearscope::config::Case;
 use gearscope::dynamics::{self, Drivetrain, LoadedMesh, SolverOptions};
 use gearscope::stiffness::loaded::{
-    GapModel, GapTable, Modifications, approach_gap, brute_force_gap, recess_gap, solve_sorted,
-    sort_by_gap, static_analysis,
+    GapModel, GapTable, Modifications, approach_corner, approach_gap, brute_force_contact,
+    brute_force_gap, recess_corner, recess_gap, solve_sorted, sort_by_gap, static_analysis,
 };
 
 fn tips(c: &Case) -> [f64; 2] {
@@ -85,6 +85,94 @@ fn corner_gaps_match_a_brute_force_minimum_over_both_flanks() {
     // On the path the flanks touch: the brute-force minimum is zero.
     let mid = 0.5 * (p.roll_start_m + p.roll_end_m);
     assert!(brute_force_gap(p, mid, rc, 4000).abs() < 1e-7);
+}
+
+/// Where a corner touches: the corner's contact radius on the other flank is
+/// the brute-force minimum's, within its sampling, on both sides of the path.
+#[test]
+fn the_corner_touches_where_the_brute_force_minimum_lies() {
+    let c = preset("seed");
+    let p = &c.pair;
+    let rc = tips(&c);
+    for i in 1..=20 {
+        let u = i as f64 * 1e-4;
+        for (x1, side) in [(p.roll_start_m - u, 0usize), (p.roll_end_m + u, 1)] {
+            let (g, rho) = if side == 0 {
+                approach_corner(p, x1, rc[1], rc[0])
+            } else {
+                recess_corner(p, x1, rc[0], rc[1])
+            };
+            let (bg, brho, flank) = brute_force_contact(p, x1, rc, 8000);
+            assert_eq!(flank, side, "u {u}: the other flank touches first");
+            assert!((bg - g).abs() < 2e-3 * g + 2e-8, "u {u}: {g:e} vs {bg:e}");
+            // The flank is sampled every (r_a − r_f)/8000 ≈ 0.9 µm.
+            assert!((brho - rho).abs() < 2e-6, "u {u}: radius {rho} vs {brho}");
+        }
+    }
+}
+
+/// A slice in corner contact takes each tooth's compliance at its own load
+/// point: the contacted flank at the corner's contact radius (found by the
+/// brute force), the corner tooth at its tip (gear-physics.md §9.2), not both
+/// at the path's end.
+#[test]
+fn a_corner_contact_takes_each_tooth_at_its_own_load_point() {
+    let c = preset("seed-spur");
+    let st = model_and_gaps(&c);
+    let m = &st.model;
+    let p = &c.pair;
+    let gm = GapModel::new(m, Modifications::default(), 60e-6);
+    let rc = tips(&c);
+    let db = p.face_width_m / m.slices as f64;
+    let hertz = m.pair_terms(0.0).0;
+    let roll = |i: usize, r: f64| {
+        let rb = p.gears[i].base_radius_m;
+        let x = (r * r - rb * rb).sqrt();
+        if i == 0 { x } else { p.line_of_action_m - x }
+    };
+    let (mut n, mut worst, mut moved) = (0, 0.0f64, 0.0f64);
+    let mut out = Vec::new();
+    for k in 0..200 {
+        let theta = 2.0 * std::f64::consts::PI / p.gears[0].teeth as f64 * k as f64 / 200.0;
+        gm.slices(theta, false, &mut out);
+        for sg in out.iter().filter(|s| !s.on_path) {
+            let (_, rho, flank) = brute_force_contact(p, sg.roll_m, rc, 8000);
+            let s_contact = roll(flank, rho) - p.roll_start_m;
+            let s_corner = if flank == 0 {
+                0.0
+            } else {
+                p.path_of_contact_m()
+            };
+            let t = [
+                sg.pair.rem_euclid(p.gears[0].teeth as i64) as u32,
+                sg.pair.rem_euclid(p.gears[1].teeth as i64) as u32,
+            ];
+            let s = if flank == 0 {
+                [s_contact, s_corner]
+            } else {
+                [s_corner, s_contact]
+            };
+            let comp = |s: [f64; 2]| {
+                hertz
+                    + m.tooth_compliance(gearscope::gear::Member::Pinion, t[0], sg.slice, s[0])
+                    + m.tooth_compliance(gearscope::gear::Member::Gear, t[1], sg.slice, s[1])
+            };
+            let want = db / comp(s);
+            let path_end = db / comp([s_corner, s_corner]);
+            worst = worst.max((sg.stiffness_n_per_m / want - 1.0).abs());
+            moved = moved.max((path_end / want - 1.0).abs());
+            n += 1;
+        }
+    }
+    eprintln!(
+        "{n} corner slices: within {:.2e} of the load-point compliance; the path-end value differs by up to {:.3} %",
+        worst,
+        moved * 100.0
+    );
+    assert!(n > 20, "{n} corner slices");
+    assert!(worst < 1e-4, "{worst:e}");
+    // The test tells the two apart: the path end's value is visibly off.
+    assert!(moved > 1e-3, "path end within {moved:e}");
 }
 
 fn model_and_gaps(c: &Case) -> gearscope::stiffness::StiffnessReport {

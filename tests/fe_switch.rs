@@ -9,7 +9,7 @@ use gearscope::fe::{FeOptions, Tooth0, ToothFe};
 use gearscope::gear::Member;
 use gearscope::gear::fault::{Crack, CrackStart, FaultMap};
 use gearscope::stiffness::MeshModel;
-use gearscope::stiffness::fe_tables::{FE_POSITIONS, FeTables};
+use gearscope::stiffness::fe_tables::{FE_INTERVALS, FeTables};
 
 mod common;
 use common::{fe_reference as reference, floats};
@@ -142,8 +142,8 @@ fn the_table_reads_the_body_between_its_positions() {
     .expect("body");
     let path = case.pair.path_of_contact_m();
     let mut worst = 0.0f64;
-    for k in 0..FE_POSITIONS - 1 {
-        let s = path * (k as f64 + 0.5) / (FE_POSITIONS - 1) as f64;
+    for k in 0..FE_INTERVALS {
+        let s = path * (k as f64 + 0.5) / FE_INTERVALS as f64;
         let direct = fe
             .compliance(case.pair.contact_radii(case.pair.roll_start_m + s)[0])
             .expect("compliance");
@@ -152,6 +152,55 @@ fn the_table_reads_the_body_between_its_positions() {
     }
     eprintln!("worst interpolation error {:.4} %", worst * 100.0);
     assert!(worst < 5e-4, "{:.3} %", worst * 100.0);
+}
+
+/// Outside the path (the loaded law's corner contact) the tables read each
+/// tooth at its own load point: the contacted flank (the pinion before the
+/// path, the gear after it) as the body solved directly at that radius,
+/// within 0.05 %, down to its form circle; the corner tooth at its tip.
+#[test]
+fn outside_the_path_each_tooth_is_read_at_its_own_load_point() {
+    let case = Case::from_preset("seed-spur").expect("preset");
+    let p = &case.pair;
+    let t =
+        FeTables::new(p, &case.material, &FaultMap::new(&[]), Default::default()).expect("tables");
+    let opt = FeOptions::for_module(p.normal_module_m);
+    let (lo, hi) = t.span.range();
+    let path = p.path_of_contact_m();
+    eprintln!(
+        "span {:.3} … {:.3} mm around a {:.3} mm path, {} positions",
+        lo * 1e3,
+        hi * 1e3,
+        path * 1e3,
+        t.span.points
+    );
+    assert!(lo < -0.5e-3 && hi > path + 0.5e-3, "{lo} {hi}");
+    for (i, side) in [(0usize, [lo, 0.0]), (1, [path, hi])] {
+        let g = &p.gears[i];
+        let fe = ToothFe::new(g, &case.material, Tooth0::Healthy, opt).expect("body");
+        let mut worst = 0.0f64;
+        for k in 0..12 {
+            let s = side[0] + (side[1] - side[0]) * (k as f64 + 0.5) / 12.0;
+            let r = p.contact_radii(p.roll_start_m + s)[i];
+            let direct = fe.compliance(r).expect("compliance");
+            worst = worst.max((t.at(&t.healthy[i], s) / direct - 1.0).abs());
+        }
+        eprintln!("gear {i}: worst {:.4} % outside the path", worst * 100.0);
+        assert!(worst < 5e-4, "gear {i}: {:.3} %", worst * 100.0);
+        // The corner tooth (the other one) stays at its tip.
+        let o = 1 - i;
+        let tip = t.at(&t.healthy[o], if i == 0 { 0.0 } else { path });
+        let far = t.at(&t.healthy[o], if i == 0 { lo } else { hi });
+        assert!(
+            (far / tip - 1.0).abs() < 1e-12,
+            "corner tooth {o}: {far} vs {tip}"
+        );
+    }
+    let (sap, form) = (t.at(&t.healthy[0], 0.0), t.at(&t.healthy[0], lo));
+    eprintln!(
+        "pinion at its form circle: {:.4} of its SAP compliance",
+        form / sap
+    );
 }
 
 /// A tapered front is solved at four depths; a slice between two of them

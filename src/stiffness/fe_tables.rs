@@ -2,12 +2,13 @@
 //! body model ([`crate::fe`], `model.tooth_compliance = "fe"`).
 //!
 //! Each gear body is meshed and factored once healthy ([`crate::fe::ToothFe`])
-//! and once per crack depth level, then solved at [`FE_POSITIONS`] contact
-//! positions spaced evenly along the path of contact; the 401-point roll table
-//! of [`super::MeshModel`] interpolates them with a cubic (Catmull–Rom) curve,
-//! whose error on the seed pinion is below 0.05 % (`tests/fe_switch.rs`). The
-//! contact positions outside the path (the loaded law's corner contact) take
-//! the value at the path's end, as the beam tables do.
+//! and once per crack depth level, then solved at contact positions spaced
+//! evenly, [`FE_INTERVALS`] steps along the path of contact and as many more
+//! with the same step outside it as the loaded law's corner contact needs
+//! ([`super::span::RollSpan`]: the contacted flank down to its form circle,
+//! the corner tooth at its tip); the roll table of [`super::MeshModel`]
+//! interpolates them with a cubic (Catmull–Rom) curve, whose error on the
+//! seed pinion is below 0.05 % (`tests/fe_switch.rs`).
 //!
 //! **Crack fronts** (the slices of a helical pair at their own depth): a
 //! front with at most [`MAX_LEVELS`] distinct depths (a uniform front: one) is
@@ -24,14 +25,15 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use super::span::RollSpan;
 use crate::config::Material;
 use crate::fe::{FeError, FeOptions, FeStats, Tooth0, ToothFe};
 use crate::gear::fault::{Crack, FaultMap};
 use crate::gear::{FaultKind, GearPair, Member};
 
-/// Contact positions solved per body, evenly spaced from the start to the
-/// end of the path of contact.
-pub const FE_POSITIONS: usize = 81;
+/// Steps between the contact positions solved per body over the path of
+/// contact (the positions outside it take the same step).
+pub const FE_INTERVALS: usize = 80;
 
 /// Depth levels solved for a crack whose front is not uniform.
 pub const MAX_LEVELS: usize = 4;
@@ -53,8 +55,8 @@ pub struct CrackLevels {
 /// at every crack's depth levels.
 #[derive(Debug, Clone)]
 pub struct FeTables {
-    /// Path length the positions span, m.
-    pub path_m: f64,
+    /// The roll positions solved (from the start of active profile).
+    pub span: RollSpan,
     /// Compliance per unit width (m²/N) at the FE positions, pinion and gear.
     pub healthy: [Vec<f64>; 2],
     pub cracks: Vec<CrackLevels>,
@@ -108,12 +110,10 @@ fn body(
         Some(c) => ToothFe::cracked(g, mat, c, options)?,
         None => ToothFe::new(g, mat, Tooth0::Healthy, options)?,
     };
-    let path = pair.path_of_contact_m();
-    let radii: Vec<f64> = (0..FE_POSITIONS)
-        .map(|k| {
-            let s = path * k as f64 / (FE_POSITIONS - 1) as f64;
-            pair.contact_radii(pair.roll_start_m + s)[i]
-        })
+    let radii: Vec<f64> = RollSpan::new(pair, FE_INTERVALS)
+        .grid()
+        .into_iter()
+        .map(|s| RollSpan::radius(pair, i, s))
         .collect();
     let c = fe.compliances(&radii)?;
     Ok((c, fe.stats))
@@ -178,7 +178,7 @@ impl FeTables {
                 .collect();
         }
         Ok(FeTables {
-            path_m: pair.path_of_contact_m(),
+            span: RollSpan::new(pair, FE_INTERVALS),
             healthy,
             cracks,
             stats,
@@ -250,40 +250,36 @@ impl FeTables {
     }
 
     /// `values` at the FE positions read at roll position `s` from the start
-    /// of the path (Catmull–Rom between the positions, clamped to the path).
+    /// of the path (Catmull–Rom between the positions, clamped to the span).
     pub fn at(&self, values: &[f64], s: f64) -> f64 {
         let n = values.len();
         if n < 2 {
             return values.first().copied().unwrap_or(0.0);
         }
-        let x = (s / self.path_m * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
+        let x = self.span.index(s).min((n - 1) as f64);
         let i = (x.floor() as usize).min(n - 2);
         let t = x - i as f64;
-        let p = |k: isize| {
-            let k = k.clamp(0, n as isize - 1) as usize;
-            values[k]
-        };
-        let i = i as isize;
-        let (p0, p1, p2, p3) = (p(i - 1), p(i), p(i + 1), p(i + 2));
-        // Ghost points at the ends continue the parabola through the last
-        // three positions (exact for a quadratic up to the ends).
-        let p0 = if i == 0 {
-            if n >= 3 {
-                3.0 * p1 - 3.0 * p2 + p3
-            } else {
-                2.0 * p1 - p2
-            }
+        // Within the piece (approach, path, recess) that holds the interval.
+        let (lo, hi) = self.span.piece(i);
+        let hi = hi.min(n - 1);
+        let p = |k: usize| values[k];
+        let (p1, p2) = (p(i), p(i + 1));
+        // Ghost points at a piece's ends continue the parabola through its
+        // last three positions (exact for a quadratic up to the ends).
+        let long = hi - lo >= 2;
+        let p0 = if i > lo {
+            p(i - 1)
+        } else if long {
+            3.0 * p1 - 3.0 * p2 + p(i + 2)
         } else {
-            p0
+            2.0 * p1 - p2
         };
-        let p3 = if i + 2 > n as isize - 1 {
-            if n >= 3 {
-                3.0 * p2 - 3.0 * p1 + p0
-            } else {
-                2.0 * p2 - p1
-            }
+        let p3 = if i + 1 < hi {
+            p(i + 2)
+        } else if long {
+            3.0 * p2 - 3.0 * p1 + p0
         } else {
-            p3
+            2.0 * p2 - p1
         };
         0.5 * (2.0 * p1
             + (p2 - p0) * t
@@ -312,7 +308,12 @@ mod tests {
     #[test]
     fn the_interpolation_is_exact_on_a_quadratic_and_at_the_positions() {
         let t = FeTables {
-            path_m: 2.0,
+            span: RollSpan {
+                step_m: 0.2,
+                before: 0,
+                intervals: 10,
+                points: 11,
+            },
             healthy: [vec![], vec![]],
             cracks: vec![],
             stats: vec![],

@@ -110,38 +110,63 @@ fn centrelines(pair: &GearPair, x1: f64) -> [f64; 2] {
 /// Approach gap: the gear's corner at radius `rc2` against the pinion flank,
 /// which ends at radius `lim1` (its tip or break radius); ∞ if they cannot touch.
 pub fn approach_gap(pair: &GearPair, x1: f64, rc2: f64, lim1: f64) -> f64 {
+    approach_corner(pair, x1, rc2, lim1).0
+}
+
+/// [`approach_gap`] and the radius of the corner's contact point on the
+/// pinion flank (NaN where they cannot touch).
+pub fn approach_corner(pair: &GearPair, x1: f64, rc2: f64, lim1: f64) -> (f64, f64) {
     let [g1, g2] = &pair.gears;
     let [c1, c2] = centrelines(pair, x1);
     let ang = c2 + half_angle(g2, rc2);
     let q = [pair.centre_distance_m + rc2 * ang.cos(), rc2 * ang.sin()];
     let rho = q[0].hypot(q[1]);
     if rho > lim1 || rho < g1.root_radius_m {
-        return f64::INFINITY;
+        return (f64::INFINITY, f64::NAN);
     }
-    g1.base_radius_m * wrap(q[1].atan2(q[0]) - c1 - half_angle(g1, rho))
+    (
+        g1.base_radius_m * wrap(q[1].atan2(q[0]) - c1 - half_angle(g1, rho)),
+        rho,
+    )
 }
 
 /// Recess gap: the pinion's corner at radius `rc1` against the gear flank,
 /// which ends at radius `lim2`; ∞ if they cannot touch.
 pub fn recess_gap(pair: &GearPair, x1: f64, rc1: f64, lim2: f64) -> f64 {
+    recess_corner(pair, x1, rc1, lim2).0
+}
+
+/// [`recess_gap`] and the radius of the corner's contact point on the gear
+/// flank (NaN where they cannot touch).
+pub fn recess_corner(pair: &GearPair, x1: f64, rc1: f64, lim2: f64) -> (f64, f64) {
     let [g1, g2] = &pair.gears;
     let [c1, c2] = centrelines(pair, x1);
     let ang = c1 + half_angle(g1, rc1);
     let v = [rc1 * ang.cos() - pair.centre_distance_m, rc1 * ang.sin()];
     let rho = v[0].hypot(v[1]);
     if rho > lim2 || rho < g2.root_radius_m {
-        return f64::INFINITY;
+        return (f64::INFINITY, f64::NAN);
     }
-    g2.base_radius_m * wrap(v[1].atan2(v[0]) - c2 - half_angle(g2, rho))
+    (
+        g2.base_radius_m * wrap(v[1].atan2(v[0]) - c2 - half_angle(g2, rho)),
+        rho,
+    )
 }
 
 /// Brute-force gap for a check: the smallest rotation over points of both
 /// whole flanks (root to the corner radius), sampled at `n` radii each.
 pub fn brute_force_gap(pair: &GearPair, x1: f64, rc: [f64; 2], n: usize) -> f64 {
+    brute_force_contact(pair, x1, rc, n).0
+}
+
+/// [`brute_force_gap`] and where the flanks first touch: the radius of the
+/// touching point on the flank it is not sampled from (the pinion's for a
+/// gear flank point, the gear's for a pinion one), and which: 0 pinion, 1 gear.
+pub fn brute_force_contact(pair: &GearPair, x1: f64, rc: [f64; 2], n: usize) -> (f64, f64, usize) {
     let [g1, g2] = &pair.gears;
     let [c1, c2] = centrelines(pair, x1);
     let a = pair.centre_distance_m;
-    let mut best = f64::INFINITY;
+    let mut best = (f64::INFINITY, f64::NAN, 0);
     for i in 0..=n {
         // Gear flank points against the pinion flank (pinion turned forward).
         let r = g2.root_radius_m + (rc[1] - g2.root_radius_m) * i as f64 / n as f64;
@@ -150,7 +175,9 @@ pub fn brute_force_gap(pair: &GearPair, x1: f64, rc: [f64; 2], n: usize) -> f64 
         let rho = q[0].hypot(q[1]);
         if rho <= rc[0] && rho >= g1.root_radius_m {
             let g = g1.base_radius_m * wrap(q[1].atan2(q[0]) - c1 - half_angle(g1, rho));
-            best = best.min(g);
+            if g < best.0 {
+                best = (g, rho, 0);
+            }
         }
         // Pinion flank points against the gear flank (gear turned back).
         let r = g1.root_radius_m + (rc[0] - g1.root_radius_m) * i as f64 / n as f64;
@@ -159,7 +186,9 @@ pub fn brute_force_gap(pair: &GearPair, x1: f64, rc: [f64; 2], n: usize) -> f64 
         let rho = v[0].hypot(v[1]);
         if rho <= rc[1] && rho >= g2.root_radius_m {
             let g = g2.base_radius_m * wrap(v[1].atan2(v[0]) - c2 - half_angle(g2, rho));
-            best = best.min(g);
+            if g < best.0 {
+                best = (g, rho, 1);
+            }
         }
     }
     best
@@ -177,22 +206,32 @@ fn gear_roll(pair: &GearPair, r: f64) -> f64 {
     pair.line_of_action_m - (r * r - rb * rb).max(0.0).sqrt()
 }
 
-/// The healthy corners' gaps tabulated over the roll distance outside the path.
+/// The healthy corners' gaps tabulated over the roll distance outside the
+/// path, with the radius of the contact point on the contacted flank.
 #[derive(Debug, Clone)]
 struct GapCurve {
     step: f64,
     values: Vec<f64>,
+    radius: Vec<f64>,
 }
 
 impl GapCurve {
-    fn at(&self, u: f64) -> f64 {
+    /// Index and weight of roll distance `u`; `None` beyond the table.
+    fn cell(&self, u: f64) -> Option<(usize, f64)> {
         let x = u / self.step;
         let i = x.floor() as usize;
-        if i + 1 >= self.values.len() {
-            return f64::INFINITY;
-        }
-        let w = x - i as f64;
-        self.values[i] * (1.0 - w) + self.values[i + 1] * w
+        (i + 1 < self.values.len()).then_some((i, x - i as f64))
+    }
+    fn at(&self, u: f64) -> f64 {
+        self.cell(u).map_or(f64::INFINITY, |(i, w)| {
+            self.values[i] * (1.0 - w) + self.values[i + 1] * w
+        })
+    }
+    /// Radius of the contact point on the contacted flank at roll distance `u`.
+    fn radius_at(&self, u: f64) -> f64 {
+        self.cell(u).map_or(f64::NAN, |(i, w)| {
+            self.radius[i] * (1.0 - w) + self.radius[i + 1] * w
+        })
     }
     /// Roll distance at which the gap first exceeds `g`.
     fn reach(&self, g: f64) -> f64 {
@@ -264,12 +303,14 @@ impl<'a> GapModel<'a> {
         let [g1, g2] = &p.gears;
         let (ra1, ra2) = (g1.tip_radius_m, g2.tip_radius_m);
         let limit = gap_limit_m + mods.max_amount_m();
-        let curve = |f: &dyn Fn(f64) -> f64| {
-            let mut values = Vec::new();
+        let curve = |f: &dyn Fn(f64) -> (f64, f64)| {
+            let (mut values, mut radius) = (Vec::new(), Vec::new());
             let mut u = 0.0;
             loop {
-                let g = f(u).max(0.0);
+                let (g, rho) = f(u);
+                let g = g.max(0.0);
                 values.push(g);
+                radius.push(rho);
                 // Up to the limit, or until the corner leaves the other flank.
                 if g.is_nan() || g > limit || values.len() > 1_000_000 {
                     break;
@@ -279,10 +320,11 @@ impl<'a> GapModel<'a> {
             GapCurve {
                 step: GAP_STEP_M,
                 values,
+                radius,
             }
         };
-        let approach = curve(&|u| approach_gap(p, p.roll_start_m - u, ra2, ra1));
-        let recess = curve(&|u| recess_gap(p, p.roll_end_m + u, ra1, ra2));
+        let approach = curve(&|u| approach_corner(p, p.roll_start_m - u, ra2, ra1));
+        let recess = curve(&|u| recess_corner(p, p.roll_end_m + u, ra1, ra2));
         let reach = [approach.reach(limit), recess.reach(limit)];
         GapModel {
             model,
@@ -397,36 +439,40 @@ impl<'a> GapModel<'a> {
                 let x_end = pinion_roll(p, rc[0]);
                 let mut g = f64::INFINITY;
                 let mut outside = 0.0;
-                let mut s_eval = s;
-                // Corner contact takes the compliance just inside the window.
+                // Where each tooth's compliance is read: on the path at the
+                // contact; in corner contact the contacted flank at the corner's
+                // contact point, the corner tooth just inside its corner.
+                let mut s_eval = [s, s];
                 let nudge = 1e-9 * m.path;
+                let roll_of = |x: f64| x - p.roll_start_m;
                 if x1 < x_start {
                     let du = x_start - x1;
-                    g = if broken[1] {
-                        approach_gap(p, x1, rc[1], rc[0])
+                    let (gap, rho) = if broken[1] {
+                        approach_corner(p, x1, rc[1], rc[0])
                     } else {
-                        self.approach.at(du)
+                        (
+                            self.approach.at(du) + self.mods.relief(1, 0.0),
+                            self.approach.radius_at(du),
+                        )
                     };
-                    if !broken[1] {
-                        g += self.mods.relief(1, 0.0);
-                    }
+                    g = gap;
                     outside = -du;
-                    s_eval = x_start - p.roll_start_m + nudge;
+                    s_eval = [roll_of(pinion_roll(p, rho)), roll_of(x_start) + nudge];
                 }
                 if x1 > x_end {
                     let du = x1 - x_end;
-                    let mut gr = if broken[0] {
-                        recess_gap(p, x1, rc[0], rc[1])
+                    let (gr, rho) = if broken[0] {
+                        recess_corner(p, x1, rc[0], rc[1])
                     } else {
-                        self.recess.at(du)
+                        (
+                            self.recess.at(du) + self.mods.relief(0, 0.0),
+                            self.recess.radius_at(du),
+                        )
                     };
-                    if !broken[0] {
-                        gr += self.mods.relief(0, 0.0);
-                    }
                     if gr < g {
                         g = gr;
                         outside = du;
-                        s_eval = x_end - p.roll_start_m - nudge;
+                        s_eval = [roll_of(x_end) - nudge, roll_of(gear_roll(p, rho))];
                     }
                 }
                 let on_path = x1 >= x_start && x1 <= x_end;
@@ -453,7 +499,7 @@ impl<'a> GapModel<'a> {
                 if g > self.gap_limit_m {
                     continue;
                 }
-                let k = m.slice_body_stiffness(pair_t, j, s_eval.clamp(0.0, m.path), faulty);
+                let k = m.slice_body_stiffness(pair_t, j, s_eval, faulty);
                 if k <= 0.0 {
                     continue;
                 }

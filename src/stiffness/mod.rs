@@ -35,6 +35,7 @@ pub mod pe;
 pub mod profile_export;
 pub mod quad;
 pub mod report;
+pub mod span;
 
 use crate::config::{Material, ModelOptions, ToothCompliance};
 use crate::gear::fault::FaultMap;
@@ -48,8 +49,9 @@ pub use report::{
     hunting_revolutions, report,
 };
 
-/// Points of the roll-position table of the spur compliance.
-const TABLE_POINTS: usize = 401;
+/// Intervals of the roll-position table of the spur compliance over the
+/// path (the table extends outside it with the same step: [`span::RollSpan`]).
+const TABLE_INTERVALS: usize = 400;
 
 /// One tooth's compliance over the roll position (per unit width).
 #[derive(Debug, Clone)]
@@ -66,6 +68,8 @@ pub struct MeshModel {
     faults: FaultMap,
     pub slices: usize,
     path: f64,
+    /// The roll positions of the tables: the path and the corner contact outside it.
+    span: span::RollSpan,
     hertz: f64,
     healthy: [ToothTable; 2],
     /// Cracked tables: (member, tooth, slice) → table (the first crack
@@ -124,12 +128,6 @@ pub struct ContactLine {
     pub transverse_m: [[f64; 2]; 2],
     /// Length on the base plane, `Δz / cos β_b`.
     pub length_m: f64,
-}
-
-fn roll_grid(path: f64) -> Vec<f64> {
-    (0..TABLE_POINTS)
-        .map(|i| path * i as f64 / (TABLE_POINTS - 1) as f64)
-        .collect()
 }
 
 /// The finite-element tables `opts` asks for: `Ok(None)` for the beam,
@@ -218,6 +216,7 @@ impl MeshModel {
             faults: faults.clone(),
             slices,
             path,
+            span: span::RollSpan::new(pair, TABLE_INTERVALS),
             // Per unit face width: the contact line of a slice is Δb / cos β_b long.
             hertz: hertz_compliance(mat) * pair.base_helix_angle_rad.cos(),
             healthy: [ToothTable { terms: vec![] }, ToothTable { terms: vec![] }],
@@ -257,7 +256,9 @@ impl MeshModel {
 
     /// The roll table of finite-element compliances `at` the positions of `fe`.
     fn fe_table(&self, fe: &fe_tables::FeTables, at: &[f64]) -> ToothTable {
-        let terms = roll_grid(self.path)
+        let terms = self
+            .span
+            .grid()
             .iter()
             .map(|&s| ToothTerms {
                 body: fe.at(at, s),
@@ -281,19 +282,21 @@ impl MeshModel {
         )
         .with_panels(self.quad_panels);
         // Each roll position is independent: tabulate them in parallel.
-        let terms = roll_grid(self.path)
+        let terms = self
+            .span
+            .grid()
             .par_iter()
             .map(|&s| {
-                let rc = self.pair.contact_radii(self.pair.roll_start_m + s)[i];
+                let rc = span::RollSpan::radius(&self.pair, i, s);
                 m.terms(rc, crack)
             })
             .collect();
         ToothTable { terms }
     }
 
-    fn lookup(table: &ToothTable, path: f64, s: f64) -> ToothTerms {
-        let x = (s / path * (TABLE_POINTS - 1) as f64).clamp(0.0, (TABLE_POINTS - 1) as f64);
-        let i = (x.floor() as usize).min(TABLE_POINTS - 2);
+    fn lookup(table: &ToothTable, span: &span::RollSpan, s: f64) -> ToothTerms {
+        let x = span.index(s);
+        let i = (x.floor() as usize).min(span.points - 2);
         let w = x - i as f64;
         let (a, b) = (table.terms[i], table.terms[i + 1]);
         let l = |p: f64, q: f64| p + w * (q - p);
@@ -311,8 +314,8 @@ impl MeshModel {
     pub fn pair_terms(&self, s: f64) -> (f64, ToothTerms, ToothTerms) {
         (
             self.hertz,
-            Self::lookup(&self.healthy[0], self.path, s),
-            Self::lookup(&self.healthy[1], self.path, s),
+            Self::lookup(&self.healthy[0], &self.span, s),
+            Self::lookup(&self.healthy[1], &self.span, s),
         )
     }
 
@@ -336,7 +339,7 @@ impl MeshModel {
     /// start of active profile, with its crack if it has one (a break's
     /// missing material is not in it: [`FaultMap::break_radius`]).
     pub fn tooth_compliance(&self, member: Member, tooth: u32, j: usize, s: f64) -> f64 {
-        Self::lookup(self.tooth_table(member, tooth, j), self.path, s).total()
+        Self::lookup(self.tooth_table(member, tooth, j), &self.span, s).total()
     }
 
     /// Stiffness of slice `j` of pair `pair` at roll position `s` on the
@@ -346,7 +349,7 @@ impl MeshModel {
         if faulty && self.spalled(pair, j, s) {
             return 0.0;
         }
-        self.slice_body_stiffness(pair, j, s, faulty)
+        self.slice_body_stiffness(pair, j, [s, s], faulty)
     }
 
     /// Whether a spall lies under slice `j`'s contact point of pair `pair` at
@@ -397,8 +400,17 @@ impl MeshModel {
     }
 
     /// Stiffness of a slice's teeth (their breaks and cracks, not their
-    /// surface: the loaded contact takes a spall as a gap instead).
-    pub(crate) fn slice_body_stiffness(&self, pair: i64, j: usize, s: f64, faulty: bool) -> f64 {
+    /// surface: the loaded contact takes a spall as a gap instead), the
+    /// pinion's compliance read at roll position `s[0]` and the gear's at
+    /// `s[1]` (the same on the path; in corner contact the contacted flank's
+    /// own load point and the corner tooth's tip: [`span`]).
+    pub(crate) fn slice_body_stiffness(
+        &self,
+        pair: i64,
+        j: usize,
+        s: [f64; 2],
+        faulty: bool,
+    ) -> f64 {
         let db = self.pair.face_width_m / self.slices as f64;
         let teeth = [
             pair.rem_euclid(self.pair.gears[0].teeth as i64) as u32,
@@ -407,17 +419,18 @@ impl MeshModel {
         let mut comp = self.hertz;
         if faulty && !self.faults.is_empty() {
             let u = (j as f64 + 0.5) / self.slices as f64;
-            let radii = self.pair.contact_radii(self.pair.roll_start_m + s);
             for (i, member) in [Member::Pinion, Member::Gear].into_iter().enumerate() {
                 let g = &self.pair.gears[i];
-                if radii[i] > self.faults.break_radius(g, member, teeth[i], u) {
+                let radius = self.pair.contact_radii(self.pair.roll_start_m + s[i])[i];
+                if radius > self.faults.break_radius(g, member, teeth[i], u) {
                     return 0.0;
                 }
-                comp += Self::lookup(self.tooth_table(member, teeth[i], j), self.path, s).total();
+                comp +=
+                    Self::lookup(self.tooth_table(member, teeth[i], j), &self.span, s[i]).total();
             }
         } else {
-            comp += Self::lookup(&self.healthy[0], self.path, s).total()
-                + Self::lookup(&self.healthy[1], self.path, s).total();
+            comp += Self::lookup(&self.healthy[0], &self.span, s[0]).total()
+                + Self::lookup(&self.healthy[1], &self.span, s[1]).total();
         }
         db / comp
     }

@@ -104,7 +104,7 @@ pub fn compliance_text(model: &MeshModel, opts: &ModelOptions) -> String {
                 fe.stats.len(),
                 el as f64 / 1e3,
                 dof as f64 / 1e3,
-                fe_tables::FE_POSITIONS,
+                fe.span.points,
                 fe.seconds
             )
         }
