@@ -65,6 +65,7 @@ fn grid(steps_per_mesh: Option<u32>, record: u32, solver: SolverKind) -> SolverO
         record_revolutions: Some(record),
         max_settle_revolutions: 2,
         solver,
+        start: None,
     }
 }
 

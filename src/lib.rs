@@ -28,6 +28,7 @@ pub mod io;
 pub mod measured;
 pub mod presets;
 pub mod report;
+pub mod response;
 pub mod signal;
 pub mod stiffness;
 pub mod sweep;

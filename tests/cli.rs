@@ -364,6 +364,66 @@ fn contact_command_reports_every_load_and_refuses_a_bad_torque() {
     assert_one_line_refusal(&o, "--torque-nm");
 }
 
+/// `gearscope response`: the points in the JSON and the CSV agree, the
+/// branch runs in increasing speed; a malformed or out-of-range `--rpm` and a
+/// bad torque are refused in one line naming the flag.
+#[test]
+fn response_command_writes_its_points_and_refuses_bad_speeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("response.csv");
+    let o = gs_ok!(
+        "response",
+        "--preset",
+        "seed",
+        "--rpm",
+        "20000:21000:3",
+        "--direction",
+        "up",
+        "--json",
+        "--csv",
+        &csv
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let points = v[0]["points"].as_array().unwrap();
+    let rpm: Vec<f64> = points.iter().map(|p| p["rpm"].as_f64().unwrap()).collect();
+    assert_eq!(rpm, vec![20000.0, 20500.0, 21000.0]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    for (row, p) in rows.iter().zip(points) {
+        let peak: f64 = row[col("dte_peak_um")].parse().unwrap();
+        assert!((peak - p["dte_peak_m"].as_f64().unwrap() * 1e6).abs() < 1e-4);
+        assert_eq!(row[col("branch")], "up");
+    }
+    for bad in [
+        "20000",
+        "a:b",
+        "5000:1000",
+        "1000:2000:1",
+        "1000:2000:99999",
+        "0:100",
+        "1:inf",
+    ] {
+        let o = gs!("response", "--preset", "seed", "--rpm", bad);
+        assert_one_line_refusal_of(&format!("--rpm {bad}: "), &o, "--rpm");
+    }
+    let o = gs!(
+        "response",
+        "--preset",
+        "seed",
+        "--rpm",
+        "1000:2000",
+        "--torque-nm",
+        "-3"
+    );
+    assert_one_line_refusal(&o, "--torque-nm");
+}
+
 #[test]
 fn catalogue_of_bad_inputs_gives_one_line_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();

@@ -1180,28 +1180,48 @@ fn the_guide_writes_the_fault_in_words_and_this_pinions_orders() {
     assert!(g.contains(&format!("f_m = {fm:.1} Hz")), "{g}");
 }
 
-/// The summary's natural frequency at the mean mesh stiffness is the
-/// torsional model's analytic one, f = √(k̄ / m_e) / 2π (the one-mode
-/// reduction), below the stiffest instant's that sets the step; the guide
-/// and the expected resonance speed (f / z₁ · 60) say it.
+/// The summary's natural frequency is the torsional model's analytic one,
+/// f = √(k / m_e) / 2π, at the loaded mean tangent stiffness at the static
+/// deflection (the gap tables rebuilt here on their own: the stiffness of
+/// the slices whose gaps the static deflection closes, averaged over the
+/// rows), above the nominal curve's mean (the load closes contact beyond the
+/// path) and below the stiffest instant's that sets the step; the guide and
+/// the expected resonance speeds (f / z₁ · 60, half that) say it.
 #[test]
-fn the_summary_gives_the_natural_frequency_at_the_mean_stiffness() {
+fn the_summary_gives_the_natural_frequency_at_the_loaded_mean_stiffness() {
     let mut case = Case::from_preset("seed").unwrap();
     case.dynamics.record_revolutions = Some(2);
     let r = gearscope::analysis::run(&case, &Default::default(), &|_| {}).unwrap();
-    let k_mean = r.stiffness.healthy.mean();
+    let (table, _) = gearscope::analysis::gap_tables(&case, &r.stiffness);
+    let force = case.operating.pinion_torque_nm / case.pair.gears[0].base_radius_m;
+    let d = table.static_deflection(0.0, force);
+    let k = table.mean_stiffness_at(d);
     let m_e = r.drivetrain.equivalent_mass_kg();
-    let analytic = (k_mean / m_e).sqrt() / std::f64::consts::TAU;
-    let (f, rpm) = gearscope::analysis::mean_stiffness_resonance(&r);
+    let analytic = (k / m_e).sqrt() / std::f64::consts::TAU;
+    let l = &r.linear;
+    let f = l.natural_frequency_hz;
     assert!((f / analytic - 1.0).abs() < 1e-9, "{f} against {analytic}");
-    assert!(f < r.healthy.response.natural_frequency_hz, "{f}");
-    assert!((rpm - f / 19.0 * 60.0).abs() < 1e-9);
+    let nominal = (r.stiffness.healthy.mean() / m_e).sqrt() / std::f64::consts::TAU;
+    assert!((l.natural_frequency_nominal_mean_hz / nominal - 1.0).abs() < 1e-9);
+    assert!(
+        nominal < f && f < r.healthy.response.natural_frequency_hz,
+        "{f}"
+    );
+    let [lo, hi] = l.natural_frequency_range_hz;
+    assert!(lo <= f && f <= hi, "{lo} {f} {hi}");
+    assert!((l.primary_resonance_rpm - f / 19.0 * 60.0).abs() < 1e-9);
+    assert!((l.superharmonic_rpm - l.primary_resonance_rpm / 2.0).abs() < 1e-9);
     let g = gearscope::analysis::markdown_summary(&case, &r).guide;
     assert!(
-        g.contains(&format!("at the mean mesh stiffness it is {f:.0} Hz")),
+        g.contains(&format!(
+            "at the loaded mean mesh stiffness it is {f:.0} Hz"
+        )),
         "{g}"
     );
-    assert!(g.contains(&format!("expected near {rpm:.0} rpm")), "{g}");
+    assert!(
+        g.contains(&format!("expected near {:.0} rpm", l.primary_resonance_rpm)),
+        "{g}"
+    );
 }
 
 // ---------- work estimates ----------

@@ -78,6 +78,7 @@ fn solve(
             max_settle_revolutions: settle,
             steps_per_mesh: Some(steps),
             solver,
+            start: None,
         },
     )
     .expect("simulates")

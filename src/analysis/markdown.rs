@@ -158,40 +158,24 @@ fn figures(g: &mut String, case: &Case, r: &RunResult) {
     }
 }
 
-/// The highest undamped natural frequency of the drivetrain linearised at
-/// the healthy pair's **mean** mesh stiffness (Hz), and the pinion speed
-/// (rpm) at which the mesh frequency meets it: where the primary mesh
-/// resonance is expected (Kahraman & Singh, JSV 142 (1990): the time-varying
-/// mesh's primary resonance sits near the natural frequency of the mean
-/// stiffness; contact loss softens it, and the loaded law's contact beyond
-/// the path stiffens the mesh above the curve's mean: for the seed pair at
-/// 500 N·m this gives 6289 Hz and 19 860 rpm where a speed sweep found the
-/// resonance at 6571 Hz, 20 750 rpm, 4.5 % higher). The step is chosen from
-/// the stiffest instant instead ([`crate::dynamics`]): 7240 Hz, 15 % higher.
-pub fn mean_stiffness_resonance(r: &RunResult) -> (f64, f64) {
-    let f = r
-        .drivetrain
-        .natural_frequencies_hz(r.stiffness.healthy.mean())
-        .last()
-        .copied()
-        .unwrap_or(f64::NAN);
-    let z1 = f64::from(r.stiffness.model.pair.gears[0].teeth);
-    (f, f / z1 * 60.0)
-}
-
 /// The solver section: model, law, steps, natural frequency, settling.
 fn solver(g: &mut String, r: &RunResult) {
     let tr = &r.drivetrain;
-    let (f_mean, rpm) = mean_stiffness_resonance(r);
+    let l = &r.linear;
+    let (f_mean, rpm) = (l.natural_frequency_hz, l.primary_resonance_rpm);
     let _ = writeln!(
         g,
-        "## Solver\n\n{} model, {} mesh law, {} solver, {} steps per mesh period (dt = {:.3e} s, chosen from the highest natural frequency at the stiffest instant, {:.0} Hz; at the mean mesh stiffness it is {f_mean:.0} Hz, the primary mesh resonance expected near {rpm:.0} rpm), m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, {} after {:.4} s (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}).",
+        "## Solver\n\n{} model, {} mesh law, {} solver, {} steps per mesh period (dt = {:.3e} s, chosen from the highest natural frequency at the stiffest instant, {:.0} Hz; linearised at the loaded mean mesh stiffness it is {f_mean:.0} Hz ({:.0}–{:.0} Hz over the mesh cycle; {:.0} Hz at the nominal curve's mean), the primary mesh resonance expected near {rpm:.0} rpm and its superharmonic near {:.0} rpm), m_e = {:.4} kg (inertias from the {}), c_m = {:.1} N·s/m, {} after {:.4} s (revolution-to-revolution DTE change {:.1e}, tolerance {:.0e}).",
         r.healthy.response.model,
         r.healthy.response.contact,
         r.healthy.response.solver,
         r.healthy.response.steps_per_mesh,
         r.healthy.response.dt_s,
         r.healthy.response.natural_frequency_hz,
+        l.natural_frequency_range_hz[0],
+        l.natural_frequency_range_hz[1],
+        l.natural_frequency_nominal_mean_hz,
+        l.superharmonic_rpm,
         tr.equivalent_mass_kg(),
         r.inertia_source,
         r.healthy.response.mesh_damping_n_s_per_m,

@@ -12,6 +12,7 @@
 mod cache;
 mod diagnosis;
 mod gaps;
+pub mod linear;
 mod markdown;
 mod summary;
 pub mod views;
@@ -24,7 +25,8 @@ pub use diagnosis::{
     shaft_frequency_hz, shaft_order,
 };
 pub use gaps::{GEAR_ERROR_TABLE_LIMIT_BYTES, gap_model, gap_tables, modifications};
-pub use markdown::{Markdown, markdown_summary, mean_stiffness_resonance};
+pub use linear::{Linear, linearise};
+pub use markdown::{Markdown, markdown_summary};
 pub use summary::{headline_table, indicator_csv, indicator_table, sig4};
 
 use crate::config::Case;
@@ -139,6 +141,9 @@ pub struct RunResult {
     pub warnings: Vec<String>,
     /// Static loaded tooth contact at the run torque (loaded mesh law only).
     pub loaded: Option<LoadedStatic>,
+    /// The drivetrain linearised about the loaded static equilibrium: the
+    /// natural frequency and where the resonances are expected.
+    pub linear: Linear,
 }
 
 /// The static loaded tooth contact at the run's torque, healthy and faulty:
@@ -301,6 +306,17 @@ pub fn prepare(case: &Case, opts: &RunOptions, progress: &dyn Fn(&str)) -> Prepa
 impl Prepared {
     /// Simulate the healthy or (when the case has one) the faulty condition.
     pub fn simulate(&self, faulty: bool) -> Result<Response, dynamics::DynamicsError> {
+        self.simulate_with(&self.drivetrain, &self.solver, faulty)
+    }
+
+    /// [`Prepared::simulate`] with another drivetrain (a speed of a
+    /// frequency response) and solver options (its start state).
+    pub fn simulate_with(
+        &self,
+        drivetrain: &Drivetrain,
+        solver: &SolverOptions,
+        faulty: bool,
+    ) -> Result<Response, dynamics::DynamicsError> {
         let st = &self.geometry.stiffness;
         let curve = match (&st.faulty, faulty) {
             (Some(c), true) => c,
@@ -321,7 +337,7 @@ impl Prepared {
         let period_rad = periods as f64 * 2.0 * std::f64::consts::PI / f64::from(z1);
         match table {
             Some(gaps) => dynamics::simulate(
-                &self.drivetrain,
+                drivetrain,
                 &dynamics::Repeating {
                     mesh: &dynamics::LoadedMesh {
                         nominal: curve,
@@ -329,15 +345,15 @@ impl Prepared {
                     },
                     period_rad,
                 },
-                &self.solver,
+                solver,
             ),
             None => dynamics::simulate(
-                &self.drivetrain,
+                drivetrain,
                 &dynamics::Repeating {
                     mesh: curve,
                     period_rad,
                 },
-                &self.solver,
+                solver,
             ),
         }
     }
@@ -508,6 +524,7 @@ fn run_conditions(
     }
     Ok(RunResult {
         views: None,
+        linear: linearise(&p, case),
         contact_stress_pa,
         warnings,
         healthy,

@@ -16,6 +16,7 @@ mod contact;
 mod geometry;
 mod merge;
 mod publish;
+mod response;
 mod run;
 mod stiffness;
 mod sweep;
@@ -28,6 +29,7 @@ use contact::*;
 use geometry::*;
 use merge::*;
 use publish::*;
+use response::*;
 use run::*;
 use stiffness::*;
 use sweep::*;
@@ -331,6 +333,10 @@ pub enum Command {
     /// loaded transmission error, loaded contact ratio, the largest load share
     /// of one pair and the extended contact reached, for one or several torques.
     Contact(ContactArgs),
+    /// The frequency response by continuation: for each speed the settled response started from
+    /// the previous speed's final state, swept up and down (RMS and peak DTE, dynamic factor,
+    /// contact loss, jumps and hysteresis), for one or several torques in parallel.
+    Response(ResponseArgs),
     /// Two runs in one recording, overlaid (A's gears in 3D). Each is a run file or a preset name.
     Compare(CompareArgs),
     /// Run a parameter sweep in parallel; write one table (CSV and JSON Lines) and a recording.
@@ -501,6 +507,13 @@ pub fn check_numbers(cli: &Cli) -> Result<()> {
                 checks.push(("--torque-nm", t, t > 0.0 && t <= 1e6, "(0, 1e6] N·m"));
             }
         }
+        Some(Command::Response(a)) => {
+            for &t in &a.torque_nm {
+                checks.push(("--torque-nm", t, t > 0.0 && t <= 1e6, "(0, 1e6] N·m"));
+            }
+            let n = a.torque_nm.len() as f64;
+            checks.push(("--torque-nm (count)", n, n <= 64.0, "at most 64 torques"));
+        }
         Some(Command::Analyze(a)) => {
             let (rpm, teeth, search, pulses) = (a.rpm, a.teeth, a.rpm_search, a.pulses_per_rev);
             checks.extend([
@@ -540,6 +553,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Geometry(a) => cmd_geometry(a),
         Command::Stiffness(a) => cmd_stiffness(a),
         Command::Contact(a) => cmd_contact(a),
+        Command::Response(a) => cmd_response(a),
         Command::Analyze(a) => cmd_analyze(a),
         Command::Compare(a) => cmd_compare(a),
         Command::Sweep(a) => cmd_sweep(a),

@@ -98,11 +98,15 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
         let conds: Vec<_> = std::iter::once(&result.healthy)
             .chain(result.faulty.iter())
             .collect();
-        let (f_mean, resonance_rpm) = gearscope::analysis::mean_stiffness_resonance(&result);
+        let l = &result.linear;
         let v = serde_json::json!({
             "mesh_frequency_hz": result.mesh_frequency_hz,
-            "natural_frequency_mean_stiffness_hz": f_mean,
-            "primary_resonance_rpm": resonance_rpm,
+            "natural_frequency_loaded_mean_hz": l.natural_frequency_hz,
+            "natural_frequency_range_hz": l.natural_frequency_range_hz,
+            "natural_frequency_nominal_mean_hz": l.natural_frequency_nominal_mean_hz,
+            "natural_frequency_stiffest_instant_hz": result.healthy.response.natural_frequency_hz,
+            "primary_resonance_rpm": l.primary_resonance_rpm,
+            "superharmonic_resonance_rpm": l.superharmonic_rpm,
             "rotation_frequency_hz": result.rotation_frequency_hz,
             "fault_shaft": result.shafts[0].name(),
             "fault_rotation_frequency_hz": result.fault_rotation_frequency_hz,

@@ -432,8 +432,9 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
     law.balance_load(&table, model.pinion_torque_nm);
     let law = law;
     let static_dte = static_deflection(model, mesh, gaps, law.f_mean);
-    // The bearings deflected by F̄.
-    let mut y = sys.start(&law, static_dte, law.f_mean);
+    // The bearings deflected by F̄, or the state a previous run ended in.
+    let given = opts.start.and_then(|s| s.as_array::<N>());
+    let mut y = given.unwrap_or_else(|| sys.start(&law, static_dte, law.f_mean));
     let scale = static_dte.abs().max(1e-9);
     let stepper = stepper(opts.solver, sys, &law, mesh, &y, &g, scale, omega);
     let mut run = Integrator {
@@ -486,6 +487,8 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
         ..Default::default()
     };
     let reused = run.record(&mut y, &mut step, n, &mut r)?;
+    r.final_state = Some(super::State::of(&y));
+    r.continued = given.is_some();
     match &run.stepper {
         // Four stages per step, less the first stages taken from a recorded
         // sample, plus one evaluation per recorded sample.

@@ -233,6 +233,40 @@ pub struct SolverOptions {
     /// moments come into balance, not a decay a shorter window could extrapolate.
     pub max_settle_revolutions: u32,
     pub solver: SolverKind,
+    /// The state to start from instead of the static one: a previous run's
+    /// [`Response::final_state`] (continuation over speed, `gearscope
+    /// response`). That run ended after whole repeat periods, so at mesh
+    /// angle 0 like this one's start; the state holds deviations from the
+    /// nominal rotation, which carry over to another speed.
+    pub start: Option<State>,
+}
+
+/// Most components of a model's state ([`State`]).
+pub const MAX_STATE: usize = 16;
+
+/// A model's state vector, copied out of the solver (the first `len`
+/// components of `values`). A state of another length than the model's is
+/// not used: the run starts from the static state.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct State {
+    pub len: usize,
+    pub values: [f64; MAX_STATE],
+}
+
+impl State {
+    /// The state `y` (components beyond [`MAX_STATE`] are not kept: no model has them).
+    pub fn of(y: &[f64]) -> State {
+        let mut values = [0.0; MAX_STATE];
+        let len = y.len().min(MAX_STATE);
+        values[..len].copy_from_slice(&y[..len]);
+        State { len, values }
+    }
+
+    /// The state as an `N`-vector, if it has `N` components and all are finite.
+    pub fn as_array<const N: usize>(&self) -> Option<[f64; N]> {
+        (self.len == N && self.values[..N].iter().all(|v| v.is_finite()))
+            .then(|| std::array::from_fn(|i| self.values[i]))
+    }
 }
 
 impl Default for SolverOptions {
@@ -242,6 +276,7 @@ impl Default for SolverOptions {
             record_revolutions: None,
             max_settle_revolutions: 120,
             solver: SolverKind::Rk4,
+            start: None,
         }
     }
 }
@@ -351,6 +386,12 @@ pub struct Response {
     /// Right-hand-side evaluations and rejected steps of the solver.
     pub rhs_evaluations: u64,
     pub rejected_steps: u64,
+    /// The state after the last recorded sample (whole repeat periods after
+    /// the start: mesh angle 0), to continue from ([`SolverOptions::start`]).
+    #[serde(skip)]
+    pub final_state: Option<State>,
+    /// Whether the run started from [`SolverOptions::start`] (else the static state).
+    pub continued: bool,
 }
 
 /// Integrate the model.

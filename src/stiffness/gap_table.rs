@@ -504,6 +504,13 @@ impl GapTable {
             .fold(0.0, f64::max)
     }
 
+    /// Least and largest tangent stiffness at deflection `d` over the rows.
+    pub fn tangent_stiffness_range_at(&self, d: f64) -> (f64, f64) {
+        (0..self.rows())
+            .map(|i| self.below(i, d).k.iter().sum::<f64>())
+            .fold((f64::INFINITY, 0.0), |(lo, hi), k| (lo.min(k), hi.max(k)))
+    }
+
     /// Mean tangent stiffness at deflection `d` over the rows.
     pub fn mean_stiffness_at(&self, d: f64) -> f64 {
         let n = self.rows();
