@@ -1369,6 +1369,18 @@ fn issue_24_every_command_takes_a_gear_fault() {
         gs_ok!("contact", &cfg, "--torque-nm", "100,500");
         let o = gs_ok!("contact", &cfg, "--json");
         let _: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let o = gs_ok!(
+            "response",
+            &cfg,
+            "--rpm",
+            "3000:3500:2",
+            "--direction",
+            "up",
+            "--faulty",
+            "--json"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v[0]["condition"], "faulty", "{name}");
         let o = gs!("compare", &cfg, "seed", "--out", dir.path().join("c.rrd"));
         if cfg!(feature = "viz") {
             assert_success(&o);
@@ -1406,4 +1418,42 @@ fn issue_25_connect_without_a_viewer_is_one_line_before_the_work() {
         assert_eq!(err.trim().lines().count(), 1, "{err}");
         assert!(err.contains(words) && err.contains(&url), "{err}");
     }
+}
+
+/// `response --out`: the recording holds, for each torque, both figures'
+/// axes, the up and down branches, the contact-loss rings and the linear
+/// resonance marks, and the guide; the blueprint names the views.
+#[cfg(feature = "viz")]
+#[test]
+fn response_writes_a_recording_with_both_branches_and_the_marks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("response.rrd");
+    gs_ok!(
+        "response",
+        "--preset",
+        "seed",
+        "--rpm",
+        "19000:22000:4",
+        "--torque-nm",
+        "20",
+        "--quiet",
+        "--out",
+        &out
+    );
+    let entities = rrd_entities(&out);
+    for want in [
+        "/response/guide",
+        "/response/0/dte_rms/axes/frame",
+        "/response/0/dte_rms/up",
+        "/response/0/dte_rms/down",
+        "/response/0/dte_rms/up/contact_loss",
+        "/response/0/dte_rms/linear",
+        "/response/0/dynamic_factor/down/points",
+    ] {
+        assert!(
+            entities.contains(&(false, want.to_string())),
+            "{want} missing from {entities:?}"
+        );
+    }
+    assert!(entities.iter().any(|(blueprint, _)| *blueprint));
 }

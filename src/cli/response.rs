@@ -36,6 +36,11 @@ pub(crate) struct ResponseArgs {
     /// Write every point as CSV (DTE in µm).
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Write the response as a Rerun recording (RMS DTE and dynamic factor
+    /// against the mesh frequency, up and down, contact loss marked, the
+    /// linear resonances, the guide); needs the `viz` feature.
+    #[arg(long, value_name = "F.rrd")]
+    pub out: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -44,8 +49,12 @@ pub(crate) struct ResponseArgs {
 pub(crate) fn cmd_response(a: ResponseArgs) -> Result<()> {
     let case = load(&a.report.source)?;
     let speeds = response::parse_speeds(&a.rpm).map_err(|e| UsageError(e.to_string()))?;
-    if let Some(p) = &a.csv {
+    for p in a.csv.iter().chain(&a.out) {
         gearscope::io::check_writable_target(p)?;
+    }
+    #[cfg(not(feature = "viz"))]
+    if a.out.is_some() {
+        return Err(no_viz("write the response's recording (--out)"));
     }
     let torques = if a.torque_nm.is_empty() {
         vec![case.operating.pinion_torque_nm]
@@ -101,6 +110,17 @@ pub(crate) fn cmd_response(a: ResponseArgs) -> Result<()> {
     }
     if let Some(p) = &a.csv {
         write_response_csv(p, &curves)?;
+        if !a.report.json {
+            println!("wrote {}", p.display());
+        }
+    }
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.out {
+        gearscope::viz::record_response(
+            &curves,
+            case.pair.gears[0].teeth,
+            &gearscope::viz::Sink::File(p.clone()),
+        )?;
         if !a.report.json {
             println!("wrote {}", p.display());
         }
