@@ -19,19 +19,18 @@ macro_rules! defaults {
     };
 }
 
+mod choices;
 mod fault;
+mod modifications;
 mod raw;
 mod sections;
 mod spelling;
 
+pub use choices::*;
 pub use fault::{RawBreakage, RawCrack, RawFault};
+pub use modifications::{Modifications, TipRelief};
 pub use raw::*;
 pub use spelling::{Listed, Spelling, spellings};
-
-// The domain enums live with their physics; these paths are kept for callers.
-pub use crate::dynamics::{DynamicModel, FrictionModel, SolverKind};
-pub use crate::stiffness::loaded::ContactLaw;
-pub use crate::stiffness::pe::{ToothBeam, ToothCompliance};
 
 /// A configuration value that cannot be used. Displayed as one line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -119,7 +118,7 @@ pub struct ModelOptions {
     /// The tooth compliance: finite elements (default) or the beam.
     pub tooth_compliance: ToothCompliance,
     /// The finite elements' section: plane stress (default) or plane strain.
-    pub fe_plane: crate::fe::Plane,
+    pub fe_plane: Plane,
     /// `None`: automatic.
     pub slices: Option<usize>,
     pub angle_step_rad: f64,
@@ -167,7 +166,7 @@ pub struct Case {
     pub model: ModelOptions,
     pub faults: Vec<FaultSpec>,
     /// Tip relief, crowning and tooth position errors (they add to the gaps).
-    pub modifications: crate::stiffness::loaded::Modifications,
+    pub modifications: Modifications,
     pub stated: RawStated,
     /// Warnings found while validating (undercut, thin tip, backlash, ...).
     pub warnings: Vec<String>,
@@ -251,7 +250,7 @@ impl Case {
         let faults = (raw.faults.iter().enumerate())
             .map(|(i, f)| fault::fault(i, f, &pair))
             .collect::<Result<Vec<_>, _>>()?;
-        let nominal = model.contact == crate::stiffness::loaded::ContactLaw::NominalPath;
+        let nominal = model.contact == ContactLaw::NominalPath;
         if nominal
             && faults
                 .iter()

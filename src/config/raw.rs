@@ -5,12 +5,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Spelling;
 use super::fault::RawFault;
-use crate::dynamics::{DynamicModel, FrictionName, SolverName};
+use super::{
+    ContactLaw, DynamicModel, FrictionName, Plane, ReliefShape, SolverName, Spelling, ToothBeam,
+    ToothCompliance,
+};
 use crate::gear::Hand;
-use crate::stiffness::loaded::{ContactLaw, ReliefShape};
-use crate::stiffness::pe::{ToothBeam, ToothCompliance};
 
 /// Top level of a run file. See `assets/presets/seed.toml` for a commented example.
 #[derive(Debug, Clone, Deserialize)]
@@ -91,7 +91,7 @@ defaults! {
     default_gap_reach: f64 = 5.0;
     default_beam: Spelling<ToothBeam> = Spelling::Known(ToothBeam::RealProfile);
     default_compliance: Spelling<ToothCompliance> = Spelling::Known(ToothCompliance::Fe);
-    default_plane: Spelling<crate::fe::Plane> = Spelling::Known(crate::fe::Plane::Stress);
+    default_plane: Spelling<Plane> = Spelling::Known(Plane::Stress);
     default_angle_step: f64 = 0.1;
     default_flank_points: u32 = 16;
 }
@@ -224,7 +224,7 @@ pub struct RawModel {
     /// the beam assumes) or "strain" (ε_zz = 0, a wide face: 5–8 % stiffer
     /// on the seed pinion).
     #[serde(default = "default_plane")]
-    pub fe_plane: Spelling<crate::fe::Plane>,
+    pub fe_plane: Spelling<Plane>,
     /// Slices along the face width; 0 = chosen by the convergence criterion.
     #[serde(default)]
     pub slices: u32,

@@ -5,12 +5,11 @@
 use super::raw::{RawConfig, RawDynamics, RawMaterial, RawModel, RawOperating, RawPair};
 use super::spelling::Listed;
 use super::{
-    ConfigError, DynamicsSpec, MAX_FACE_WIDTH_MODULES, Material, ModelOptions, Operating,
-    default_backlash_m, in_range, positive,
+    ConfigError, DynamicModel, DynamicsSpec, FrictionModel, FrictionName, MAX_FACE_WIDTH_MODULES,
+    Material, ModelOptions, Modifications, Operating, ReliefShape, SolverKind, SolverName,
+    TipRelief, default_backlash_m, in_range, positive,
 };
-use crate::dynamics::{DynamicModel, FrictionModel, FrictionName, SolverKind, SolverName};
 use crate::gear::{GearPair, GearPairSpec, GeometryError, Member};
-use crate::stiffness::loaded::{Modifications, ReliefShape, TipRelief};
 
 /// `[pair]`: the normal-plane data, before the geometry is derived.
 pub(super) fn pair(p: &RawPair) -> Result<GearPairSpec, ConfigError> {
@@ -550,7 +549,7 @@ fn add_accuracy(
         mods.eccentricity_m[i] = x.hypot(y);
         mods.eccentricity_phase_rad[i] = y.atan2(x);
     }
-    mods.accuracy = Some(crate::stiffness::loaded::Accuracy {
+    mods.accuracy = Some(crate::gear::accuracy::Accuracy {
         class,
         seed: seed as u64,
         wheels,

@@ -132,7 +132,7 @@ impl<T: DeserializeOwned> Spelling<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{DynamicModel, SolverName};
+    use crate::config::{DynamicModel, SolverName};
     use crate::gear::fault::CrackFront;
 
     #[test]

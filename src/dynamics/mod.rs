@@ -76,29 +76,10 @@ mod models;
 
 use std::f64::consts::PI;
 
+pub use crate::config::{DynamicModel, SolverKind, SolverName};
 pub use drive::{MIN_SETTLE_PERIODS, auto_steps, auto_steps_f64};
 pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation, Repeating};
 pub use mesh_law::{FrictionModel, FrictionName, SLIDING_REGULARISATION_M_S, benedict_kelley};
-pub use models::DynamicModel;
-
-/// Time integrator.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub enum SolverKind {
-    /// Classical fixed-step Runge–Kutta 4.
-    Rk4,
-    /// Adaptive Dormand–Prince 5(4) with this relative tolerance.
-    DormandPrince { rtol: f64 },
-}
-
-/// The time integrator as a run file names it (`dynamics.solver`: `"rk4"`,
-/// `"dormand-prince"`); the tolerance of [`SolverKind::DormandPrince`] is
-/// another key.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SolverName {
-    Rk4,
-    DormandPrince,
-}
 
 /// Bearings of the lateral–torsional–axial model, SI.
 #[derive(Debug, Clone, Copy, serde::Serialize)]

@@ -14,17 +14,7 @@
 //! thickness (N/m) gives displacements in m, so compliances come out in m²/N
 //! per unit face width.
 
-/// The constitutive assumption of the 2-D section.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Plane {
-    /// `σ_zz = 0` (a thin slice; the assumption of the potential-energy beams,
-    /// which use E in bending).
-    #[default]
-    Stress,
-    /// `ε_zz = 0` (a wide face).
-    Strain,
-}
+pub use crate::config::Plane;
 
 /// The elasticity matrix D (σ = D ε) of an isotropic material, per unit
 /// thickness. Plane stress: `E/(1 − ν²) [[1, ν, 0], [ν, 1, 0], [0, 0, (1 − ν)/2]]`;

@@ -61,25 +61,7 @@ pub use super::ltca::{
 pub use super::modifications::{Accuracy, Modifications, ReliefShape, TipRelief};
 use crate::gear::{GearPair, Member};
 
-/// Mesh law of the dynamic model (`model.contact`: `"loaded"`, `"nominal-path"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all(deserialize = "kebab-case"))]
-pub enum ContactLaw {
-    /// Slices touch outside the path through their no-load gaps; the mesh is
-    /// evaluated at the actual pinion angle (gear-physics.md §9).
-    Loaded,
-    /// `F = (k(Ω t) δ + c_m δ̇)⁺`: slices carry load only on the nominal path.
-    NominalPath,
-}
-
-impl ContactLaw {
-    pub fn name(self) -> &'static str {
-        match self {
-            ContactLaw::Loaded => "loaded",
-            ContactLaw::NominalPath => "nominal-path",
-        }
-    }
-}
+pub use crate::config::ContactLaw;
 
 /// Half angle of a flank at radius `r`: the exact involute above the form
 /// circle, the generated fillet below it.

@@ -64,29 +64,7 @@ use crate::gear::GearGeom;
 use crate::gear::fault::Crack;
 use crate::gear::profile::roll;
 
-/// Tooth-beam model of the potential-energy method (`model.tooth_beam`:
-/// `"real_profile"`, `"involute_from_base_circle"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all(deserialize = "snake_case"))]
-pub enum ToothBeam {
-    /// Cantilever from the root circle along the generated profile.
-    RealProfile,
-    /// Involute cantilever clamped at the base circle (Yang & Lin 1987; Tian 2004).
-    InvoluteFromBaseCircle,
-}
-
-/// Where the tooth compliance comes from (`model.tooth_compliance`: `"fe"`,
-/// `"pe"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all(deserialize = "lowercase"))]
-pub enum ToothCompliance {
-    /// The finite-element model of each gear body ([`crate::fe`]): bending,
-    /// shear, compression, the fillet and the body, and a crack as a slit.
-    Fe,
-    /// The potential-energy beam of this module ([`ToothModel`]): bending,
-    /// shear and compression terms, the Sainsot fillet foundation.
-    Pe,
-}
+pub use crate::config::{ToothBeam, ToothCompliance};
 
 use crate::stiffness::quad::integrate;
 

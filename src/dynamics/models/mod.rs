@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use super::drive::drive;
 use super::excitation::Excitation;
 use super::mesh_law::{MeshLaw, Rhs};
-use super::{Drivetrain, DynamicsError, MeshExcitation, Response, SolverOptions};
+use super::{Drivetrain, DynamicModel, DynamicsError, MeshExcitation, Response, SolverOptions};
 
 mod lateral_torsional_axial;
 mod single_dof;
@@ -17,29 +17,6 @@ mod torsional;
 use lateral_torsional_axial::LtaDofs;
 use single_dof::SingleDof;
 use torsional::TorsionalDofs;
-
-/// Degrees of freedom of the dynamic model (`dynamics.model`: `"torsional"`,
-/// `"lateral-torsional-axial"`, `"single-dof"`; an error lists them in this order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all(deserialize = "kebab-case"))]
-pub enum DynamicModel {
-    /// Pinion and gear rotations (the seed paper's model).
-    Torsional,
-    /// Rotations plus each gear's bearing motion along the line of action and axially.
-    LateralTorsionalAxial,
-    /// The relative coordinate along the line of action only (no friction).
-    SingleDof,
-}
-
-impl DynamicModel {
-    pub fn name(self) -> &'static str {
-        match self {
-            DynamicModel::SingleDof => "single-dof",
-            DynamicModel::Torsional => "torsional",
-            DynamicModel::LateralTorsionalAxial => "lateral-torsional-axial",
-        }
-    }
-}
 
 /// A model's equations over an `N`-component state.
 pub(crate) trait Dofs<const N: usize> {
