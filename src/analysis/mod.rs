@@ -351,18 +351,36 @@ impl Prepared {
         progress: &dyn Fn(&str),
     ) -> Result<Condition, dynamics::DynamicsError> {
         let mut times = std::mem::take(&mut self.stage_seconds);
-        let out = self.condition_timed(case, faulty, detail, progress, &mut times);
+        let geometry = self.geometry.clone();
+        let gaps = self.gap_model(case, &geometry);
+        let out = self.condition_timed(case, faulty, detail, gaps.as_ref(), progress, &mut times);
         self.stage_seconds = times;
         out
     }
 
-    /// [`Prepared::condition`] with its stage times pushed onto `times`
-    /// (so that two conditions can run at once on a shared `&self`).
+    /// The gap model of the loaded mesh law (`None` with the nominal-path
+    /// law), on `geometry` (this run's, [`Prepared::geometry`]): built once
+    /// for a run, read by the validity check of each condition and by the
+    /// animation frames.
+    fn gap_model<'g>(
+        &self,
+        case: &Case,
+        geometry: &'g Geometry,
+    ) -> Option<stiffness::loaded::GapModel<'g>> {
+        self.contact
+            .as_ref()
+            .map(|_| gap_model(case, &geometry.stiffness))
+    }
+
+    /// [`Prepared::condition`] with the run's gap model
+    /// ([`Prepared::gap_model`]) and its stage times pushed onto `times` (so
+    /// that two conditions can run at once on a shared `&self`).
     fn condition_timed(
         &self,
         case: &Case,
         faulty: bool,
         detail: Detail,
+        gaps: Option<&stiffness::loaded::GapModel>,
         progress: &dyn Fn(&str),
         times: &mut Vec<(&'static str, f64)>,
     ) -> Result<Condition, dynamics::DynamicsError> {
@@ -383,11 +401,7 @@ impl Prepared {
         r.map(|r| {
             stage(times, progress, spec, || {
                 let mut c = analyse(label, r, case, detail);
-                let gaps = self
-                    .contact
-                    .as_ref()
-                    .map(|_| gap_model(case, &self.geometry.stiffness));
-                c.validity = crate::validity::check(case, &c, gaps.as_ref(), faulty);
+                c.validity = crate::validity::check(case, &c, gaps, faulty);
                 c
             })
         })
@@ -410,39 +424,48 @@ pub fn run(
         if opts.recording {
             s.spawn(|_| teeth = crate::analysis::views::teeth(case));
         }
-        run_conditions(case, opts, progress)
+        let p = prepare(case, opts, progress);
+        // The run's one gap model: both conditions' validity and the frames.
+        let geometry = p.geometry.clone();
+        let gaps = p.gap_model(case, &geometry);
+        let mut result = run_conditions(case, p, gaps.as_ref(), progress)?;
+        if opts.recording {
+            progress("animation frames");
+            let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
+            let (spectrogram, frames) = rayon::join(
+                || crate::analysis::views::spectrogram(cond, 3.5 * result.mesh_frequency_hz),
+                || crate::analysis::views::frames(case, &result, gaps.as_ref()),
+            );
+            result.views = Some(RecordingViews {
+                spectrogram,
+                frames,
+                teeth: None,
+            });
+        }
+        Ok::<_, dynamics::DynamicsError>(result)
     });
     let mut result = result?;
-    if opts.recording {
-        progress("animation frames");
-        let cond = result.faulty.as_ref().unwrap_or(&result.healthy);
-        let (spectrogram, frames) = rayon::join(
-            || crate::analysis::views::spectrogram(cond, 3.5 * result.mesh_frequency_hz),
-            || crate::analysis::views::frames(case, &result),
-        );
-        result.views = Some(RecordingViews {
-            spectrogram,
-            frames,
-            teeth,
-        });
+    if let Some(v) = result.views.as_mut() {
+        v.teeth = teeth;
     }
     Ok(result)
 }
 
-/// [`run`] up to the recording's views: both conditions, warnings, NA4.
+/// [`run`] up to the recording's views: both conditions of `p`, with the
+/// run's gap model `gaps` ([`Prepared::gap_model`]), warnings, NA4.
 fn run_conditions(
     case: &Case,
-    opts: &RunOptions,
+    mut p: Prepared,
+    gaps: Option<&stiffness::loaded::GapModel>,
     progress: &dyn Fn(&str),
 ) -> Result<RunResult, dynamics::DynamicsError> {
-    let mut p = prepare(case, opts, progress);
     // The two conditions at once (each simulation runs on one core).
     progress("dynamics, spectra and indicators");
     let quiet = |_: &str| {};
     let has_faulty = p.geometry.stiffness.faulty.is_some();
     let timed = |faulty: bool| {
         let mut times = Vec::new();
-        let c = p.condition_timed(case, faulty, Detail::Full, &quiet, &mut times);
+        let c = p.condition_timed(case, faulty, Detail::Full, gaps, &quiet, &mut times);
         (c, times)
     };
     let ((healthy, th), faulty) = rayon::join(|| timed(false), || has_faulty.then(|| timed(true)));

@@ -7,6 +7,7 @@ use crate::analysis::{Condition, RunResult};
 use crate::config::Case;
 use crate::gear::mesh::mesh_poses;
 use crate::signal::{self, Window};
+use crate::stiffness::loaded::GapModel;
 
 /// Pixel height of the finite-element teeth picture.
 pub const TEETH_PICTURE_PX: usize = 420;
@@ -160,8 +161,10 @@ fn interpolate_periodic(v: &[f64], n: usize, th: f64, period: f64) -> f64 {
 /// in contact are those of the static solution at the run torque (gap below
 /// the static loaded transmission error at that angle, gear-physics.md §9.3),
 /// each with its load over the deflection; with the nominal-path law, the
-/// slices on the path with their stiffness.
-pub fn frames(case: &Case, result: &RunResult) -> Frames {
+/// slices on the path with their stiffness. `gaps` is the run's gap model
+/// (built once by the pipeline, [`crate::analysis::run`]; `None` with the
+/// nominal-path law, as `result.loaded`).
+pub fn frames(case: &Case, result: &RunResult, gaps: Option<&GapModel>) -> Frames {
     let pair = &case.pair;
     let omega = case.operating.pinion_speed_rad_s;
     let z1 = pair.gears[0].teeth;
@@ -171,10 +174,7 @@ pub fn frames(case: &Case, result: &RunResult) -> Frames {
     let faulty = result.faulty.is_some();
     let model = &result.stiffness.model;
     let slice_width_m = pair.face_width_m / model.slices as f64;
-    let gm = result
-        .loaded
-        .as_ref()
-        .map(|l| (crate::analysis::gap_model(case, &result.stiffness), l));
+    let gm = gaps.zip(result.loaded.as_ref());
     let mut buf = Vec::new();
     let teeth = [z1 as i64, pair.gears[1].teeth as i64];
     let on_fault = |j: i64| {
