@@ -40,8 +40,8 @@
 //!   their life (the run warns); above the static strength they yield at the
 //!   first contact and the elastic model is formal.
 
-use crate::analysis::Condition;
 use crate::config::Case;
+use crate::dynamics::{Peaks, Response};
 use crate::stiffness::loaded::{GapModel, SliceGap};
 
 /// Largest corner contact outside the path, in base pitches.
@@ -79,12 +79,11 @@ impl std::fmt::Display for Limit {
 }
 
 /// The largest roll distance outside the path (m) of any slice in contact
-/// over `cond`'s record: at each examined sample, the slices of the gap
+/// over the record `r` (a condition's response): at each examined sample, the slices of the gap
 /// model whose gap is below the deflection. Examined: every sample within
 /// two mesh periods of the largest deflection (where the contact reaches
 /// farthest), and [`EXTENT_SAMPLES`] spread over the record.
-pub fn corner_contact_extent_m(gaps: &GapModel, cond: &Condition, faulty: bool) -> f64 {
-    let r = &cond.response;
+pub fn corner_contact_extent_m(gaps: &GapModel, r: &Response, faulty: bool) -> f64 {
     let n = r.dte_m.len().min(r.pinion_angle_rad.len());
     if n == 0 {
         return 0.0;
@@ -109,14 +108,23 @@ pub fn corner_contact_extent_m(gaps: &GapModel, cond: &Condition, faulty: bool) 
     extent
 }
 
-/// The limits `cond` exceeds (empty when every limit holds). `gaps` is the
-/// loaded law's gap model (`None` for the nominal-path law, which has no
-/// corner contact).
-pub fn check(case: &Case, cond: &Condition, gaps: Option<&GapModel>, faulty: bool) -> Vec<Limit> {
+/// The limits a condition exceeds (empty when every limit holds), from its
+/// response `r` and its peaks (the analysed [`crate::analysis::Condition`]'s
+/// `response` and `peaks`: this module reads no `analysis` type, so the
+/// pipeline can call it without an import circle). `gaps` is the loaded
+/// law's gap model (`None` for the nominal-path law, which has no corner
+/// contact).
+pub fn check(
+    case: &Case,
+    r: &Response,
+    peaks: &Peaks,
+    gaps: Option<&GapModel>,
+    faulty: bool,
+) -> Vec<Limit> {
     let pbt = case.pair.base_pitch_m;
     let mut v = Vec::new();
     if let Some(g) = gaps {
-        let e = corner_contact_extent_m(g, cond, faulty) / pbt;
+        let e = corner_contact_extent_m(g, r, faulty) / pbt;
         if e > MAX_OUTSIDE_PITCHES {
             v.push(Limit {
                 what: "corner contact outside the path",
@@ -127,7 +135,7 @@ pub fn check(case: &Case, cond: &Condition, gaps: Option<&GapModel>, faulty: boo
             });
         }
     }
-    let d = cond.peaks.max_dte_m / pbt;
+    let d = peaks.max_dte_m / pbt;
     if d > MAX_DTE_PITCHES {
         v.push(Limit {
             what: "max DTE",
@@ -139,7 +147,7 @@ pub fn check(case: &Case, cond: &Condition, gaps: Option<&GapModel>, faulty: boo
     }
     let base_speed = case.operating.pinion_speed_rad_s.abs() * case.pair.gears[0].base_radius_m;
     if base_speed > 0.0 {
-        let s = cond.peaks.max_velocity_m_s / base_speed;
+        let s = peaks.max_velocity_m_s / base_speed;
         if s > MAX_VELOCITY_SHARE {
             v.push(Limit {
                 what: "max vibration velocity",
@@ -150,7 +158,6 @@ pub fn check(case: &Case, cond: &Condition, gaps: Option<&GapModel>, faulty: boo
             });
         }
     }
-    let r = &cond.response;
     if !r.settled {
         v.push(Limit {
             what: "revolution-to-revolution DTE change",

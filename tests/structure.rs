@@ -19,19 +19,12 @@ use std::path::{Path, PathBuf};
 /// the modules of each circle (a strongly connected component of the import
 /// graph) and why. The test fails on a circle not listed here and on a listed
 /// one that is gone, so the list stays true.
-const ALLOWED: &[(&[&str], &str)] = &[
-    (
-        &["fe", "stiffness"],
-        "stiffness::fe_tables builds its tooth tables from `fe`, and `fe` measures the tooth as the \
+const ALLOWED: &[(&[&str], &str)] = &[(
+    &["fe", "stiffness"],
+    "stiffness::fe_tables builds its tooth tables from `fe`, and `fe` measures the tooth as the \
          beam does: it takes the contact kinematics and the crack placement from `stiffness::pe` \
          (`ToothModel`, `ToothBeam`, `CrackGeom`) so that the two models load the same point",
-    ),
-    (
-        &["analysis", "validity"],
-        "`analysis::Prepared::condition` checks each condition with `validity::check`, which reads \
-         the analysed `analysis::Condition`; `Condition` keeps the `validity::Limit`s it exceeds",
-    ),
-];
+)];
 
 /// Single paths not counted as imports, while a named change is pending:
 /// the module, the exact path as its files write it, and why. The test fails

@@ -23,7 +23,7 @@ fn the_seed_case_is_inside_every_limit() {
     let st = &r.stiffness;
     let gm = gearscope::analysis::gap_model(&case, st);
     let f = r.faulty.as_ref().expect("faulty");
-    let e = validity::corner_contact_extent_m(&gm, f, true) / case.pair.base_pitch_m;
+    let e = validity::corner_contact_extent_m(&gm, &f.response, true) / case.pair.base_pitch_m;
     eprintln!(
         "seed faulty: corner contact {e:.3} base pitches, max DTE {:.4} base pitches",
         f.peaks.max_dte_m / case.pair.base_pitch_m

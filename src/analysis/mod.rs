@@ -401,7 +401,7 @@ impl Prepared {
         r.map(|r| {
             stage(times, progress, spec, || {
                 let mut c = analyse(label, r, case, detail);
-                c.validity = crate::validity::check(case, &c, gaps, faulty);
+                c.validity = crate::validity::check(case, &c.response, &c.peaks, gaps, faulty);
                 c
             })
         })

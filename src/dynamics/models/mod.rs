@@ -1,7 +1,7 @@
 //! The dynamic models, one file each: a model is its [`Dofs`] equations over
-//! its state. Adding one: its file here, its [`DynamicModel`] variant (the
-//! spelling a run file uses) and its arms in [`simulate`] and
-//! [`natural_frequencies_hz`].
+//! its state. Adding one: its file here, its [`DynamicModel`] variant in
+//! `config/choices.rs` (the spelling a run file uses) and its arms in
+//! [`simulate`] and [`natural_frequencies_hz`].
 
 use std::f64::consts::PI;
 
