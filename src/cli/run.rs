@@ -36,6 +36,70 @@ pub(crate) struct RunArgs {
     /// works in a build without the `viz` feature.
     #[arg(long, conflicts_with_all = ["spawn", "connect"])]
     pub no_recording: bool,
+    /// Print the seconds each stage took (as `sweep` does): solids, mesh
+    /// stiffness with the FE tables, gap tables, dynamics and analysis of
+    /// each condition, animation frames, recording encode and write.
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// When each progress stage of a run began, in order (`--timings`).
+#[derive(Default)]
+pub(crate) struct Marks(std::sync::Mutex<Vec<(String, std::time::Instant)>>);
+
+impl Marks {
+    fn mark(&self, stage: &str) {
+        let mut v = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        v.push((stage.to_string(), std::time::Instant::now()));
+    }
+
+    /// Wall seconds from the first mark named `from` to the next mark after
+    /// it (or `end`).
+    fn span(&self, from: &str, end: std::time::Instant) -> Option<f64> {
+        let v = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let i = v.iter().position(|(n, _)| n == from)?;
+        let stop = v.get(i + 1).map_or(end, |m| m.1);
+        Some(stop.duration_since(v[i].1).as_secs_f64())
+    }
+}
+
+/// The `--timings` table: the pipeline's own stage times (each condition's
+/// on the thread that ran it: the two run at once), the FE tables inside the
+/// mesh stiffness, and the wall spans of the views, the recording's encode
+/// and the writes.
+fn print_timings(
+    result: &gearscope::analysis::RunResult,
+    marks: &Marks,
+    computed: std::time::Instant,
+    write_s: f64,
+    total_s: f64,
+) {
+    let mut rows: Vec<(String, f64)> = Vec::new();
+    for &(name, t) in &result.stage_seconds {
+        rows.push((name.to_string(), t));
+        if name.starts_with("mesh stiffness") {
+            if let Some(fe) = &result.stiffness.model.fe {
+                rows.push(("  of which FE tooth tables".into(), fe.seconds));
+            }
+        }
+    }
+    if let Some(t) = marks.span("dynamics, spectra and indicators", computed) {
+        rows.push(("both conditions at once (wall)".into(), t));
+    }
+    if let Some(t) = marks.span("animation frames", computed) {
+        rows.push(("animation frames and spectrogram (wall)".into(), t));
+    }
+    if let Some(t) = marks.span("recording", computed) {
+        rows.push(("recording: blueprint and encode (wall)".into(), t));
+    }
+    rows.push(("outputs written (wall)".into(), write_s));
+    rows.push(("total (wall)".into(), total_s));
+    let width = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+    eprintln!("stage times (s):");
+    for (name, t) in rows {
+        let pad = width - name.chars().count();
+        eprintln!("  {name}{} {t:7.3}", " ".repeat(pad));
+    }
 }
 
 pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
@@ -55,11 +119,13 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
     // The recording, the summary and the CSV files are one set: written to
     // temporaries, renamed together after the last (all or nothing).
     let rrd = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let marks = Marks::default();
     let result = if a.no_recording {
-        run_headless(&case, a.quiet)?
+        run_headless(&case, a.quiet, &marks)?
     } else {
-        run_recording(&case, &a, rrd.clone())?
+        run_recording(&case, &a, rrd.clone(), &marks)?
     };
+    let computed = std::time::Instant::now();
     let mut set = gearscope::io::OutputSet::default();
     if !streaming && !a.no_recording {
         let bytes = std::mem::take(&mut *rrd.lock().unwrap_or_else(|p| p.into_inner()));
@@ -147,6 +213,16 @@ pub(crate) fn cmd_run(a: RunArgs) -> Result<()> {
         write_csv_folder(d, &case, &result, &mut set)?;
     }
     set.commit()?;
+    if a.timings {
+        let now = std::time::Instant::now();
+        print_timings(
+            &result,
+            &marks,
+            computed,
+            now.duration_since(computed).as_secs_f64(),
+            now.duration_since(t0).as_secs_f64(),
+        );
+    }
     if !a.quiet {
         if a.no_recording {
             eprintln!(
@@ -290,6 +366,7 @@ pub(crate) fn run_recording(
     case: &Case,
     a: &RunArgs,
     rrd: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+    marks: &Marks,
 ) -> Result<gearscope::analysis::RunResult> {
     use gearscope::viz::Sink;
     let look = gearscope::viz::Look {
@@ -305,6 +382,7 @@ pub(crate) fn run_recording(
     gearscope::viz::check_sink(&sink)?;
     let bar = spinner(a.quiet);
     let r = gearscope::viz::record(case, &sink, &look, &|stage| {
+        marks.mark(stage);
         bar.set_message(stage.to_string())
     });
     bar.finish_and_clear();
@@ -312,9 +390,14 @@ pub(crate) fn run_recording(
 }
 
 /// The analysis without a recording (the same pipeline a recording runs).
-pub(crate) fn run_headless(case: &Case, quiet: bool) -> Result<gearscope::analysis::RunResult> {
+pub(crate) fn run_headless(
+    case: &Case,
+    quiet: bool,
+    marks: &Marks,
+) -> Result<gearscope::analysis::RunResult> {
     let bar = spinner(quiet);
     let r = gearscope::analysis::run(case, &Default::default(), &|stage| {
+        marks.mark(stage);
         bar.set_message(stage.to_string())
     });
     bar.finish_and_clear();
@@ -326,6 +409,7 @@ pub(crate) fn run_recording(
     _case: &Case,
     _a: &RunArgs,
     _rrd: std::sync::Arc<std::sync::Mutex<Vec<u8>>>,
+    _marks: &Marks,
 ) -> Result<gearscope::analysis::RunResult> {
     Err(super::no_viz("recordings"))
 }
