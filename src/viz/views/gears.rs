@@ -245,10 +245,15 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let (dx, dy) = (t2[0] - t1[0], t2[1] - t1[1]);
     let norm = dx.hypot(dy).max(1e-300);
     let lift = [LIFT_M * dx / norm, LIFT_M * dy / norm];
+    // Every frame's contact lines and mesh force, one column each over the
+    // frames (one chunk instead of a log call per frame); the styles that do
+    // not change from frame to frame are stored once, static.
+    let (mut strips, mut colors, mut lengths): (Vec<[[f32; 3]; 2]>, Vec<rerun::Color>, Vec<usize>) =
+        (Vec::new(), Vec::new(), Vec::with_capacity(times.len()));
+    let (mut arrows, mut origins, mut arrow_lengths) =
+        (Vec::new(), Vec::new(), Vec::with_capacity(times.len()));
     for (i, contacts) in fr.contacts.iter().enumerate() {
-        rec.set_duration_secs("time", times[i]);
-        let mut strips: Vec<[[f32; 3]; 2]> = Vec::new();
-        let mut colors: Vec<rerun::Color> = Vec::new();
+        let before = strips.len();
         let (mut fsum, mut fx, mut fy, mut fz) = (0.0, 0.0, 0.0, 0.0);
         for c in contacts.iter().filter(|c| !c.missing) {
             let p = pair.line_of_action_point(c.roll_m);
@@ -271,30 +276,45 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             fy += c.load_n_per_m * p[1];
             fz += c.load_n_per_m * c.z_m;
         }
-        rec.log(
-            paths::CONTACT_3D,
-            &rerun::LineStrips3D::new(strips)
-                .with_colors(colors)
-                .with_radii([rerun::Radius::new_ui_points(2.5)]),
-        )?;
+        lengths.push(strips.len() - before);
+        // A frame without load shows no arrow (an empty batch at its time).
         if fsum > 0.0 {
             // Force on the gear along the line of action at the load centre, 1 cm per 10 kN.
             let idx = ((times[i] / cond.response.dt_s) as usize)
                 .min(cond.response.force_n.len().saturating_sub(1));
             let f = cond.response.force_n.get(idx).copied().unwrap_or(0.0);
             let len = (f / 1e4 * 0.01) as f32;
-            rec.log(
-                paths::MESH_FORCE,
-                &rerun::Arrows3D::from_vectors([[len * s as f32, len * co as f32, 0.0]])
-                    .with_origins([[(fx / fsum) as f32, (fy / fsum) as f32, (fz / fsum) as f32]])
-                    .with_colors([rgb([30, 120, 255])])
-                    .with_radii([rerun::Radius::new_ui_points(2.0)]),
-            )?;
-        } else {
-            rec.log(paths::MESH_FORCE, &rerun::Clear::flat())?;
+            arrows.push([len * s as f32, len * co as f32, 0.0]);
+            origins.push([(fx / fsum) as f32, (fy / fsum) as f32, (fz / fsum) as f32]);
         }
+        arrow_lengths.push(usize::from(fsum > 0.0));
     }
-    rec.reset_time();
+    rec.log_static(
+        paths::CONTACT_3D,
+        &rerun::LineStrips3D::update_fields().with_radii([rerun::Radius::new_ui_points(2.5)]),
+    )?;
+    rec.send_columns(
+        paths::CONTACT_3D,
+        [time_col()],
+        rerun::LineStrips3D::update_fields()
+            .with_strips(strips)
+            .with_colors(colors)
+            .columns(lengths)?,
+    )?;
+    rec.log_static(
+        paths::MESH_FORCE,
+        &rerun::Arrows3D::update_fields()
+            .with_colors([rgb([30, 120, 255])])
+            .with_radii([rerun::Radius::new_ui_points(2.0)]),
+    )?;
+    rec.send_columns(
+        paths::MESH_FORCE,
+        [time_col()],
+        rerun::Arrows3D::update_fields()
+            .with_vectors(arrows)
+            .with_origins(origins)
+            .columns(arrow_lengths)?,
+    )?;
     Ok(())
 }
 

@@ -228,11 +228,22 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
     let fr = &views.frames;
     let top = fr.max_load_n_per_m();
     log_legend(rec, &f, top)?;
-    for (i, contacts) in fr.contacts.iter().enumerate() {
-        rec.set_duration_secs("time", fr.time_s[i]);
-        let mut strips: Vec<[[f32; 2]; 2]> = Vec::with_capacity(contacts.len());
-        let mut colors = Vec::with_capacity(contacts.len());
-        let mut radii = Vec::with_capacity(contacts.len());
+    // Every frame's contact lines and the broken tooth's mark, one column
+    // each over the frames (one chunk instead of a log call per frame).
+    let (mut strips, mut colors, mut radii, mut lengths): (
+        Vec<[[f32; 2]; 2]>,
+        Vec<_>,
+        Vec<_>,
+        Vec<usize>,
+    ) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::with_capacity(fr.time_s.len()),
+    );
+    let (mut marks, mut mark_lengths) = (Vec::new(), Vec::with_capacity(fr.time_s.len()));
+    for contacts in &fr.contacts {
+        let before = strips.len();
         let mut broken: Option<[f32; 2]> = None;
         for c in contacts {
             let r = c.roll_m * 1e3;
@@ -252,25 +263,37 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
             colors.push(rgb(col));
             radii.push(rerun::Radius::new_ui_points(rad));
         }
-        rec.log(
-            paths::PLANE_CONTACT,
-            &rerun::LineStrips2D::new(strips)
-                .with_colors(colors)
-                .with_radii(radii),
-        )?;
-        match broken {
-            Some(at) => rec.log(
-                p("broken_tooth"),
-                &rerun::Points2D::new([at])
-                    .with_labels(["broken tooth"])
-                    .with_show_labels(true)
-                    .with_radii([rerun::Radius::new_ui_points(0.0)])
-                    .with_colors([rgb(BROKEN)]),
-            )?,
-            None => rec.log(p("broken_tooth"), &rerun::Clear::flat())?,
-        }
+        lengths.push(strips.len() - before);
+        // A frame without a broken tooth in contact shows no mark.
+        marks.extend(broken);
+        mark_lengths.push(usize::from(broken.is_some()));
     }
-    rec.reset_time();
+    let time_col = || rerun::TimeColumn::new_duration_secs("time", fr.time_s.iter().copied());
+    rec.send_columns(
+        paths::PLANE_CONTACT,
+        [time_col()],
+        rerun::LineStrips2D::update_fields()
+            .with_strips(strips)
+            .with_colors(colors)
+            .with_radii(radii)
+            .columns(lengths)?,
+    )?;
+    let n_marks = marks.len();
+    rec.log_static(
+        p("broken_tooth"),
+        &rerun::Points2D::update_fields()
+            .with_show_labels(true)
+            .with_radii([rerun::Radius::new_ui_points(0.0)])
+            .with_colors([rgb(BROKEN)]),
+    )?;
+    rec.send_columns(
+        p("broken_tooth"),
+        [time_col()],
+        rerun::Points2D::update_fields()
+            .with_positions(marks)
+            .with_labels(std::iter::repeat_n("broken tooth", n_marks))
+            .columns(mark_lengths)?,
+    )?;
     Ok(())
 }
 
