@@ -6,7 +6,7 @@
 use std::f64::consts::PI;
 
 use super::excitation::Excitation;
-use super::mesh_law::MeshLaw;
+use super::mesh_law::{MeshLaw, Rhs};
 use super::models::Dofs;
 use super::{
     BearingResponse, Drivetrain, DynamicsError, MAX_SAMPLES, MAX_STEPS_PER_MESH, MeshExcitation,
@@ -351,9 +351,15 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
             self.advance(y, *step, k1.as_ref())?;
             *step += 1;
             let t = *step as f64 * dt;
-            let (d, dd) = sys.mesh(law, t, y);
+            // One evaluation gives the sample (deflection, force, friction
+            // power) and the next step's first stage.
+            let Rhs {
+                dy,
+                deflection: (d, dd),
+                mesh: (f, k, _),
+                friction_power_w: pf,
+            } = sys.rhs_full(law, t, y, &ex);
             self.check(d, t)?;
-            let (dy, (f, k, groups)) = sys.rhs_full(law, t, y, &ex);
             if reuse_k1 {
                 k1 = Some(dy);
             }
@@ -366,7 +372,6 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
                 r.separated_samples += 1;
             }
             let w = sys.speeds(law, y);
-            let (_, _, pf) = law.friction(&groups, w);
             r.time_s.push(t - t_rec0);
             r.dte_m.push(d);
             r.velocity_m_s.push(dd);

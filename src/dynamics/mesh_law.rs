@@ -79,8 +79,17 @@ pub(crate) type Groups = [[f64; 2]; 2];
 /// The mesh force (N), its tangent stiffness (N/m) and the friction groups.
 pub(crate) type MeshForce = (f64, f64, Groups);
 
-/// A model's state derivative and the mesh force it used.
-pub(crate) type Rhs<const N: usize> = ([f64; N], MeshForce);
+/// A model's state derivative with what the recording reads beside it, so
+/// that a recorded sample evaluates the law once.
+pub(crate) struct Rhs<const N: usize> {
+    pub(crate) dy: [f64; N],
+    /// The mesh deflection δ (net of the STE) and its rate.
+    pub(crate) deflection: (f64, f64),
+    /// The mesh force it used.
+    pub(crate) mesh: MeshForce,
+    /// The friction power ([`MeshLaw::friction`]), W.
+    pub(crate) friction_power_w: f64,
+}
 
 /// The friction groups of the nominal-path excitation `ex` for a force `f`.
 #[inline(always)]
@@ -339,13 +348,28 @@ impl MeshLaw<'_> {
             };
             // The regularised sign tanh(v_s / v_0): P_n v_s / (P_n v_0), an
             // empty group (P_n = 0, P_n v_s = 0) gives 0.
-            let ml = mu * (pvs * self.inv_v0 / pn.max(f64::MIN_POSITIVE)).tanh();
+            let ml = mu * regularised_sign(pvs * self.inv_v0, pn.max(f64::MIN_POSITIVE));
             m1 += ml * pxn;
             m2 += ml * px2;
             // The friction power −Σ μ P_n v_s tanh(v_s / v_0) ≤ 0: dissipative.
             p -= ml * pvs;
         }
         (m1, m2, p)
+    }
+}
+
+/// `tanh(a / b)` for `b > 0`, the division and the libm call left out where
+/// the result is ±1 anyway: `1 − tanh x = 2 / (e^{2x} + 1) < 2^−54` (half an
+/// ulp below 1) from x ≈ 18.7 on, and glibc's `tanh` returns exactly ±1 from
+/// |x| = 22 on; `|a| ≥ 22 b` means `|a / b| ≥ 22 (1 − 2^−52)` > 18.7. The
+/// value is bit-identical to `(a / b).tanh()` (the loaded law's sliding speeds
+/// are mostly far beyond `v_0`, so this is the common case of the hot path).
+#[inline(always)]
+fn regularised_sign(a: f64, b: f64) -> f64 {
+    if a.abs() >= 22.0 * b {
+        1f64.copysign(a)
+    } else {
+        (a / b).tanh()
     }
 }
 

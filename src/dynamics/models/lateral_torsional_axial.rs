@@ -50,12 +50,12 @@ impl Dofs<12> for LtaDofs {
         let (d, dd) = self.deflection(law, t, y);
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let fa = f * self.tb;
-        let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
+        let (m1, m2, p) = law.friction(&groups, self.speeds(law, y));
         let [ma, mb] = self.inv_mass;
         let [ky, kz] = self.k;
         let c = &self.c;
-        (
-            [
+        Rhs {
+            dy: [
                 y[6],
                 y[7],
                 y[8],
@@ -69,8 +69,10 @@ impl Dofs<12> for LtaDofs {
                 (-fa - kz * y[4] - c[2] * y[10]) * ma,
                 (fa - kz * y[5] - c[3] * y[11]) * mb,
             ],
-            (f, k, groups),
-        )
+            deflection: (d, dd),
+            mesh: (f, k, groups),
+            friction_power_w: p,
+        }
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 12]) -> (f64, f64) {
         self.deflection(law, t, y)

@@ -45,9 +45,10 @@ impl DynamicModel {
 pub(crate) trait Dofs<const N: usize> {
     #[inline(always)]
     fn rhs(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &Excitation) -> [f64; N] {
-        self.rhs_full(law, t, y, ex).0
+        self.rhs_full(law, t, y, ex).dy
     }
-    /// The state derivative and the mesh force, stiffness and friction groups it used.
+    /// The state derivative, the deflection, the mesh force, stiffness and
+    /// friction groups it used, and the friction power.
     fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; N], ex: &Excitation) -> Rhs<N>;
     /// Deflection δ (net of the STE) and its rate.
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> (f64, f64);

@@ -11,8 +11,15 @@ impl Dofs<2> for SingleDof {
     #[inline(always)]
     fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; 2], ex: &Excitation) -> Rhs<2> {
         let [e, de, _] = law.ste(t);
-        let m = law.mesh_force(t, y[0] * law.pinion_share, y[0] - e, y[1] - de, ex);
-        ([y[1], (law.f_mean - m.0) * law.inv_i[2]], m)
+        let (d, dd) = (y[0] - e, y[1] - de);
+        let m = law.mesh_force(t, y[0] * law.pinion_share, d, dd, ex);
+        Rhs {
+            dy: [y[1], (law.f_mean - m.0) * law.inv_i[2]],
+            deflection: (d, dd),
+            mesh: m,
+            // Friction-free (`has_friction`): the law's friction is zero.
+            friction_power_w: 0.0,
+        }
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 2]) -> (f64, f64) {
         let [e, de, _] = law.ste(t);

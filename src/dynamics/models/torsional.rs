@@ -12,23 +12,20 @@ impl Dofs<4> for TorsionalDofs {
     fn rhs_full(&self, law: &MeshLaw, t: f64, y: &[f64; 4], ex: &Excitation) -> Rhs<4> {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
-        let (f, k, groups) = law.mesh_force(
-            t,
-            self.pinion_deviation(law, y),
-            rb1 * y[0] - rb2 * y[1] - e,
-            rb1 * y[2] - rb2 * y[3] - de,
-            ex,
-        );
-        let (m1, m2, _) = law.friction(&groups, self.speeds(law, y));
-        (
-            [
+        let (d, dd) = (rb1 * y[0] - rb2 * y[1] - e, rb1 * y[2] - rb2 * y[3] - de);
+        let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
+        let (m1, m2, p) = law.friction(&groups, self.speeds(law, y));
+        Rhs {
+            dy: [
                 y[2],
                 y[3],
                 (law.tp - rb1 * f - m1) * law.inv_i[0],
                 (rb2 * f - law.tg + m2) * law.inv_i[1],
             ],
-            (f, k, groups),
-        )
+            deflection: (d, dd),
+            mesh: (f, k, groups),
+            friction_power_w: p,
+        }
     }
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 4]) -> (f64, f64) {
         let [e, de, _] = law.ste(t);
