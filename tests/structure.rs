@@ -29,16 +29,7 @@ const ALLOWED: &[(&[&str], &str)] = &[(
 /// Single paths not counted as imports, while a named change is pending:
 /// the module, the exact path as its files write it, and why. The test fails
 /// when a listed path is no longer written there, so the list stays true.
-const PENDING: &[(&str, &str, &str)] = &[
-    ("config", "crate::dynamics::FrictionModel", FRICTION),
-    ("config", "crate::dynamics::FrictionName", FRICTION),
-];
-
-const FRICTION: &str = "the friction law a run file chooses is still defined in \
-    `src/dynamics/mesh_law.rs` while another change works in that file; it moves to \
-    `config::choices` as the other choice enums did (`config` then imports nothing of \
-    `dynamics`), and these entries go. Counted, this edge closes \
-    config -> dynamics -> stiffness -> config";
+const PENDING: &[(&str, &str, &str)] = &[];
 
 type Graph = BTreeMap<String, BTreeMap<String, (String, usize)>>;
 

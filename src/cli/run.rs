@@ -77,10 +77,11 @@ fn print_timings(
     let mut rows: Vec<(String, f64)> = Vec::new();
     for &(name, t) in &result.stage_seconds {
         rows.push((name.to_string(), t));
-        if name.starts_with("mesh stiffness") {
-            if let Some(fe) = &result.stiffness.model.fe {
-                rows.push(("  of which FE tooth tables".into(), fe.seconds));
-            }
+        if let (true, Some(fe)) = (
+            name.starts_with("mesh stiffness"),
+            &result.stiffness.model.fe,
+        ) {
+            rows.push(("  of which FE tooth tables".into(), fe.seconds));
         }
     }
     if let Some(t) = marks.span("dynamics, spectra and indicators", computed) {

@@ -6,12 +6,27 @@
 //! their old paths ([`crate::dynamics`], [`crate::stiffness::loaded`],
 //! [`crate::stiffness::pe`], [`crate::fe`]) and own the behaviour.
 
-// The friction law is still defined in `dynamics/mesh_law.rs` (another change
-// works in that file); it moves here as the others did
-// (`tests/structure.rs` lists these two imports as the last ones `config`
-// takes from `dynamics`).
-pub use crate::dynamics::FrictionModel;
-pub use crate::dynamics::FrictionName;
+/// Flank friction coefficient law.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum FrictionModel {
+    /// μ = `friction_coefficient` everywhere.
+    Constant,
+    /// Benedict & Kelley (1961), SI form (gear-physics.md §7).
+    BenedictKelley {
+        viscosity_cp: f64,
+        roughness_factor: f64,
+    },
+}
+
+/// The friction law as a run file names it (`dynamics.friction_model`:
+/// `"constant"`, `"benedict-kelley"`); the parameters of
+/// [`FrictionModel::BenedictKelley`] are other keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionName {
+    Constant,
+    BenedictKelley,
+}
 
 /// Degrees of freedom of the dynamic model (`dynamics.model`: `"torsional"`,
 /// `"lateral-torsional-axial"`, `"single-dof"`; an error lists them in this order).

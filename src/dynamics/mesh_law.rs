@@ -6,29 +6,8 @@ use std::f64::consts::PI;
 
 use super::Drivetrain;
 use super::excitation::Excitation;
+pub use crate::config::{FrictionModel, FrictionName};
 use crate::stiffness::loaded::GapTable;
-
-/// Flank friction coefficient law.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub enum FrictionModel {
-    /// μ = `friction_coefficient` everywhere.
-    Constant,
-    /// Benedict & Kelley (1961), SI form (gear-physics.md §7).
-    BenedictKelley {
-        viscosity_cp: f64,
-        roughness_factor: f64,
-    },
-}
-
-/// The friction law as a run file names it (`dynamics.friction_model`:
-/// `"constant"`, `"benedict-kelley"`); the parameters of
-/// [`FrictionModel::BenedictKelley`] are other keys.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FrictionName {
-    Constant,
-    BenedictKelley,
-}
 
 /// The mesh law every model shares: STE, contact force with backlash, friction.
 pub(crate) struct MeshLaw<'a> {

@@ -212,7 +212,8 @@ pub fn record_response(curves: &[Curve], z1: u32, sink: &Sink) -> Result<()> {
                             .with_draw_order(2.0),
                     )?;
                 }
-                // The linear resonances, where they fall inside the plot.
+                // The linear resonances, where they fall inside the plot, labelled
+                // near the bottom (the legend holds the top right corner).
                 let l = &c.linear;
                 let marks: Vec<(f64, String)> = [
                     (l.natural_frequency_hz, "f_n", l.primary_resonance_rpm),
@@ -238,7 +239,7 @@ pub fn record_response(curves: &[Curve], z1: u32, sink: &Sink) -> Result<()> {
                     &rerun::Points2D::new(
                         marks
                             .iter()
-                            .map(|(x, _)| ax.map(*x, ax.y.0 + 0.9 * (ax.y.1 - ax.y.0))),
+                            .map(|(x, _)| ax.map(*x, ax.y.0 + 0.06 * (ax.y.1 - ax.y.0))),
                     )
                     .with_labels(marks.iter().map(|(_, t)| t.clone()))
                     .with_show_labels(true)
