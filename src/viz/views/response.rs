@@ -24,6 +24,8 @@ const MARK: [u8; 3] = [200, 200, 200];
 /// One plotted figure: its id, its axis title and its value at a point.
 struct Figure {
     id: &'static str,
+    /// The view's name (short: the panel's title bar at 1280 px holds about 40 characters).
+    name: &'static str,
     title: &'static str,
     value: fn(&crate::response::Point) -> f64,
 }
@@ -31,11 +33,13 @@ struct Figure {
 const FIGURES: [Figure; 2] = [
     Figure {
         id: "dte_rms",
+        name: "RMS DTE",
         title: "RMS DTE (alternating part) [µm]",
         value: |p| p.dte_rms_m * 1e6,
     },
     Figure {
         id: "dynamic_factor",
+        name: "dynamic factor",
         title: "dynamic factor max F / F̄ [–]",
         value: |p| p.dynamic_factor,
     },
@@ -149,7 +153,7 @@ pub fn record_response(curves: &[Curve], z1: u32, sink: &Sink) -> Result<()> {
     for (ci, c) in curves.iter().enumerate() {
         for f in &FIGURES {
             let ax = axes_of(c, f, rows, z1);
-            let name = format!("{} against mesh frequency, {} N·m", f.title, c.torque_nm);
+            let name = format!("{} against f_m, {} N·m", f.name, c.torque_nm);
             plots.push(b.view(
                 &name,
                 Spatial2DView::new(name.clone()).with_origin(format!("/{ROOT}/{ci}/{}", f.id)),
