@@ -37,6 +37,8 @@ pub mod quad;
 pub mod report;
 pub mod span;
 
+pub use span::{periodic_index, steps_per_pitch};
+
 use crate::config::{Material, ModelOptions, ToothCompliance};
 use crate::gear::fault::FaultMap;
 use crate::gear::mesh::lead_axial;
@@ -674,31 +676,4 @@ impl StiffnessCurve {
             l(&self.friction_arm_m[1]),
         ]
     }
-}
-
-/// Angle steps per tooth angle `2π / z1` closest to the step `dtheta` (at
-/// least one): a healthy pinion's stiffness repeats every tooth angle, so a
-/// table whose step divides it repeats exactly once per mesh period. A step
-/// that does not (0.1° and z1 = 17: 211.76 steps a tooth) samples each
-/// tooth's stiffness jumps at another phase, and the table, read by linear
-/// interpolation, repeats only once per revolution: a healthy run then
-/// shows spurious shaft-rate sidebands (26 % of the mesh line for the
-/// nominal-path law in issue 24).
-pub fn steps_per_pitch(z1: usize, dtheta: f64) -> usize {
-    let pitch = 2.0 * std::f64::consts::PI / z1.max(1) as f64;
-    let n = (pitch / dtheta).round();
-    if n.is_finite() && n >= 1.0 {
-        n as usize
-    } else {
-        1
-    }
-}
-
-/// For `n` samples at equal steps over `period` (from 0), the two samples
-/// around angle `theta` and the weight of the second: linear interpolation,
-/// periodic.
-pub fn periodic_index(theta: f64, period: f64, n: usize) -> (usize, usize, f64) {
-    let x = theta.rem_euclid(period) / period * n as f64;
-    let i = (x.floor() as usize) % n;
-    (i, (i + 1) % n, x - x.floor())
 }
