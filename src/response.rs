@@ -14,7 +14,13 @@
 //! so a branch is followed until it ceases to exist and then jumps). Each point
 //! settles by the run's own criterion ([`crate::dynamics::SETTLE_TOLERANCE`]
 //! over the repeat period) and records [`RECORD_REVOLUTIONS`] pinion
-//! revolutions (or one repeat period if longer). The up and down branches
+//! revolutions (or one repeat period if longer). A run ends after whole repeat periods
+//! and whole pinion revolutions, so the next one starts at the same mesh
+//! phase: exactly for the healthy pair and a fault on the pinion (both
+//! repeat once per pinion revolution); a fault on the gear repeats every
+//! `z2 / gcd(z1, z2)` mesh periods, which the recorded revolutions do not
+//! end on, so there the continued state meets the fault at another phase
+//! and the settling takes longer (the attractor is the same). The up and down branches
 //! are independent (the down branch starts from the static state at the top
 //! speed), so they run in parallel, as do the torques.
 //!

@@ -216,9 +216,10 @@ pub struct SolverOptions {
     pub solver: SolverKind,
     /// The state to start from instead of the static one: a previous run's
     /// [`Response::final_state`] (continuation over speed, `gearscope
-    /// response`). That run ended after whole repeat periods, so at mesh
-    /// angle 0 like this one's start; the state holds deviations from the
-    /// nominal rotation, which carry over to another speed.
+    /// response`). That run ended after whole pinion revolutions, so at
+    /// pinion angle 0 like this one's start (a fault on the gear is then met
+    /// at another phase of its pattern: [`crate::response`]); the state holds
+    /// deviations from the nominal rotation, which carry over to another speed.
     pub start: Option<State>,
 }
 
