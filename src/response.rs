@@ -210,7 +210,7 @@ fn point(r: &Response, rpm: f64, fm: f64, branch: Branch, force: f64, seconds: f
         dte_peak_m: max(d),
         dte_min_m: d.iter().copied().fold(f64::INFINITY, f64::min),
         dynamic_factor: max(&r.force_n) / force,
-        contact_loss_fraction: (r.separated_samples + r.back_contact_samples) as f64 / n,
+        contact_loss_fraction: r.separated_fraction(),
         settled: r.settled,
         settle_revolutions: r.settle_time_s * omega / (2.0 * std::f64::consts::PI),
         continued: r.continued,
