@@ -119,6 +119,38 @@ fn rk4_torsional_loaded_53504_steps(bencher: divan::Bencher) {
     bencher.bench(|| dynamics::simulate(&t, &mesh, &opts).map(|r| r.dte_m.len()));
 }
 
+/// 1000 evaluations of the loaded mesh law at the static deflection, over
+/// angles stepping 0.0137° (past many rows): `merged`, the `seed` pair's
+/// healthy table (one search per evaluation); `slice_by_slice`,
+/// `seed-errors` with both wheels' tooth errors over the 48-revolution
+/// hunting period (every slice in contact of two rows, the gear's errors
+/// added at each).
+#[divan::bench(args = ["merged", "slice_by_slice"])]
+fn loaded_force_1000_evaluations(bencher: divan::Bencher, kind: &str) {
+    let c = Case::from_preset(if kind == "merged" {
+        "seed"
+    } else {
+        "seed-errors"
+    })
+    .expect("preset");
+    let r = gearscope::stiffness::report(&c);
+    let (table, _) = gearscope::analysis::gap_tables(&c, &r);
+    assert_eq!(table.direct_slices() > 0, kind != "merged");
+    let f = c.operating.pinion_torque_nm / c.pair.gears[0].base_radius_m;
+    let d = table.static_deflection(0.0, f);
+    let step = 0.0137f64.to_radians();
+    bencher.bench(|| {
+        (0..1000)
+            .map(|i| {
+                let th = 3.0 + i as f64 * step;
+                table
+                    .force(divan::black_box(th), d, 1e-3, 2e-5, 0.1 * d)
+                    .force_n
+            })
+            .sum::<f64>()
+    });
+}
+
 /// Static LTCA of one revolution at 0.1° (3600 angles), 64 slices, one load, faulty.
 #[divan::bench]
 fn static_ltca_revolution_one_load(bencher: divan::Bencher) {

@@ -493,3 +493,153 @@ fn a_worn_profile_opens_the_gap_by_archards_depth_and_not_at_the_pitch_point() {
         .fold(f64::NAN, f64::min);
     assert_eq!(g1, 0.0, "tooth 1 is not worn");
 }
+
+/// Drive-flank force `Σ k max(δ − g, 0)`, stiffness `Σ k` over `δ > g`,
+/// straight from the gap model's slices at `theta`, every error included.
+fn direct_sum(gm: &GapModel, theta: f64, d: f64) -> (f64, f64) {
+    let mut buf = Vec::new();
+    gm.slices(theta, false, &mut buf);
+    buf.iter()
+        .filter(|s| s.gap_m < d)
+        .fold((0.0, 0.0), |(f, k), s| {
+            (
+                f + s.stiffness_n_per_m * (d - s.gap_m),
+                k + s.stiffness_n_per_m,
+            )
+        })
+}
+
+#[test]
+fn the_slice_by_slice_table_equals_the_merged_one_over_the_hunting_period() {
+    use gearscope::stiffness::loaded::GapTable;
+    // 20/30 teeth, class 7 on both wheels: the hunting period is 3 pinion
+    // revolutions, short enough for a merged table to be the reference.
+    let c = with("seed-spur", |t| {
+        *t = t
+            .replace("gear_teeth = 48", "gear_teeth = 30")
+            .replace("pinion_teeth = 19", "pinion_teeth = 20")
+            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5");
+        let cut = t.find("[[fault]]").expect("fault");
+        let end = t[cut..].find("\n[").map_or(t.len(), |e| cut + e + 1);
+        t.replace_range(cut..end, "[errors]\niso1328_class = 7\nseed = 3\n");
+    });
+    let st = gearscope::stiffness::report(&c);
+    let gm = gearscope::analysis::gap_model(&c, &st);
+    assert!(gm.mods.has_tooth_errors(1) && !gm.mods.profile_errors[1].is_empty());
+    let dtheta = c.model.angle_step_rad;
+    let merged = GapTable::build_both(&gm, false, 3, dtheta);
+    let direct = GapTable::build_direct_both(&gm, false, 1, 3, dtheta);
+    assert_eq!(direct.rows(), merged.rows());
+    assert!((direct.period_rad - merged.period_rad).abs() < 1e-12);
+    assert!(direct.direct_slices() > 0 && merged.direct_slices() == 0);
+    let f = 3000.0;
+    let d0 = merged.static_deflection(0.1, f);
+    let (tau, ramp) = (2e-5, 0.1 * d0);
+    // The gear's profile deviation is tabulated at 512 intervals: linear
+    // interpolation errs by at most max|f''| h² / 8 in the gap, f'' of the
+    // form modes a_m sin(m π ξ + φ) at most Σ a_m (m π)² (the slope's is 0).
+    let h = 1.0 / gearscope::stiffness::slice_rows::PROFILE_POINTS as f64;
+    let gap_bound = gm.mods.profile_errors[1]
+        .iter()
+        .map(|p| {
+            p.form
+                .iter()
+                .enumerate()
+                .map(|(m, a)| a.0.abs() * ((m + 1) as f64 * std::f64::consts::PI).powi(2))
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
+        * h
+        * h
+        / 8.0;
+    assert!(gap_bound > 0.0 && gap_bound < 1e-9, "{gap_bound}");
+    let mut worst: f64 = 0.0;
+    // Angles over all three revolutions and beyond the period, deflections
+    // from separation to twice the static one, approach and separation
+    // rates: each difference over what the interpolation may give.
+    for i in 0..600 {
+        let theta = -0.3 + i as f64 * 0.0371;
+        for d in [0.3 * d0, d0, 2.0 * d0] {
+            for dd in [0.0, 0.02, -0.02, -0.5] {
+                let a = merged.force(theta, d, dd, tau, ramp);
+                let b = direct.force(theta, d, dd, tau, ramp);
+                assert_eq!(a.stiffness_n_per_m > 0.0, b.stiffness_n_per_m > 0.0);
+                let allowed = 2.0 * a.stiffness_n_per_m * gap_bound + 1e-9 * f;
+                let err = [
+                    (a.force_n - b.force_n) / allowed,
+                    (a.load_n[1] - b.load_n[1]) / allowed,
+                    (a.load_roll_nm[0] - b.load_roll_nm[0]) / (allowed * 0.05),
+                    (a.stiffness_n_per_m - b.stiffness_n_per_m) / (1e-9 * a.stiffness_n_per_m),
+                ];
+                worst = err.iter().fold(worst, |m, e| m.max(e.abs()));
+            }
+        }
+        // The back flanks (no profile deviation there): their own table and phase.
+        let (mb, db) = (
+            &merged.back.as_ref().unwrap(),
+            &direct.back.as_ref().unwrap(),
+        );
+        let a = mb.0.force(mb.1 - theta, d0, 0.0, tau, ramp).force_n;
+        let b = db.0.force(db.1 - theta, d0, 0.0, tau, ramp).force_n;
+        worst = worst.max((a - b).abs() / (1e-9 * f));
+    }
+    assert!(
+        worst <= 1.0,
+        "largest difference {worst} of what is allowed"
+    );
+    let k = |t: &GapTable| t.tangent_stiffness_range_at(d0);
+    let (km, kd) = (k(&merged), k(&direct));
+    assert!(
+        (km.0 - kd.0).abs() <= 1e-9 * km.1 && (km.1 - kd.1).abs() <= 1e-9 * km.1,
+        "{km:?} {kd:?}"
+    );
+}
+
+#[test]
+fn the_seed_pairs_gear_errors_are_kept_over_its_48_revolution_hunting_period() {
+    use gearscope::analysis::{GearErrorStorage, gear_error_storage};
+    use std::f64::consts::TAU;
+    let c = preset("seed-errors");
+    let st = gearscope::stiffness::report(&c);
+    assert_eq!(
+        gear_error_storage(&c, &st),
+        GearErrorStorage::Direct { period_revs: 48 }
+    );
+    let (mods, note) = gearscope::analysis::modifications(&c, &st);
+    assert!(note.is_none() && mods.has_tooth_errors(1), "{note:?}");
+    let gm = gearscope::analysis::gap_model(&c, &st);
+    let (table, _) = gearscope::analysis::gap_tables(&c, &st);
+    assert!((table.period_rad - 48.0 * TAU).abs() < 1e-9);
+    assert!(table.direct_slices() > 0);
+    let f = c.operating.pinion_torque_nm / c.pair.gears[0].base_radius_m;
+    let d = table.static_deflection(0.0, f);
+    // At grid angles in revolutions 0, 17 and 47 the table's force is the sum
+    // over the gap model's own slices with every error of both wheels.
+    let step = table.dtheta_rad;
+    let mut worst: f64 = 0.0;
+    for rev in [0u32, 17, 47] {
+        for i in (0..3600).step_by(97) {
+            let theta = f64::from(rev) * TAU + i as f64 * step;
+            let (fr, kr) = direct_sum(&gm, theta, d);
+            let t = table.force(theta, d, 0.0, 0.0, 1.0);
+            worst = worst
+                .max((t.force_n - fr).abs() / f)
+                .max((t.stiffness_n_per_m - kr).abs() / kr);
+        }
+    }
+    assert!(worst < 1e-6, "largest relative difference {worst:e}");
+    // Another gear tooth a revolution later, the same one 48 revolutions later.
+    let theta = 0.123;
+    let here = table.static_deflection(theta, f);
+    let next = table.static_deflection(theta + TAU, f);
+    let hunting = table.static_deflection(theta + 48.0 * TAU, f);
+    assert!((hunting - here).abs() < 1e-13, "{here} {hunting}");
+    assert!((next - here).abs() > 1e-8, "{here} {next}");
+    // With the gear's errors left out, one revolution later is the same mesh.
+    let mut pinion_only = c.clone();
+    pinion_only.modifications.pitch_errors_m[1].clear();
+    pinion_only.modifications.profile_errors[1].clear();
+    let (t1, _) = gearscope::analysis::gap_tables(&pinion_only, &st);
+    let a = t1.static_deflection(theta, f);
+    assert!((t1.static_deflection(theta + TAU, f) - a).abs() < 1e-13);
+}

@@ -24,7 +24,10 @@ pub use diagnosis::{
     Diagnosis, diagnose, diagnose_with, na4_across_runs, resample_to_revolutions,
     shaft_frequency_hz, shaft_order,
 };
-pub use gaps::{GEAR_ERROR_TABLE_LIMIT_BYTES, gap_model, gap_tables, modifications};
+pub use gaps::{
+    GEAR_ERROR_TABLE_LIMIT_BYTES, GearErrorStorage, gap_model, gap_tables, gear_error_storage,
+    modifications,
+};
 pub use linear::{Linear, linearise};
 pub use markdown::{Markdown, markdown_summary};
 pub use summary::{headline_table, indicator_csv, indicator_table, sig4};

@@ -19,6 +19,10 @@ const S_PER_GAP_ROW_SLICE: f64 = 50e-9;
 /// One RK4 step of the torsional model with the loaded law (5.3 M steps/s);
 /// the single-dof model is about as fast, the 12-component lateral–torsional–axial model 3× slower.
 const S_PER_STEP: f64 = 0.19e-6;
+/// One slice in contact of one row, evaluated slice by slice
+/// (`loaded_force_1000_evaluations/slice_by_slice`: 2.15 µs an evaluation of
+/// two rows of about 150 slices of `seed-errors`).
+const S_PER_DIRECT_SLICE: f64 = 7e-9;
 /// One element of a finite-element body, meshed, factored and solved at the
 /// 81 contact positions (`stiffness --preset seed-crack`: 6 bodies of
 /// 22.0 k elements in 0.55 s on 2 cores, 1.1 core-seconds; taken as 60 µs).
@@ -225,6 +229,32 @@ pub fn stiffness(case: &Case) -> Estimate {
     Estimate { parts }
 }
 
+/// Gap tables of a case: drive and back flanks, healthy and faulty.
+fn tables(case: &Case) -> f64 {
+    if case.faults.is_empty() { 2.0 } else { 4.0 }
+}
+
+/// Whether the loaded law evaluates slice by slice (`stiffness::slice_rows`):
+/// tooth errors on the gear whose merged table over the hunting period would
+/// exceed the limit, and the slices of one span within it (as
+/// `analysis::gear_error_storage` decides once the slice count is known).
+fn slice_by_slice(case: &Case) -> bool {
+    let mods = &case.modifications;
+    if case.model.contact != ContactLaw::Loaded || !mods.has_tooth_errors(1) {
+        return false;
+    }
+    let t = [case.pair.gears[0].teeth, case.pair.gears[1].teeth];
+    let z1 = f64::from(t[0]);
+    let span = revolutions(case);
+    let periods = mods.repeat_mesh_periods(t, false);
+    let revs = crate::gear::fault::lcm(periods, u64::from(t[0]) * span as u64) as f64 / z1;
+    let per_rev = 2.0 * PI / case.model.angle_step_rad;
+    let in_reach = slices(case) * (case.pair.contact_ratio_total().ceil() + 2.0);
+    let limit = crate::analysis::GEAR_ERROR_TABLE_LIMIT_BYTES;
+    per_rev * revs * 2.0 * in_reach * 136.0 * tables(case) > limit
+        && per_rev * span * in_reach * 32.0 * tables(case) <= limit
+}
+
 /// The loaded mesh law's gap tables (drive and back flanks, healthy and faulty).
 pub fn gap_tables(case: &Case) -> Estimate {
     if case.model.contact != ContactLaw::Loaded {
@@ -259,8 +289,13 @@ pub fn gap_tables(case: &Case) -> Estimate {
             crate::gear::fault::lcm(periods, u64::from(t[0])) as f64 / z1
         };
         let mut r = per_rev * error_revs(mods).max(revs);
-        let tables = if case.faults.is_empty() { 2.0 } else { 4.0 };
-        if r * 2.0 * n * pairs * 136.0 * tables > crate::analysis::GEAR_ERROR_TABLE_LIMIT_BYTES {
+        if slice_by_slice(case) {
+            // One span of slices, the gear's errors added at each evaluation
+            // (32 bytes a slice, counted as breakpoints: the upper side).
+            r = per_rev * revs;
+        } else if r * 2.0 * n * pairs * 136.0 * tables(case)
+            > crate::analysis::GEAR_ERROR_TABLE_LIMIT_BYTES
+        {
             let mut pinion_only = mods.clone();
             pinion_only.pitch_errors_m[1].clear();
             pinion_only.profile_errors[1].clear();
@@ -366,10 +401,15 @@ pub fn condition(case: &Case) -> Estimate {
         * f64::from(crate::dynamics::SolverOptions::default().max_settle_revolutions)
             .max(f64::from(crate::dynamics::MIN_SETTLE_PERIODS) * period_revs);
     let revs = revolutions(case);
-    let (components, step_cost) = match case.dynamics.model {
+    let (components, mut step_cost) = match case.dynamics.model {
         DynamicModel::LateralTorsionalAxial => (14.0, 3.0 * S_PER_STEP),
         _ => (10.0, S_PER_STEP),
     };
+    if slice_by_slice(case) {
+        // Four evaluations a step, two rows of the slices in contact each.
+        let in_contact = slices(case) * case.pair.contact_ratio_total();
+        step_cost += 4.0 * 2.0 * in_contact * S_PER_DIRECT_SLICE;
+    }
     let solver = solver_factor(case.dynamics.solver);
     // The excitation table (3 stages × 5 values per step of one period) and
     // the response; the analysis' transforms hold a few complex copies.

@@ -6,6 +6,7 @@
 use std::f64::consts::PI;
 
 use super::loaded::{GapModel, SliceGap, back_phase, sort_by_gap};
+use super::slice_rows::SliceRows;
 
 /// Prefix sums through one breakpoint, by friction group (0 approach, 1 recess):
 /// `Σ k`, `Σ k g`, `Σ k X1`, `Σ k g X1` over the slices with gaps up to `g`.
@@ -51,6 +52,9 @@ pub struct GapTable {
     /// The back flanks' table and [`back_phase`]: back-flank contact at pinion
     /// angle θ is drive-flank contact of this table at `phase − θ`.
     pub back: Option<Box<(GapTable, f64)>>,
+    /// The slices themselves instead of merged intervals, for a mesh that
+    /// repeats only over a long span ([`GapTable::build_direct`]).
+    direct: Option<Box<SliceRows>>,
 }
 
 /// What the loaded mesh law gives for one state: total force, tangent
@@ -280,7 +284,57 @@ impl GapTable {
             sums,
             gap_limit_m: limit,
             back: None,
+            direct: None,
         }
+    }
+
+    /// The table of `full` (every error in its gaps) over `period_revs`
+    /// pinion revolutions, stored as the slices of `span_revs` revolutions
+    /// with the gear's tooth errors added at each evaluation
+    /// ([`super::slice_rows`]): for a mesh whose gear tooth errors repeat
+    /// only over the hunting period, which merged would not fit in memory.
+    pub fn build_direct(
+        full: &GapModel,
+        faulty: bool,
+        span_revs: u32,
+        period_revs: u32,
+        dtheta: f64,
+    ) -> GapTable {
+        let (rows, dtheta) = SliceRows::build(full, faulty, span_revs, period_revs, dtheta);
+        let period = 2.0 * PI * f64::from(period_revs);
+        GapTable {
+            dtheta_rad: dtheta,
+            inv_dtheta: 1.0 / dtheta,
+            inv_rows: 1.0 / rows.total_rows() as f64,
+            period_rad: period,
+            offsets: vec![0],
+            spans: Vec::new(),
+            gaps: Vec::new(),
+            sums: Vec::new(),
+            gap_limit_m: full.gap_limit_m,
+            back: None,
+            direct: Some(Box::new(rows)),
+        }
+    }
+
+    /// [`GapTable::build_direct`] of the drive flanks with the back flanks' one.
+    pub fn build_direct_both(
+        full: &GapModel,
+        faulty: bool,
+        span_revs: u32,
+        period_revs: u32,
+        dtheta: f64,
+    ) -> GapTable {
+        let mut t = GapTable::build_direct(full, faulty, span_revs, period_revs, dtheta);
+        let back =
+            GapTable::build_direct(&full.back_flank(), faulty, span_revs, period_revs, dtheta);
+        t.back = Some(Box::new((back, back_phase(&full.model.pair))));
+        t
+    }
+
+    /// Slices stored by a direct table (32 bytes each), 0 for a merged one.
+    pub fn direct_slices(&self) -> usize {
+        self.direct.as_ref().map_or(0, |d| d.stored_slices())
     }
 
     /// A table from given slices per row, `(gap, stiffness, roll from T1)`
@@ -305,7 +359,10 @@ impl GapTable {
 
     /// Angles of the grid over the period.
     pub fn rows(&self) -> usize {
-        self.spans.len()
+        match &self.direct {
+            Some(d) => d.total_rows(),
+            None => self.spans.len(),
+        }
     }
 
     /// Build the drive-flank table and attach the back flanks' one.
@@ -419,6 +476,9 @@ impl GapTable {
         ramp: f64,
         hint: &std::cell::Cell<usize>,
     ) -> ContactForce {
+        if let Some(rows) = &self.direct {
+            return rows.force(theta, d, dd, tau, ramp);
+        }
         let (i, w) = self.row_of(theta);
         let v = tau * dd;
         let mut out = ContactForce::default();
@@ -497,26 +557,31 @@ impl GapTable {
         0.5 * (lo + hi)
     }
 
+    /// Tangent stiffness of row `i` at deflection `d`.
+    fn row_stiffness(&self, i: usize, d: f64) -> f64 {
+        match &self.direct {
+            Some(rows) => rows.row_stiffness(i, d),
+            None => self.below(i, d).k.iter().sum::<f64>(),
+        }
+    }
+
     /// Largest tangent stiffness at deflection `d` over the rows.
     pub fn max_stiffness_at(&self, d: f64) -> f64 {
         (0..self.rows())
-            .map(|i| self.below(i, d).k.iter().sum::<f64>())
+            .map(|i| self.row_stiffness(i, d))
             .fold(0.0, f64::max)
     }
 
     /// Least and largest tangent stiffness at deflection `d` over the rows.
     pub fn tangent_stiffness_range_at(&self, d: f64) -> (f64, f64) {
         (0..self.rows())
-            .map(|i| self.below(i, d).k.iter().sum::<f64>())
+            .map(|i| self.row_stiffness(i, d))
             .fold((f64::INFINITY, 0.0), |(lo, hi), k| (lo.min(k), hi.max(k)))
     }
 
     /// Mean tangent stiffness at deflection `d` over the rows.
     pub fn mean_stiffness_at(&self, d: f64) -> f64 {
         let n = self.rows();
-        (0..n)
-            .map(|i| self.below(i, d).k.iter().sum::<f64>())
-            .sum::<f64>()
-            / n as f64
+        (0..n).map(|i| self.row_stiffness(i, d)).sum::<f64>() / n as f64
     }
 }

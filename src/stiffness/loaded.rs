@@ -340,6 +340,42 @@ impl<'a> GapModel<'a> {
         b
     }
 
+    /// The gear's terms of slice `s`'s gap in [`GapModel::slices`]: the gear
+    /// tooth of its pair, the sign its position error enters with (+1 on the
+    /// drive flanks, −1 on the back flanks: a lagging tooth opens one and
+    /// closes the other) and, where the profile deviation applies (the drive
+    /// flank on the path), the coordinate along the gear's active profile it
+    /// is read at (0 at its start of active profile, 1 at its tip's path end).
+    /// The gap of `s` is `gap_m + sign e_J2 − f_α2(ξ)` beside these terms.
+    pub(crate) fn gear_site(&self, s: &SliceGap) -> (u32, f64, Option<f64>) {
+        let m = self.model;
+        let p = &m.pair;
+        let pair_t = if self.mirror { -s.pair } else { s.pair };
+        let tooth = pair_t.rem_euclid(i64::from(p.gears[1].teeth)) as u32;
+        let sign = if self.mirror { -1.0 } else { 1.0 };
+        let xi = (s.on_path && !self.mirror).then(|| 1.0 - (s.roll_m - p.roll_start_m) / m.path);
+        (tooth, sign, xi)
+    }
+
+    /// This model without the gear's tooth-to-tooth errors (pitch, profile),
+    /// its gap limit raised by their largest amount so that it keeps every
+    /// slice the full model keeps, and that amount (m).
+    pub(crate) fn without_gear_tooth_errors(&self) -> (GapModel<'a>, f64) {
+        let mods = &self.mods;
+        let pitch = mods.pitch_errors_m[1]
+            .iter()
+            .fold(0.0f64, |a, e| a.max(e.abs()));
+        let profile = mods.profile_errors[1]
+            .iter()
+            .map(|p| p.slope_m.abs() * 0.5 + p.form.iter().map(|f| f.0.abs()).sum::<f64>())
+            .fold(0.0f64, f64::max);
+        let mut base = self.clone();
+        base.mods.pitch_errors_m[1].clear();
+        base.mods.profile_errors[1].clear();
+        base.gap_limit_m += pitch + profile;
+        (base, pitch + profile)
+    }
+
     /// Whether a faulty tooth belongs to a pair within reach at pinion angle `theta`.
     pub fn touches_fault(&self, theta: f64) -> bool {
         let m = self.model;

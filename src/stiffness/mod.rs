@@ -35,6 +35,7 @@ pub mod pe;
 pub mod profile_export;
 pub mod quad;
 pub mod report;
+pub mod slice_rows;
 pub mod span;
 
 pub use span::{periodic_index, steps_per_pitch};
