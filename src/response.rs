@@ -120,6 +120,33 @@ pub struct Jump {
     pub dte_peak_m: [f64; 2],
 }
 
+impl Jump {
+    /// "sweeping up: between 17000 and 18000 rpm the peak DTE goes 12.34 → 56.78 µm"
+    /// (the words the table and the recording's guide share).
+    pub fn words(&self) -> String {
+        format!(
+            "sweeping {}: between {:.0} and {:.0} rpm the peak DTE goes {:.2} → {:.2} µm",
+            self.branch.name(),
+            self.between_rpm[0],
+            self.between_rpm[1],
+            self.dte_peak_m[0] * 1e6,
+            self.dte_peak_m[1] * 1e6
+        )
+    }
+}
+
+impl Curve {
+    /// The speeds where up and down differ, "10000, 11000" (rpm).
+    pub fn hysteresis_words(&self) -> String {
+        let list: Vec<String> = self
+            .hysteresis_rpm
+            .iter()
+            .map(|r| format!("{r:.0}"))
+            .collect();
+        list.join(", ")
+    }
+}
+
 /// Neighbouring points whose peak DTE changes by more than this factor jump.
 pub const JUMP_RATIO: f64 = 1.3;
 /// Up and down differ (hysteresis) where their peak DTE differs by more than this share.
@@ -184,11 +211,16 @@ pub fn parse_speeds(text: &str) -> Result<Vec<f64>, ResponseError> {
         .collect())
 }
 
+/// Angular speed of `rpm` revolutions per minute, rad/s (2π / 60 per rpm).
+fn rad_s(rpm: f64) -> f64 {
+    rpm * std::f64::consts::PI / 30.0
+}
+
 /// `case` at torque `torque_nm` and speed `rpm`, recording a response point's span.
 pub fn point_case(case: &Case, torque_nm: f64, rpm: f64) -> Case {
     let mut c = case.clone();
     c.operating.pinion_torque_nm = torque_nm;
-    c.operating.pinion_speed_rad_s = rpm * std::f64::consts::PI / 30.0;
+    c.operating.pinion_speed_rad_s = rad_s(rpm);
     c.dynamics.record_revolutions = Some(RECORD_REVOLUTIONS);
     c
 }
@@ -200,7 +232,6 @@ fn point(r: &Response, rpm: f64, fm: f64, branch: Branch, force: f64, seconds: f
     let mean = d.iter().sum::<f64>() / n;
     let rms = (d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let omega = rpm * std::f64::consts::PI / 30.0;
     Point {
         rpm,
         mesh_frequency_hz: fm,
@@ -212,7 +243,7 @@ fn point(r: &Response, rpm: f64, fm: f64, branch: Branch, force: f64, seconds: f
         dynamic_factor: max(&r.force_n) / force,
         contact_loss_fraction: r.separated_fraction(),
         settled: r.settled,
-        settle_revolutions: r.settle_time_s * omega / (2.0 * std::f64::consts::PI),
+        settle_revolutions: r.settle_time_s * rad_s(rpm) / (2.0 * std::f64::consts::PI),
         continued: r.continued,
         steps_per_mesh: r.steps_per_mesh,
         seconds,
@@ -241,7 +272,7 @@ fn branch(
     let mut out = Vec::with_capacity(order.len());
     for rpm in order {
         let t0 = std::time::Instant::now();
-        drivetrain.pinion_speed_rad_s = rpm * std::f64::consts::PI / 30.0;
+        drivetrain.pinion_speed_rad_s = rad_s(rpm);
         let r = p
             .simulate_with(&drivetrain, &solver, faulty)
             .map_err(|source| ResponseError::Dynamics {
@@ -399,23 +430,14 @@ pub fn markdown(curves: &[Curve]) -> String {
             );
         }
         for j in &c.jumps {
-            let _ = writeln!(
-                s,
-                "\njump ({}) between {:.0} and {:.0} rpm: peak DTE {:.2} → {:.2} µm",
-                j.branch.name(),
-                j.between_rpm[0],
-                j.between_rpm[1],
-                j.dte_peak_m[0] * 1e6,
-                j.dte_peak_m[1] * 1e6
-            );
+            let _ = writeln!(s, "\njump {}", j.words());
         }
         if !c.hysteresis_rpm.is_empty() {
-            let list: Vec<String> = c.hysteresis_rpm.iter().map(|r| format!("{r:.0}")).collect();
             let _ = writeln!(
                 s,
                 "\nup and down differ by more than {:.0} % at {} rpm (hysteresis)",
                 HYSTERESIS_SHARE * 100.0,
-                list.join(", ")
+                c.hysteresis_words()
             );
         }
     }

@@ -31,6 +31,20 @@ fn spall(c: &Case, depth_um: f64, width: f64, centre_axial: f64) -> String {
     )
 }
 
+/// A 20/30 spur pair (the `seed-spur` preset's other data) healthy with ISO
+/// 1328-1 class 7 errors on both wheels (seed 3), at a 0.5° angle step.
+fn spur_20_30_class_7() -> Case {
+    with("seed-spur", |t| {
+        *t = t
+            .replace("gear_teeth = 48", "gear_teeth = 30")
+            .replace("pinion_teeth = 19", "pinion_teeth = 20")
+            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5");
+        let cut = t.find("[[fault]]").expect("fault");
+        let end = t[cut..].find("\n[").map_or(t.len(), |e| cut + e + 1);
+        t.replace_range(cut..end, "[errors]\niso1328_class = 7\nseed = 3\n");
+    })
+}
+
 /// Pinion angle at which pair 0's contact lies at mid path (the spur pair's
 /// single-pair zone).
 fn mid_path_angle(c: &Case) -> f64 {
@@ -315,15 +329,7 @@ fn errors_on_both_wheels_repeat_over_the_hunting_period_and_eccentricity_keeps_t
     use gearscope::stiffness::loaded::GapTable;
     // 20/30 teeth: the hunting period is lcm(20, 30) = 60 mesh periods, 3
     // pinion revolutions, short enough for the gear's tooth errors to stay.
-    let c = with("seed-spur", |t| {
-        *t = t
-            .replace("gear_teeth = 48", "gear_teeth = 30")
-            .replace("pinion_teeth = 19", "pinion_teeth = 20")
-            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5");
-        let cut = t.find("[[fault]]").expect("fault");
-        let end = t[cut..].find("\n[").map_or(t.len(), |e| cut + e + 1);
-        t.replace_range(cut..end, "[errors]\niso1328_class = 7\nseed = 3\n");
-    });
+    let c = spur_20_30_class_7();
     let st = gearscope::stiffness::report(&c);
     let (mods, note) = gearscope::analysis::modifications(&c, &st);
     assert!(note.is_none(), "{note:?}");
@@ -512,17 +518,9 @@ fn direct_sum(gm: &GapModel, theta: f64, d: f64) -> (f64, f64) {
 #[test]
 fn the_slice_by_slice_table_equals_the_merged_one_over_the_hunting_period() {
     use gearscope::stiffness::loaded::GapTable;
-    // 20/30 teeth, class 7 on both wheels: the hunting period is 3 pinion
-    // revolutions, short enough for a merged table to be the reference.
-    let c = with("seed-spur", |t| {
-        *t = t
-            .replace("gear_teeth = 48", "gear_teeth = 30")
-            .replace("pinion_teeth = 19", "pinion_teeth = 20")
-            .replace("angle_step_deg = 0.1", "angle_step_deg = 0.5");
-        let cut = t.find("[[fault]]").expect("fault");
-        let end = t[cut..].find("\n[").map_or(t.len(), |e| cut + e + 1);
-        t.replace_range(cut..end, "[errors]\niso1328_class = 7\nseed = 3\n");
-    });
+    // The hunting period is 3 pinion revolutions, short enough for a merged
+    // table to be the reference.
+    let c = spur_20_30_class_7();
     let st = gearscope::stiffness::report(&c);
     let gm = gearscope::analysis::gap_model(&c, &st);
     assert!(gm.mods.has_tooth_errors(1) && !gm.mods.profile_errors[1].is_empty());

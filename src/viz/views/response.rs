@@ -124,19 +124,14 @@ fn guide(curves: &[Curve]) -> String {
         }
         for j in &c.jumps {
             g += &format!(
-                "- **jump** sweeping {}: between {:.0} and {:.0} rpm the peak DTE changes from {:.2} to {:.2} µm (more than {JUMP_RATIO}×): the branch followed ceases to exist and the response falls to the other one\n",
-                j.branch.name(),
-                j.between_rpm[0],
-                j.between_rpm[1],
-                j.dte_peak_m[0] * 1e6,
-                j.dte_peak_m[1] * 1e6
+                "- **jump** {} (more than {JUMP_RATIO}×): the branch followed ceases to exist and the response falls to the other one\n",
+                j.words()
             );
         }
         if !c.hysteresis_rpm.is_empty() {
-            let list: Vec<String> = c.hysteresis_rpm.iter().map(|r| format!("{r:.0}")).collect();
             g += &format!(
                 "- **hysteresis** at {} rpm: up and down differ by more than {:.0} %: two stable responses coexist there, and which one the gears run on depends on where the speed came from\n",
-                list.join(", "),
+                c.hysteresis_words(),
                 HYSTERESIS_SHARE * 100.0
             );
         }
