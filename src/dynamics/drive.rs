@@ -194,7 +194,6 @@ fn stepper<const N: usize, S: Dofs<N>>(
     y: &[f64; N],
     g: &Grid,
     scale: f64,
-    omega: f64,
 ) -> Stepper<N> {
     let (dt, fnat, fm) = (g.dt, g.fnat, g.fm);
     match solver {
@@ -202,7 +201,7 @@ fn stepper<const N: usize, S: Dofs<N>>(
         SolverKind::DormandPrince { rtol } => {
             let wn = 2.0 * PI * fnat;
             let sc = sys.scale(law, scale, wn);
-            let f = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(omega * t));
+            let f = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(law.angle(t)));
             Stepper::Adaptive(Box::new(solver::DormandPrince::new(
                 0.0,
                 *y,
@@ -223,7 +222,6 @@ struct Integrator<'a, const N: usize, S, M> {
     mesh: &'a M,
     table: &'a [[Excitation; 3]],
     stepper: Stepper<N>,
-    omega: f64,
     dt: f64,
     /// Position in the excitation table, kept as a wrapping counter (no
     /// integer division per step).
@@ -242,7 +240,7 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         step: u64,
         k1: Option<&[f64; N]>,
     ) -> Result<(), DynamicsError> {
-        let (sys, law, mesh, omega, dt) = (self.sys, self.law, self.mesh, self.omega, self.dt);
+        let (sys, law, mesh, dt) = (self.sys, self.law, self.mesh, self.dt);
         let t = step as f64 * dt;
         let period_steps = self.table.len() as u64;
         if self.phase_step >= period_steps || step == 0 {
@@ -252,12 +250,22 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         self.phase_step += 1;
         match &mut self.stepper {
             Stepper::Rk4 => {
-                let ex = &self.table[idx];
+                // Under a speed profile the stages' mesh angles do not repeat:
+                // the excitation at each, as the table holds it at constant speed.
+                let profiled;
+                let ex = match law.profile {
+                    None => &self.table[idx],
+                    Some(_) => {
+                        let eps = 1e-9 * dt;
+                        profiled = [t + eps, t + 0.5 * dt, t + dt - eps].map(|s| mesh.at(law.angle(s)));
+                        &profiled
+                    }
+                };
                 let f = |t, y: &[f64; N], ex: &Excitation| sys.rhs(law, t, y, ex);
                 solver::rk4_step(y, t, dt, ex, k1, f);
             }
             Stepper::Adaptive(dp) => {
-                let adaptive_rhs = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(omega * t));
+                let adaptive_rhs = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(law.angle(t)));
                 *y = dp.state_at(t + dt, &adaptive_rhs)?
             }
         }
@@ -346,7 +354,10 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         let mut k1: Option<[f64; N]> = None;
         let mut reused: u64 = 0;
         for _ in 0..n {
-            let ex = self.table[(*step % period_steps) as usize][2];
+            let ex = match law.profile {
+                None => self.table[(*step % period_steps) as usize][2],
+                Some(_) => self.mesh.at(law.angle((*step as f64 + 1.0 - 1e-9) * dt)),
+            };
             reused += u64::from(k1.is_some());
             self.advance(y, *step, k1.as_ref())?;
             *step += 1;
@@ -371,7 +382,8 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
             } else if d < 0.0 {
                 r.separated_samples += 1;
             }
-            let w = sys.speeds(law, y);
+            let w = sys.speeds(law, t, y);
+            let w_nominal = law.nominal_speeds(t);
             r.time_s.push(t - t_rec0);
             r.dte_m.push(d);
             r.velocity_m_s.push(dd);
@@ -379,10 +391,10 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
             r.force_n.push(f);
             r.stiffness_n_per_m.push(k);
             r.pinion_angle_rad
-                .push(self.omega * t + sys.pinion_deviation(law, y));
+                .push(law.angle(t) + sys.pinion_deviation(law, y));
             r.friction_power_w.push(pf);
-            r.speed_deviation_rad_s[0].push(w[0] - law.omega[0]);
-            r.speed_deviation_rad_s[1].push(w[1] - law.omega[1]);
+            r.speed_deviation_rad_s[0].push(w[0] - w_nominal[0]);
+            r.speed_deviation_rad_s[1].push(w[1] - w_nominal[1]);
             if let Some([yb, vb, ab, az]) = sys.bearing(y, &dy) {
                 bearing.displacement_m.push(yb);
                 bearing.velocity_m_s.push(vb);
@@ -422,8 +434,14 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
     model: &Drivetrain,
     mesh: &impl MeshExcitation,
     opts: &SolverOptions,
+    profile: Option<&super::SpeedProfile>,
 ) -> Result<Response, DynamicsError> {
-    let g = grid(model, mesh, opts)?;
+    let mut g = grid(model, mesh, opts)?;
+    if let Some(p) = profile {
+        // Every step of the profile is recorded; nothing settles.
+        g.samples = (p.duration_s() / g.dt).ceil().max(1.0) as u64;
+        check_samples(g.samples)?;
+    }
     let (dt, fnat) = (g.dt, g.fnat);
     let omega = model.pinion_speed_rad_s;
     let gaps = mesh.gaps();
@@ -435,20 +453,20 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
     let table = excitation_table(mesh, omega, dt);
     law.regularise_for_step(dt);
     law.balance_load(&table, model.pinion_torque_nm);
+    law.profile = profile;
     let law = law;
     let static_dte = static_deflection(model, mesh, gaps, law.f_mean);
     // The bearings deflected by F̄, or the state a previous run ended in.
     let given = opts.start.and_then(|s| s.as_array::<N>());
     let mut y = given.unwrap_or_else(|| sys.start(&law, static_dte, law.f_mean));
     let scale = static_dte.abs().max(1e-9);
-    let stepper = stepper(opts.solver, sys, &law, mesh, &y, &g, scale, omega);
+    let stepper = stepper(opts.solver, sys, &law, mesh, &y, &g, scale);
     let mut run = Integrator {
         sys,
         law: &law,
         mesh,
         table: &table,
         stepper,
-        omega,
         dt,
         phase_step: 0,
         scale,
@@ -466,7 +484,10 @@ pub(super) fn drive<const N: usize, S: Dofs<N>>(
     let max_periods = (f64::from(opts.max_settle_revolutions) / revs_per_period)
         .ceil()
         .clamp(f64::from(MIN_SETTLE_PERIODS), f64::from(u32::MAX)) as u32;
-    let settle_change = run.settle(&mut y, &mut step, steps_per_period, max_periods)?;
+    let settle_change = match profile {
+        None => run.settle(&mut y, &mut step, steps_per_period, max_periods)?,
+        Some(_) => f64::NAN,
+    };
     let n = g.samples as usize;
     let mut r = Response {
         model: model.model.name(),

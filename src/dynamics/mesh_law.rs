@@ -49,6 +49,8 @@ pub(crate) struct MeshLaw<'a> {
     /// `1 / v_0`: the inverse of the sliding speed of the regularised sign
     /// ([`SLIDING_REGULARISATION_M_S`]).
     pub(crate) inv_v0: f64,
+    /// A speed that changes during the record (None: the constant `omega`).
+    pub(crate) profile: Option<&'a super::SpeedProfile>,
 }
 
 /// Per friction group (0 approach, 1 recess): the transverse load `P` it
@@ -124,7 +126,98 @@ impl<'a> MeshLaw<'a> {
             normal_per_transverse: 1.0 / model.base_helix_angle_rad.cos(),
             hint: Default::default(),
             inv_v0: 1.0 / SLIDING_REGULARISATION_M_S,
+            profile: None,
         }
+    }
+
+    /// Nominal pinion angle at time `t`: `Ω t`, or with a speed profile its
+    /// integral `∫₀ᵗ Ω dt` ([`super::SpeedProfile::angle`]).
+    #[inline(always)]
+    pub(crate) fn angle(&self, t: f64) -> f64 {
+        match self.profile {
+            None => self.omega[0] * t,
+            Some(p) => p.angle(t),
+        }
+    }
+
+    /// Nominal speeds of pinion and gear at time `t`, rad/s.
+    #[inline(always)]
+    pub(crate) fn nominal_speeds(&self, t: f64) -> [f64; 2] {
+        match self.profile {
+            None => self.omega,
+            Some(p) => {
+                let w = p.speed(t);
+                [w, w * self.rb[0] / self.rb[1]]
+            }
+        }
+    }
+
+    /// What the accelerating frame adds to the angular accelerations of the
+    /// pinion's and the gear's deviations from their nominal rotations at
+    /// time `t`, rad/s² (zero at constant speed).
+    ///
+    /// With `x_i = θ_i − φ_i(t)` each deviation feels `−α_i` (d'Alembert:
+    /// Meirovitch, *Methods of Analytical Dynamics* (1970) §1.9, the
+    /// inertial force of a non-inertial frame). The speed-controlled drive
+    /// keeps the rigid-body rotation on the profile by adding the train's
+    /// inertia torque `(I_p + I_g (r_b1/r_b2)²) α_1` to `T_p`, the brake's
+    /// `T_g` unchanged; so the pinion's deviation gains
+    /// `I_g (r_b1/r_b2)² α_1 / I_p` and the gear's `−α_2`, `α_2 = α_1 r_b1/r_b2`.
+    /// In the mean the mesh then carries `F̄ + I_g α_2 / r_b2`: the force that
+    /// accelerates the gear.
+    #[inline(always)]
+    pub(crate) fn inertial(&self, t: f64) -> [f64; 2] {
+        match self.profile {
+            None => [0.0, 0.0],
+            Some(p) => {
+                let [rb1, rb2] = self.rb;
+                let a1 = p.accel(t);
+                let ratio = rb1 / rb2;
+                [
+                    ratio * ratio * a1 * self.inv_i[0] / self.inv_i[1],
+                    -a1 * ratio,
+                ]
+            }
+        }
+    }
+
+    /// [`MeshLaw::inertial`] on the relative coordinate `u = r_b1 x1 − r_b2 x2`
+    /// (the single-dof model's), m/s².
+    #[inline(always)]
+    pub(crate) fn relative_inertial(&self, t: f64) -> f64 {
+        if self.profile.is_none() {
+            return 0.0;
+        }
+        let [a1, a2] = self.inertial(t);
+        self.rb[0] * a1 - self.rb[1] * a2
+    }
+
+    /// [`MeshLaw::ste`] under a speed profile: the mesh harmonics at
+    /// `(h+1) z1 φ(t)` and the eccentricities at their shaft's `φ_i(t) + φ0`,
+    /// differentiated with the speed and acceleration of the profile.
+    fn ste_profiled(&self, p: &super::SpeedProfile, t: f64) -> [f64; 3] {
+        let mut out = [self.ste_mean, 0.0, 0.0];
+        let (phi, w, a) = (p.angle(t), p.speed(t), p.accel(t));
+        let z1 = self.wm / self.omega[0];
+        let mut add = |amp: f64, n: f64, phase0: f64| {
+            let (s, c) = (n * phi + phase0).sin_cos();
+            let (wn, an) = (n * w, n * a);
+            out[0] += amp * s;
+            out[1] += amp * wn * c;
+            out[2] += amp * (an * c - wn * wn * s);
+        };
+        for (h, &amp) in self.ste_h.iter().enumerate() {
+            if amp != 0.0 {
+                add(amp, (h + 1) as f64 * z1, 0.0);
+            }
+        }
+        let ratio = self.rb[0] / self.rb[1];
+        for (i, &(e, phase0)) in self.ecc.iter().enumerate() {
+            if e != 0.0 {
+                add(e, if i == 0 { 1.0 } else { ratio }, phase0);
+            }
+        }
+        out
     }
 
     /// Set the mean mesh force `F̄` and the load torque `T_g` that balance the
@@ -183,7 +276,7 @@ impl MeshLaw<'_> {
             let f = self.force(d, dd, ex[0]);
             return (f, ex[0], groups_of(f, ex));
         };
-        let th = self.omega[0] * t + x1;
+        let th = self.angle(t) + x1;
         let (c, sign) = if d >= -self.bl {
             (
                 g.force_hinted(th, d, dd, self.tau, self.ramp, &self.hint),
@@ -217,6 +310,9 @@ impl MeshLaw<'_> {
         let mut out = [self.ste_mean, 0.0, 0.0];
         if !self.has_ste_harmonics {
             return out;
+        }
+        if let Some(p) = self.profile {
+            return self.ste_profiled(p, t);
         }
         for (h, &a) in self.ste_h.iter().enumerate() {
             if a != 0.0 {

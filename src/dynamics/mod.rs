@@ -73,11 +73,13 @@ mod drive;
 mod excitation;
 mod mesh_law;
 mod models;
+mod profile;
 
 use std::f64::consts::PI;
 
 pub use crate::config::{DynamicModel, SolverKind, SolverName};
 pub use drive::{MIN_SETTLE_PERIODS, auto_steps, auto_steps_f64};
+pub use profile::SpeedProfile;
 pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation, Repeating};
 pub use mesh_law::{FrictionModel, FrictionName, SLIDING_REGULARISATION_M_S, benedict_kelley};
 
@@ -382,7 +384,22 @@ pub fn simulate(
     mesh: &impl MeshExcitation,
     opts: &SolverOptions,
 ) -> Result<Response, DynamicsError> {
-    models::simulate(model, mesh, opts)
+    models::simulate(model, mesh, opts, None)
+}
+
+/// Integrate the model under a speed that follows `profile` from its first
+/// point (a run-up, a coast-down): from the static state at the first
+/// speed, without settling (a changing speed has no periodic steady state),
+/// recording every step of the profile's duration. The drivetrain's
+/// `pinion_speed_rad_s` sets the grid (take the profile's largest speed, so
+/// every mesh period has at least the steps the grid asks for).
+pub fn simulate_profile(
+    model: &Drivetrain,
+    mesh: &impl MeshExcitation,
+    opts: &SolverOptions,
+    profile: &SpeedProfile,
+) -> Result<Response, DynamicsError> {
+    models::simulate(model, mesh, opts, Some(profile))
 }
 
 /// Headline figures of a response.

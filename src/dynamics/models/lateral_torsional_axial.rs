@@ -50,7 +50,8 @@ impl Dofs<12> for LtaDofs {
         let (d, dd) = self.deflection(law, t, y);
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let fa = f * self.tb;
-        let (m1, m2, p) = law.friction(&groups, self.speeds(law, y));
+        let (m1, m2, p) = law.friction(&groups, self.speeds(law, t, y));
+        let [a1, a2] = law.inertial(t);
         let [ma, mb] = self.inv_mass;
         let [ky, kz] = self.k;
         let c = &self.c;
@@ -62,8 +63,8 @@ impl Dofs<12> for LtaDofs {
                 y[9],
                 y[10],
                 y[11],
-                (law.tp - rb1 * f - m1) * law.inv_i[0],
-                (rb2 * f - law.tg + m2) * law.inv_i[1],
+                (law.tp - rb1 * f - m1) * law.inv_i[0] + a1,
+                (rb2 * f - law.tg + m2) * law.inv_i[1] + a2,
                 (-f - ky * y[2] - c[0] * y[8]) * ma,
                 (f - ky * y[3] - c[1] * y[9]) * mb,
                 (-fa - kz * y[4] - c[2] * y[10]) * ma,
@@ -82,8 +83,9 @@ impl Dofs<12> for LtaDofs {
             - law.ste(t)[2]
     }
     #[inline(always)]
-    fn speeds(&self, law: &MeshLaw, y: &[f64; 12]) -> [f64; 2] {
-        [law.omega[0] + y[6], law.omega[1] + y[7]]
+    fn speeds(&self, law: &MeshLaw, t: f64, y: &[f64; 12]) -> [f64; 2] {
+        let w = law.nominal_speeds(t);
+        [w[0] + y[6], w[1] + y[7]]
     }
     fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 12]) -> f64 {
         (law.rb[0] * y[0] - law.rb[1] * y[1]) * law.pinion_share

@@ -8,7 +8,9 @@ use std::f64::consts::PI;
 use super::drive::drive;
 use super::excitation::Excitation;
 use super::mesh_law::{MeshLaw, Rhs};
-use super::{Drivetrain, DynamicModel, DynamicsError, MeshExcitation, Response, SolverOptions};
+use super::{
+    Drivetrain, DynamicModel, DynamicsError, MeshExcitation, Response, SolverOptions, SpeedProfile,
+};
 
 mod lateral_torsional_axial;
 mod single_dof;
@@ -31,8 +33,9 @@ pub(crate) trait Dofs<const N: usize> {
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> (f64, f64);
     /// δ̈ from the state derivative `dy`.
     fn mesh_acc(&self, law: &MeshLaw, t: f64, dy: &[f64; N]) -> f64;
-    /// Absolute speeds of pinion and gear (nominal when the model has no rotations).
-    fn speeds(&self, law: &MeshLaw, y: &[f64; N]) -> [f64; 2];
+    /// Absolute speeds of pinion and gear at time `t` (nominal when the
+    /// model has no rotations).
+    fn speeds(&self, law: &MeshLaw, t: f64, y: &[f64; N]) -> [f64; 2];
     /// Pinion angle deviation from the nominal `Ω t` that sets the mesh
     /// phase: the pinion's share `m_e r_b1 / I_p` of the relative rotation
     /// `u = r_b1 x1 − r_b2 x2` (its motion about the pair's centre of mass).
@@ -62,11 +65,14 @@ pub(super) fn simulate(
     model: &Drivetrain,
     mesh: &impl MeshExcitation,
     opts: &SolverOptions,
+    profile: Option<&SpeedProfile>,
 ) -> Result<Response, DynamicsError> {
     match model.model {
-        DynamicModel::SingleDof => drive(&SingleDof, model, mesh, opts),
-        DynamicModel::Torsional => drive(&TorsionalDofs, model, mesh, opts),
-        DynamicModel::LateralTorsionalAxial => drive(&LtaDofs::new(model), model, mesh, opts),
+        DynamicModel::SingleDof => drive(&SingleDof, model, mesh, opts, profile),
+        DynamicModel::Torsional => drive(&TorsionalDofs, model, mesh, opts, profile),
+        DynamicModel::LateralTorsionalAxial => {
+            drive(&LtaDofs::new(model), model, mesh, opts, profile)
+        }
     }
 }
 

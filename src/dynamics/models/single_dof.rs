@@ -14,7 +14,7 @@ impl Dofs<2> for SingleDof {
         let (d, dd) = (y[0] - e, y[1] - de);
         let m = law.mesh_force(t, y[0] * law.pinion_share, d, dd, ex);
         Rhs {
-            dy: [y[1], (law.f_mean - m.0) * law.inv_i[2]],
+            dy: [y[1], (law.f_mean - m.0) * law.inv_i[2] + law.relative_inertial(t)],
             deflection: (d, dd),
             mesh: m,
             // Friction-free (`has_friction`): the law's friction is zero.
@@ -28,8 +28,8 @@ impl Dofs<2> for SingleDof {
     fn mesh_acc(&self, law: &MeshLaw, t: f64, dy: &[f64; 2]) -> f64 {
         dy[1] - law.ste(t)[2]
     }
-    fn speeds(&self, law: &MeshLaw, _y: &[f64; 2]) -> [f64; 2] {
-        law.omega
+    fn speeds(&self, law: &MeshLaw, t: f64, _y: &[f64; 2]) -> [f64; 2] {
+        law.nominal_speeds(t)
     }
     fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 2]) -> f64 {
         y[0] * law.pinion_share

@@ -14,13 +14,14 @@ impl Dofs<4> for TorsionalDofs {
         let [rb1, rb2] = law.rb;
         let (d, dd) = (rb1 * y[0] - rb2 * y[1] - e, rb1 * y[2] - rb2 * y[3] - de);
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
-        let (m1, m2, p) = law.friction(&groups, self.speeds(law, y));
+        let (m1, m2, p) = law.friction(&groups, self.speeds(law, t, y));
+        let [a1, a2] = law.inertial(t);
         Rhs {
             dy: [
                 y[2],
                 y[3],
-                (law.tp - rb1 * f - m1) * law.inv_i[0],
-                (rb2 * f - law.tg + m2) * law.inv_i[1],
+                (law.tp - rb1 * f - m1) * law.inv_i[0] + a1,
+                (rb2 * f - law.tg + m2) * law.inv_i[1] + a2,
             ],
             deflection: (d, dd),
             mesh: (f, k, groups),
@@ -36,8 +37,9 @@ impl Dofs<4> for TorsionalDofs {
         law.rb[0] * dy[2] - law.rb[1] * dy[3] - law.ste(t)[2]
     }
     #[inline(always)]
-    fn speeds(&self, law: &MeshLaw, y: &[f64; 4]) -> [f64; 2] {
-        [law.omega[0] + y[2], law.omega[1] + y[3]]
+    fn speeds(&self, law: &MeshLaw, t: f64, y: &[f64; 4]) -> [f64; 2] {
+        let w = law.nominal_speeds(t);
+        [w[0] + y[2], w[1] + y[3]]
     }
     fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 4]) -> f64 {
         (law.rb[0] * y[0] - law.rb[1] * y[1]) * law.pinion_share
