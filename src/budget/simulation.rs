@@ -107,9 +107,13 @@ fn revolutions(case: &Case) -> f64 {
 /// Vertices of both solids (the layout of `gear::mesh::build`).
 pub fn solids(case: &Case) -> Estimate {
     let res = crate::analysis::mesh_resolution(case);
-    let per_tooth = 2.0 * (res.flank_points + res.root_points) as f64 + res.tip_points as f64 + 8.0;
-    let teeth: f64 = case.pair.gears.iter().map(|g| g.teeth as f64).sum();
-    let vertices = (res.axial_layers as f64 + 1.0) * teeth * per_tooth * 1.1;
+    let faults = crate::gear::fault::FaultMap::new(&case.faults);
+    // The layout's exact count (the extra flank points and layers of the
+    // surface faults with it).
+    let vertices: f64 = [Member::Pinion, Member::Gear]
+        .map(|m| crate::gear::mesh::vertex_count(&case.pair, m, &faults, res) as f64)
+        .iter()
+        .sum();
     // Position, normal (f32) and tooth index per vertex, two triangles of
     // three u32 per vertex, and the copies the mass integration makes.
     let bytes = vertices * (28.0 + 24.0) * 2.0;

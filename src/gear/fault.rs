@@ -79,14 +79,21 @@ impl Wear {
         1.0 - (zi / zo) * other / rho.max(1e-12)
     }
 
+    /// The roll distances from wheel `i`'s base tangency that bound its
+    /// active profile (the path of contact, `[ξ_start, ξ_end]` on the pinion,
+    /// `[T1T2 − ξ_end, T1T2 − ξ_start]` on the gear), m.
+    pub fn active_roll_m(pair: &crate::gear::GearPair, i: usize) -> [f64; 2] {
+        let l = pair.line_of_action_m;
+        match i {
+            0 => [pair.roll_start_m, pair.roll_end_m],
+            _ => [l - pair.roll_end_m, l - pair.roll_start_m],
+        }
+    }
+
     /// Depth of worn material on wheel `i` at roll distance `rho` (m, from
     /// its base tangency; clamped to the active profile).
     pub fn depth_at(&self, pair: &crate::gear::GearPair, i: usize, rho: f64) -> f64 {
-        let l = pair.line_of_action_m;
-        let (lo, hi) = match i {
-            0 => (pair.roll_start_m, pair.roll_end_m),
-            _ => (l - pair.roll_end_m, l - pair.roll_start_m),
-        };
+        let [lo, hi] = Self::active_roll_m(pair, i);
         let zeta = |r: f64| Self::specific_sliding(pair, i, r).abs();
         let norm = zeta(lo).max(zeta(hi));
         if norm <= 0.0 {
@@ -142,15 +149,28 @@ pub fn involute_arc_m(base_radius_m: f64, rho_m: f64) -> f64 {
     rho_m * rho_m / (2.0 * base_radius_m)
 }
 
+/// Radius of the involute point of base radius `r_b` at arc length `s` from
+/// the base circle: the inverse of [`involute_arc_m`], `ρ = √(2 r_b s)`,
+/// `r = √(r_b² + ρ²)` (negative `s` is taken as 0).
+pub fn involute_arc_radius_m(base_radius_m: f64, arc_m: f64) -> f64 {
+    let rho2 = 2.0 * base_radius_m * arc_m.max(0.0);
+    (base_radius_m * base_radius_m + rho2).sqrt()
+}
+
 impl Spall {
+    /// Arc length of the spall's centre from the base circle, m.
+    pub fn centre_arc_m(&self, gear: &GearGeom) -> f64 {
+        let rb = gear.base_radius_m;
+        let rc = self.centre_radius_m.max(rb);
+        involute_arc_m(rb, (rc * rc - rb * rb).sqrt())
+    }
+
     /// Depth of removed material at the flank point of roll distance `rho`
     /// (m, from the base tangency) and axial fraction `u`: `depth_m` inside
     /// the outline, 0 outside.
     pub fn depth_at(&self, gear: &GearGeom, rho: f64, u: f64) -> f64 {
-        let rb = gear.base_radius_m;
-        let rc = self.centre_radius_m.max(rb);
-        let s_c = involute_arc_m(rb, (rc * rc - rb * rb).sqrt());
-        let a = (involute_arc_m(rb, rho) - s_c) / (0.5 * self.length_m);
+        let s_c = self.centre_arc_m(gear);
+        let a = (involute_arc_m(gear.base_radius_m, rho) - s_c) / (0.5 * self.length_m);
         let w = (u - self.centre_axial) / (0.5 * self.width_fraction);
         let inside = match self.shape {
             SpallShape::Rectangular => a.abs() <= 1.0 && w.abs() <= 1.0,
@@ -161,14 +181,8 @@ impl Spall {
 
     /// Radii the spall spans on `gear` (its profile extent), m.
     pub fn radii_m(&self, gear: &GearGeom) -> [f64; 2] {
-        let rb = gear.base_radius_m;
-        let rc = self.centre_radius_m.max(rb);
-        let s_c = involute_arc_m(rb, (rc * rc - rb * rb).sqrt());
-        [-0.5, 0.5].map(|h| {
-            let s = (s_c + h * self.length_m).max(0.0);
-            let rho = (2.0 * rb * s).sqrt();
-            (rb * rb + rho * rho).sqrt()
-        })
+        let s_c = self.centre_arc_m(gear);
+        [-0.5, 0.5].map(|h| involute_arc_radius_m(gear.base_radius_m, s_c + h * self.length_m))
     }
 }
 

@@ -267,6 +267,19 @@ impl ToothProfile {
     /// tooth, the lower flank (y < 0) root to tip, the tip arc, the upper
     /// flank tip to root, half of the root arc after. `n_flank` points per flank.
     pub fn outline(&self, n_flank: usize, n_tip: usize, n_root: usize) -> Vec<[f64; 2]> {
+        self.outline_refined(n_flank, n_tip, n_root, &[]).0
+    }
+
+    /// [`Self::outline`] with the radii `extra` (m, strictly between the root
+    /// and the tip circle; others ignored) added to the upper (loaded) flank,
+    /// and the index range of that flank's points in the outline (tip to root).
+    pub fn outline_refined(
+        &self,
+        n_flank: usize,
+        n_tip: usize,
+        n_root: usize,
+        extra: &[f64],
+    ) -> (Vec<[f64; 2]>, std::ops::Range<usize>) {
         let n_flank = n_flank.max(4);
         let half_pitch = PI / self.teeth;
         let f = &self.flank;
@@ -282,6 +295,12 @@ impl ToothProfile {
                 rf + (ra - rf) * u
             })
             .collect();
+        // The upper flank's radii with the extra ones, ascending, without
+        // points closer than 1 nm to one another.
+        let mut upper = radii.clone();
+        upper.extend(extra.iter().copied().filter(|&r| r > rf && r < ra));
+        upper.sort_by(f64::total_cmp);
+        upper.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         let mut out = Vec::new();
         for i in 0..n_root {
             let u = i as f64 / n_root as f64;
@@ -294,14 +313,16 @@ impl ToothProfile {
             let u = i as f64 / n_tip as f64;
             out.push([ra, -th_tip + 2.0 * th_tip * u]);
         }
-        for &rad in radii.iter().rev() {
+        let first = out.len();
+        for &rad in upper.iter().rev() {
             out.push([rad, self.half_angle_at(rad)]);
         }
+        let loaded = first..out.len();
         for i in 1..n_root {
             let u = i as f64 / n_root as f64;
             out.push([rf, th_root + u * (half_pitch - th_root)]);
         }
-        out
+        (out, loaded)
     }
 }
 
