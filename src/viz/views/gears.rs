@@ -7,7 +7,7 @@ use rerun::blueprint::{ContainerLike, Spatial3DView};
 use rerun::external::re_sdk_types::blueprint::archetypes::{Background, EyeControls3D, LineGrid3D};
 use rerun::external::re_sdk_types::blueprint::components::{BackgroundKind, Eye3DKind};
 
-use crate::gear::fault::FaultMap;
+use crate::gear::fault::{FaultKind, FaultMap};
 use crate::gear::mesh::GearMesh;
 use crate::gear::{GearPair, Member};
 use crate::viz::Ctx;
@@ -17,6 +17,11 @@ use crate::viz::plot::rgb;
 
 /// Colour of broken teeth and of slices that should carry but find no material.
 pub const BROKEN: [u8; 3] = [230, 40, 30];
+/// Colour of a spall's pit on the 3D flank (the bottom, where the mesh is
+/// carved: [`GearMesh::spall_m`]): the broken tooth's red, material missing.
+pub const PITTED: [u8; 3] = BROKEN;
+/// Colour of a worn flank on the 3D mesh ([`GearMesh::wear_m`]).
+pub const WORN: [u8; 3] = [190, 90, 230];
 /// Colour of extended contact (outside the nominal path).
 pub const EXTENDED: [u8; 3] = [40, 220, 230];
 
@@ -92,10 +97,11 @@ pub fn cameras(pair: &GearPair) -> [([f64; 3], [f64; 3]); 2] {
 
 pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     let [whole, close] = cameras(&ctx.main().case.pair);
+    let marks = colour_words(&ctx.main().case.faults);
     let title = if ctx.comparing() {
-        format!("Gears of {} (broken tooth red)", ctx.main().name)
+        format!("Gears of {} ({marks})", ctx.main().name)
     } else {
-        "Gears (broken tooth red)".to_string()
+        format!("Gears ({marks})")
     };
     let v1 = b.view(
         &title,
@@ -116,39 +122,87 @@ pub fn view(ctx: &Ctx, b: &mut Board) -> ContainerLike {
     b.tabs(vec![v1, v2])
 }
 
-/// A gear's mesh in `base` colour and, apart, the triangles of its broken
-/// teeth in [`BROKEN`] (each with its own vertices: per-vertex colours on
-/// shared vertices would run a red wedge from a stump to the bore).
-fn mesh3d(
-    m: &GearMesh,
-    faults: &FaultMap,
-    member: Member,
-    base: [u8; 3],
-) -> (rerun::Mesh3D, Option<rerun::Mesh3D>) {
-    let broken = |v: u32| {
-        let t = m.vertex_tooth[v as usize];
-        t != u32::MAX && faults.on_tooth(member, t).next().is_some()
-    };
-    let (red, rest): (Vec<[u32; 3]>, Vec<[u32; 3]>) = m
-        .triangles
-        .iter()
-        .partition(|t| t.iter().all(|&v| broken(v)));
-    let tri = |t: &[u32; 3]| rerun::TriangleIndices(rerun::datatypes::UVec3D(*t));
-    let whole = rerun::Mesh3D::new(m.positions.iter().copied())
-        .with_vertex_normals(m.normals.iter().copied())
-        .with_triangle_indices(rest.iter().map(tri))
-        .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(
-            base[0], base[1], base[2],
-        ));
-    if red.is_empty() {
-        return (whole, None);
+/// What the 3D view colours, in words for its title: "broken tooth red",
+/// "pit red", "worn flank violet" for the faults of `faults`' kinds.
+fn colour_words(faults: &[crate::gear::fault::FaultSpec]) -> String {
+    let has = |f: fn(&FaultKind) -> bool| faults.iter().any(|s| f(&s.kind));
+    let words: Vec<&str> = [
+        (
+            has(|k| matches!(k, FaultKind::Breakage(_))),
+            "broken tooth red",
+        ),
+        (
+            has(|k| matches!(k, FaultKind::Crack(_))),
+            "cracked tooth red",
+        ),
+        (has(|k| matches!(k, FaultKind::Spall(_))), "pit red"),
+        (
+            has(|k| matches!(k, FaultKind::Wear(_))),
+            "worn flank violet",
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(on, w)| on.then_some(w))
+    .collect();
+    if words.is_empty() {
+        "no fault".to_string()
+    } else {
+        words.join(", ")
     }
-    // The broken teeth's triangles, renumbered onto their own vertices.
+}
+
+/// The part of a mesh a colour marks.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Part {
+    Plain,
+    /// A broken or cracked tooth (every triangle of it).
+    Broken,
+    /// The bottom of a pit (every vertex carved by a spall).
+    Pitted,
+    /// Worn flank (every vertex carved by the wear).
+    Worn,
+}
+
+impl Part {
+    const MARKED: [(Part, &'static str, [u8; 3]); 3] = [
+        (Part::Broken, "broken", BROKEN),
+        (Part::Pitted, "pitted", PITTED),
+        (Part::Worn, "worn", WORN),
+    ];
+}
+
+/// Which part triangle `t` of `m` is.
+fn part_of(m: &GearMesh, faults: &FaultMap, member: Member, t: &[u32; 3]) -> Part {
+    let broken = |v: u32| {
+        let k = m.vertex_tooth[v as usize];
+        k != u32::MAX
+            && faults
+                .on_tooth(member, k)
+                .any(|f| matches!(f.kind, FaultKind::Breakage(_) | FaultKind::Crack(_)))
+    };
+    let carved = |depths: &[f32]| {
+        t.iter()
+            .all(|&v| depths.get(v as usize).is_some_and(|&d| d > 0.0))
+    };
+    if t.iter().all(|&v| broken(v)) {
+        Part::Broken
+    } else if carved(&m.spall_m) {
+        Part::Pitted
+    } else if carved(&m.wear_m) {
+        Part::Worn
+    } else {
+        Part::Plain
+    }
+}
+
+/// `tris` of `m` as a mesh of their own vertices (per-vertex colours on
+/// shared vertices would run a red wedge from a stump to the bore) in `colour`.
+fn sub_mesh(m: &GearMesh, tris: &[[u32; 3]], colour: [u8; 3]) -> rerun::Mesh3D {
     let mut index = std::collections::HashMap::new();
     let (mut pos, mut nor) = (Vec::new(), Vec::new());
-    let mut tris = Vec::with_capacity(red.len());
-    for t in &red {
-        tris.push(t.map(|v| {
+    let mut out = Vec::with_capacity(tris.len());
+    for t in tris {
+        out.push(t.map(|v| {
             *index.entry(v).or_insert_with(|| {
                 pos.push(m.positions[v as usize]);
                 nor.push(m.normals[v as usize]);
@@ -156,18 +210,54 @@ fn mesh3d(
             })
         }));
     }
-    let part = rerun::Mesh3D::new(pos)
+    rerun::Mesh3D::new(pos)
         .with_vertex_normals(nor)
-        .with_triangle_indices(tris.iter().map(tri))
+        .with_triangle_indices(out.iter().map(tri))
         .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(
-            BROKEN[0], BROKEN[1], BROKEN[2],
-        ));
-    (whole, Some(part))
+            colour[0], colour[1], colour[2],
+        ))
 }
 
-pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
-    let run = ctx.main();
-    let (case, result) = (run.case, run.result);
+fn tri(t: &[u32; 3]) -> rerun::TriangleIndices {
+    rerun::TriangleIndices(rerun::datatypes::UVec3D(*t))
+}
+
+/// A gear's mesh in `base` colour and, apart, its marked parts (broken
+/// teeth, pit bottoms, worn flanks), each with its entity name.
+fn mesh3d(
+    m: &GearMesh,
+    faults: &FaultMap,
+    member: Member,
+    base: [u8; 3],
+) -> (rerun::Mesh3D, Vec<(&'static str, rerun::Mesh3D)>) {
+    let parts: Vec<Part> = (m.triangles.iter())
+        .map(|t| part_of(m, faults, member, t))
+        .collect();
+    let of = |p: Part| -> Vec<[u32; 3]> {
+        (m.triangles.iter().zip(&parts))
+            .filter(|(_, q)| **q == p)
+            .map(|(t, _)| *t)
+            .collect()
+    };
+    let whole = rerun::Mesh3D::new(m.positions.iter().copied())
+        .with_vertex_normals(m.normals.iter().copied())
+        .with_triangle_indices(of(Part::Plain).iter().map(tri))
+        .with_albedo_factor(rerun::datatypes::Rgba32::from_rgb(
+            base[0], base[1], base[2],
+        ));
+    let marked = (Part::MARKED.iter())
+        .filter_map(|&(p, name, colour)| {
+            let tris = of(p);
+            (!tris.is_empty()).then(|| (name, sub_mesh(m, &tris, colour)))
+        })
+        .collect();
+    (whole, marked)
+}
+
+/// The two meshes, each with its marked parts as children (they turn with
+/// their gear), and the base circles and line of action, all static.
+fn log_solids(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
+    let case = ctx.main().case;
     let pair = &case.pair;
     let faults = FaultMap::new(&case.faults);
     rec.log_static(paths::GEARS, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
@@ -180,11 +270,10 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         ),
         (paths::GEAR, ctx.meshes[1], Member::Gear, [190, 175, 140]),
     ] {
-        let (whole, broken) = mesh3d(mesh, &faults, member, colour);
+        let (whole, marked) = mesh3d(mesh, &faults, member, colour);
         rec.log_static(path, &whole)?;
-        // A child: it turns with its gear.
-        if let Some(b) = broken {
-            rec.log_static(paths::join(path, "broken"), &b)?;
+        for (name, part) in marked {
+            rec.log_static(paths::join(path, name), &part)?;
         }
     }
     // Base circles and the line of action, static guides.
@@ -212,6 +301,17 @@ pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
         .with_colors([rgb([120, 120, 120])])
         .with_radii([rerun::Radius::new_ui_points(0.5)]),
     )?;
+    Ok(())
+}
+
+pub fn log(rec: &rerun::RecordingStream, ctx: &Ctx) -> Result<()> {
+    let run = ctx.main();
+    let (case, result) = (run.case, run.result);
+    let pair = &case.pair;
+    log_solids(rec, ctx)?;
+    let a = pair.centre_distance_m as f32;
+    let t1 = pair.line_of_action_point(0.0);
+    let t2 = pair.line_of_action_point(pair.line_of_action_m);
     let Some(views) = &result.views else {
         return Err(anyhow::anyhow!("the run computed no animation frames"));
     };
@@ -324,7 +424,23 @@ pub fn guide(ctx: &Ctx) -> String {
     format!(
         "**Gears** (3D; tab *Mesh zone* for a close-up with the gear hidden, so the contact lines show on the pinion's flanks; in the whole view the gear's teeth cover them): {}. Scrub the time line: the contact lines sweep diagonally across the flanks (helical teeth), pale yellow with little load to orange with the most, cyan where the contact extends beyond the nominal path under load. The blue arrow is the mesh force along the line of action (1 cm per 10 kN).",
         match f {
-            Some(f) => format!("{} on {} tooth {}, drawn red", f.kind, f.on.name(), f.tooth),
+            Some(f) => {
+                let drawn = match f.kind {
+                    FaultKind::Breakage(_) | FaultKind::Crack(_) => "drawn red",
+                    FaultKind::Spall(_) => {
+                        "carved into the loaded flank, the pit's bottom drawn red (a pit of a tenth of a millimetre is hard to see by its shape alone)"
+                    }
+                    FaultKind::Wear(_) => {
+                        "carved into the loaded flank, the worn flank drawn violet"
+                    }
+                };
+                let tooth = if f.kind.all_teeth() {
+                    "every tooth".to_string()
+                } else {
+                    format!("tooth {}", f.tooth)
+                };
+                format!("{} on {} {tooth}, {drawn}", f.kind, f.on.name())
+            }
             None => "no fault".to_string(),
         }
     )
