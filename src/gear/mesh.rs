@@ -201,6 +201,7 @@ struct Layout {
     bore_points: usize,
 }
 
+/// The [`Layout`] of `member`'s mesh at resolution `res` with `faults`.
 fn layout(pair: &GearPair, member: Member, faults: &FaultMap, res: MeshResolution) -> Layout {
     let g = &pair.gears[member.index()];
     let (nf, nt, nr) = (res.flank_points, res.tip_points, res.root_points);
