@@ -29,6 +29,7 @@ pub mod measured;
 pub mod presets;
 pub mod report;
 pub mod response;
+pub mod runup;
 pub mod signal;
 pub mod stiffness;
 pub mod sweep;

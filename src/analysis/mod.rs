@@ -320,6 +320,18 @@ impl Prepared {
         solver: &SolverOptions,
         faulty: bool,
     ) -> Result<Response, dynamics::DynamicsError> {
+        self.simulate_profile(drivetrain, solver, faulty, None)
+    }
+
+    /// [`Prepared::simulate_with`] under a speed that follows `profile`
+    /// ([`dynamics::simulate_profile`]: a run-up, a coast-down).
+    pub fn simulate_profile(
+        &self,
+        drivetrain: &Drivetrain,
+        solver: &SolverOptions,
+        faulty: bool,
+        profile: Option<&dynamics::SpeedProfile>,
+    ) -> Result<Response, dynamics::DynamicsError> {
         let st = &self.geometry.stiffness;
         let curve = match (&st.faulty, faulty) {
             (Some(c), true) => c,
@@ -339,7 +351,7 @@ impl Prepared {
         let z1 = st.model.pair.gears[0].teeth;
         let period_rad = periods as f64 * 2.0 * std::f64::consts::PI / f64::from(z1);
         match table {
-            Some(gaps) => dynamics::simulate(
+            Some(gaps) => dynamics::simulate_profile(
                 drivetrain,
                 &dynamics::Repeating {
                     mesh: &dynamics::LoadedMesh {
@@ -349,14 +361,16 @@ impl Prepared {
                     period_rad,
                 },
                 solver,
+                profile,
             ),
-            None => dynamics::simulate(
+            None => dynamics::simulate_profile(
                 drivetrain,
                 &dynamics::Repeating {
                     mesh: curve,
                     period_rad,
                 },
                 solver,
+                profile,
             ),
         }
     }

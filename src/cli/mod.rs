@@ -18,6 +18,7 @@ mod merge;
 mod publish;
 mod response;
 mod run;
+mod runup;
 mod stiffness;
 mod sweep;
 mod table;
@@ -31,6 +32,7 @@ use merge::*;
 use publish::*;
 use response::*;
 use run::*;
+use runup::*;
 use stiffness::*;
 use sweep::*;
 
@@ -337,6 +339,10 @@ pub enum Command {
     /// the previous speed's final state, swept up and down (RMS and peak DTE, dynamic factor,
     /// contact loss, jumps and hysteresis), for one or several torques in parallel.
     Response(ResponseArgs),
+    /// A speed ramp during the record (run-up or coast-down) from the static state at the first
+    /// speed, with a simulated tachometer; the order tracking of the record (the mesh orders'
+    /// share of the averaged signal, with and without the tachometer); the record as CSV.
+    Runup(RunUpArgs),
     /// Two runs in one recording, overlaid (A's gears in 3D). Each is a run file or a preset name.
     Compare(CompareArgs),
     /// Run a parameter sweep in parallel; write one table (CSV and JSON Lines) and a recording.
@@ -514,6 +520,17 @@ pub fn check_numbers(cli: &Cli) -> Result<()> {
             let n = a.torque_nm.len() as f64;
             checks.push(("--torque-nm (count)", n, n <= 64.0, "at most 64 torques"));
         }
+        Some(Command::Runup(a)) => {
+            if let Some(t) = a.torque_nm {
+                checks.push(("--torque-nm", t, t > 0.0 && t <= 1e6, "(0, 1e6] N·m"));
+            }
+            let (s, h, n) = (a.seconds, a.hold_s, f64::from(a.tach_ppr));
+            checks.extend([
+                ("--seconds", s, s > 0.0 && s <= 600.0, "(0, 600] s"),
+                ("--hold-s", h, (0.0..=60.0).contains(&h), "[0, 60] s"),
+                ("--tach-ppr", n, (1.0..=1024.0).contains(&n), "1 to 1024"),
+            ]);
+        }
         Some(Command::Analyze(a)) => {
             let (rpm, teeth, search, pulses) = (a.rpm, a.teeth, a.rpm_search, a.pulses_per_rev);
             checks.extend([
@@ -554,6 +571,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Stiffness(a) => cmd_stiffness(a),
         Command::Contact(a) => cmd_contact(a),
         Command::Response(a) => cmd_response(a),
+        Command::Runup(a) => cmd_runup(a),
         Command::Analyze(a) => cmd_analyze(a),
         Command::Compare(a) => cmd_compare(a),
         Command::Sweep(a) => cmd_sweep(a),

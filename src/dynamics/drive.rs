@@ -257,7 +257,8 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
                     None => &self.table[idx],
                     Some(_) => {
                         let eps = 1e-9 * dt;
-                        profiled = [t + eps, t + 0.5 * dt, t + dt - eps].map(|s| mesh.at(law.angle(s)));
+                        profiled =
+                            [t + eps, t + 0.5 * dt, t + dt - eps].map(|s| mesh.at(law.angle(s)));
                         &profiled
                     }
                 };
@@ -265,7 +266,8 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
                 solver::rk4_step(y, t, dt, ex, k1, f);
             }
             Stepper::Adaptive(dp) => {
-                let adaptive_rhs = |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(law.angle(t)));
+                let adaptive_rhs =
+                    |t: f64, y: &[f64; N]| sys.rhs(law, t, y, &mesh.at(law.angle(t)));
                 *y = dp.state_at(t + dt, &adaptive_rhs)?
             }
         }

@@ -79,9 +79,9 @@ use std::f64::consts::PI;
 
 pub use crate::config::{DynamicModel, SolverKind, SolverName};
 pub use drive::{MIN_SETTLE_PERIODS, auto_steps, auto_steps_f64};
-pub use profile::SpeedProfile;
 pub use excitation::{Excitation, FnExcitation, LoadedMesh, MeshExcitation, Repeating};
 pub use mesh_law::{FrictionModel, FrictionName, SLIDING_REGULARISATION_M_S, benedict_kelley};
+pub use profile::SpeedProfile;
 
 /// Bearings of the lateral–torsional–axial model, SI.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -393,13 +393,14 @@ pub fn simulate(
 /// recording every step of the profile's duration. The drivetrain's
 /// `pinion_speed_rad_s` sets the grid (take the profile's largest speed, so
 /// every mesh period has at least the steps the grid asks for).
+/// With `profile` `None`, [`simulate`].
 pub fn simulate_profile(
     model: &Drivetrain,
     mesh: &impl MeshExcitation,
     opts: &SolverOptions,
-    profile: &SpeedProfile,
+    profile: Option<&SpeedProfile>,
 ) -> Result<Response, DynamicsError> {
-    models::simulate(model, mesh, opts, Some(profile))
+    models::simulate(model, mesh, opts, profile)
 }
 
 /// Headline figures of a response.

@@ -14,7 +14,10 @@ impl Dofs<2> for SingleDof {
         let (d, dd) = (y[0] - e, y[1] - de);
         let m = law.mesh_force(t, y[0] * law.pinion_share, d, dd, ex);
         Rhs {
-            dy: [y[1], (law.f_mean - m.0) * law.inv_i[2] + law.relative_inertial(t)],
+            dy: [
+                y[1],
+                (law.f_mean - m.0) * law.inv_i[2] + law.relative_inertial(t),
+            ],
             deflection: (d, dd),
             mesh: m,
             // Friction-free (`has_friction`): the law's friction is zero.

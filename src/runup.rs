@@ -1,0 +1,213 @@
+//! The `runup` command's analysis: a speed that changes during the record
+//! (a run-up, a coast-down, a table of time/speed points), simulated from
+//! the static state at the first speed ([`crate::dynamics::simulate_profile`]),
+//! with the tachometer a test rig records beside the vibration, and the
+//! order tracking of that record by the measured-signal pipeline
+//! ([`crate::measured::analyze`] with the simulated tachometer, as
+//! `gearscope analyze --tach` does on the written CSV).
+//!
+//! **Order tracking** (computed order tracking, Fyfe & Munck, MSSP 11
+//! (1997) 187–205): resampled at constant shaft angle between the
+//! tachometer's pulses, a signal locked to the rotation (the mesh at order
+//! z1) stays at its order however the speed changes; resampled at constant
+//! time, a ±10 % change smears it over ±0.1 z1 orders. The check of the
+//! command is that share: the energy of the time-synchronous average at the
+//! mesh orders (every multiple of z1) over its whole energy, tracked and not.
+
+use crate::analysis::{Prepared, RunOptions, prepare};
+use crate::config::Case;
+use crate::dynamics::{DynamicsError, SpeedProfile};
+use crate::measured::{self, MeasuredError, SpeedMode};
+
+/// What can go wrong in a run-up.
+#[derive(Debug, thiserror::Error)]
+pub enum RunUpError {
+    #[error(
+        "{key} = {value}: the speed profile needs times from 0 increasing and speeds above 0 rpm"
+    )]
+    Profile { key: &'static str, value: String },
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    #[error("order tracking of the run-up: {0}")]
+    Tracking(#[from] MeasuredError),
+}
+
+/// A simulated run-up and its order tracking.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunUp {
+    pub condition: &'static str,
+    /// The profile's points: (time s, pinion speed rpm).
+    pub profile_rpm: Vec<(f64, f64)>,
+    pub sample_rate_hz: f64,
+    pub tach_pulses_per_rev: u32,
+    #[serde(skip)]
+    pub time_s: Vec<f64>,
+    /// The nominal pinion speed at each sample, rpm.
+    #[serde(skip)]
+    pub speed_rpm: Vec<f64>,
+    /// Mesh acceleration along the line of action (the vibration), m/s².
+    #[serde(skip)]
+    pub acceleration_m_s2: Vec<f64>,
+    #[serde(skip)]
+    pub dte_m: Vec<f64>,
+    /// The tachometer: `sin(n θ1)`, n pulses (rising zeros) per pinion revolution.
+    #[serde(skip)]
+    pub tach: Vec<f64>,
+    pub max_dte_m: f64,
+    pub max_acceleration_m_s2: f64,
+    /// Mean speed over the tracked revolutions, rpm (from the tachometer).
+    pub tracked_mean_rpm: f64,
+    /// Share of the TSA's energy at the mesh orders, order-tracked and
+    /// resampled at the mean speed without the tachometer.
+    pub mesh_order_share_tracked: f64,
+    pub mesh_order_share_untracked: f64,
+    pub seconds: f64,
+}
+
+/// The profile of `points` (time s, rpm), or the error naming `key`.
+pub fn profile_of(points: &[(f64, f64)], key: &'static str) -> Result<SpeedProfile, RunUpError> {
+    let rad: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&(t, rpm)| (t, rpm * std::f64::consts::PI / 30.0))
+        .collect();
+    SpeedProfile::new(rad).ok_or_else(|| RunUpError::Profile {
+        key,
+        value: format!("{points:?}"),
+    })
+}
+
+/// Simulate `case` (its faulty condition if `faulty` and it has one) along
+/// `points` (time s, pinion rpm) and track the orders with a tachometer of
+/// `pulses_per_rev` pulses per pinion revolution.
+pub fn run_up(
+    case: &Case,
+    points: &[(f64, f64)],
+    faulty: bool,
+    pulses_per_rev: u32,
+) -> Result<RunUp, RunUpError> {
+    let t0 = std::time::Instant::now();
+    let profile = profile_of(points, "--rpm")?;
+    let p: Prepared = prepare(
+        case,
+        &RunOptions {
+            cache: None,
+            recording: false,
+        },
+        &|_| {},
+    );
+    // The grid from the fastest speed: every mesh period keeps its steps.
+    let mut drivetrain = p.drivetrain;
+    drivetrain.pinion_speed_rad_s = profile.max_speed();
+    let faulty = faulty && !case.faults.is_empty();
+    let r = p.simulate_profile(&drivetrain, &p.solver, faulty, Some(&profile))?;
+    let fs = 1.0 / r.dt_s;
+    let n = f64::from(pulses_per_rev.max(1));
+    let tach: Vec<f64> = r.pinion_angle_rad.iter().map(|a| (n * a).sin()).collect();
+    let time_s: Vec<f64> = r.time_s.clone();
+    let speed_rpm = time_s
+        .iter()
+        .map(|&t| profile.speed(t) * 30.0 / std::f64::consts::PI)
+        .collect();
+    let z1 = case.pair.gears[0].teeth as usize;
+    let mean_rpm = {
+        let rpms: Vec<f64> = points.iter().map(|p| p.1).collect();
+        0.5 * (rpms.iter().copied().fold(f64::INFINITY, f64::min)
+            + rpms.iter().copied().fold(0.0, f64::max))
+    };
+    let opts = |speed| measured::Options {
+        teeth: z1,
+        rpm: mean_rpm,
+        stages: Vec::new(),
+        window: crate::signal::Window::Hann,
+        speed,
+    };
+    let x = &r.acceleration_m_s2;
+    let tracked = measured::analyze(
+        x,
+        fs,
+        &opts(SpeedMode::Tach(
+            &tach,
+            "tach",
+            pulses_per_rev.max(1) as usize,
+        )),
+    )?;
+    let plain = measured::analyze(x, fs, &opts(SpeedMode::Nominal))?;
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    Ok(RunUp {
+        condition: if faulty { "faulty" } else { "healthy" },
+        profile_rpm: points.to_vec(),
+        sample_rate_hz: fs,
+        tach_pulses_per_rev: pulses_per_rev.max(1),
+        max_dte_m: r.dte_m.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        max_acceleration_m_s2: max_abs(x),
+        tracked_mean_rpm: tracked.speed.rpm,
+        mesh_order_share_tracked: mesh_order_share(&tracked.tsa, z1),
+        mesh_order_share_untracked: mesh_order_share(&plain.tsa, z1),
+        time_s,
+        speed_rpm,
+        acceleration_m_s2: r.acceleration_m_s2,
+        dte_m: r.dte_m,
+        tach,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Share of the energy of one revolution `x` (its mean removed) at the
+/// orders that are multiples of `z1` (the mesh and its harmonics, up to
+/// half the samples): `(2/N) Σ |X_m|² / Σ x²` by Parseval's theorem for a
+/// real signal (each order below N/2 stands for itself and its mirror).
+pub fn mesh_order_share(x: &[f64], z1: usize) -> f64 {
+    use realfft::RealFftPlanner;
+    let n = x.len();
+    if n < 4 || z1 == 0 {
+        return f64::NAN;
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let mut buf: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let total: f64 = buf.iter().map(|v| v * v).sum();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut spec = fft.make_output_vec();
+    if fft.process(&mut buf, &mut spec).is_err() {
+        return f64::NAN;
+    }
+    let lines: f64 = (1..)
+        .map(|h| h * z1)
+        .take_while(|&m| 2 * m < n)
+        .map(|m| spec[m].norm_sqr())
+        .sum();
+    2.0 * lines / n as f64 / total.max(1e-300)
+}
+
+/// A ramp `A:B` over `seconds` after holding A for `hold_s`, as profile points.
+pub fn ramp_points(rpm: &str, seconds: f64, hold_s: f64) -> Result<Vec<(f64, f64)>, RunUpError> {
+    let bad = || RunUpError::Profile {
+        key: "--rpm",
+        value: rpm.to_string(),
+    };
+    let (a, b) = rpm.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+        return Err(bad());
+    }
+    if !(seconds > 0.0 && seconds.is_finite()) {
+        return Err(RunUpError::Profile {
+            key: "--seconds",
+            value: seconds.to_string(),
+        });
+    }
+    if !(hold_s >= 0.0 && hold_s.is_finite()) {
+        return Err(RunUpError::Profile {
+            key: "--hold-s",
+            value: hold_s.to_string(),
+        });
+    }
+    let mut p = vec![(0.0, a)];
+    if hold_s > 0.0 {
+        p.push((hold_s, a));
+    }
+    p.push((hold_s + seconds, b));
+    Ok(p)
+}

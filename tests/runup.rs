@@ -1,0 +1,154 @@
+//! A speed that changes during the record (issue 28): the accelerating
+//! frame's inertial load against its closed form in every model, and a
+//! simulated run-up whose order tracking keeps the mesh orders' energy.
+
+mod common;
+
+use common::preset;
+use gearscope::dynamics::{
+    self, Drivetrain, DynamicModel, FnExcitation, SolverOptions, SpeedProfile,
+};
+
+/// A mesh of constant stiffness `k` (no friction groups).
+fn constant_mesh(k: f64) -> FnExcitation<impl Fn(f64) -> [f64; 5]> {
+    FnExcitation {
+        f: move |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    }
+}
+
+#[test]
+fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
+    // The speed-controlled drive keeps the rigid-body rotation on the
+    // profile; the mesh then carries F̄ + I_g α2 / r_b2 while the speed
+    // rises at α1 (α2 = α1 r_b1 / r_b2), and F̄ before: with a constant
+    // stiffness k the mean deflection steps by I_g α2 / (r_b2 k).
+    let c = preset("seed");
+    let k = 4e8;
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.friction_coefficient = 0.0;
+    t.ste_harmonics_m = [0.0; 4];
+    t.mesh_damping_ratio = 0.2;
+    t.pinion_torque_nm = 20.0;
+    let w0 = 3000.0 * std::f64::consts::PI / 30.0;
+    // 3000 → 6000 rpm in 0.1 s after 0.1 s at 3000 rpm: α1 = 3142 rad/s².
+    let profile = SpeedProfile::ramp(w0, 2.0 * w0, 0.1, 0.1).expect("profile");
+    let a1 = w0 / 0.1;
+    let [rb1, rb2] = t.base_radius_m;
+    let a2 = a1 * rb1 / rb2;
+    let f_mean = t.pinion_torque_nm / rb1;
+    let step = t.gear_inertia_kg_m2 * a2 / rb2 / k;
+    assert!(step > 0.1 * f_mean / k, "a step worth measuring: {step:e}");
+    t.pinion_speed_rad_s = 2.0 * w0;
+    for model in [
+        DynamicModel::SingleDof,
+        DynamicModel::Torsional,
+        DynamicModel::LateralTorsionalAxial,
+    ] {
+        t.model = model;
+        let opts = SolverOptions {
+            steps_per_mesh: Some(64),
+            ..Default::default()
+        };
+        let r = dynamics::simulate_profile(&t, &constant_mesh(k), &opts, Some(&profile))
+            .expect("run-up");
+        assert!(
+            !r.settled,
+            "{model:?}: a run-up does not claim a steady state"
+        );
+        let mean_over = |from: f64, to: f64| {
+            let v: Vec<f64> = r
+                .time_s
+                .iter()
+                .zip(&r.dte_m)
+                .filter(|(t, _)| **t >= from && **t < to)
+                .map(|(_, d)| *d)
+                .collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        // Away from the ramp's ends (the mesh mode rings down within ms).
+        let before = mean_over(0.06, 0.1);
+        let during = mean_over(0.13, 0.19);
+        let expected = f_mean / k;
+        assert!(
+            (before / expected - 1.0).abs() < 2e-3,
+            "{model:?}: held {before:e} vs {expected:e}"
+        );
+        assert!(
+            ((during - before) / step - 1.0).abs() < 0.02,
+            "{model:?}: step {:e} vs {step:e}",
+            during - before
+        );
+        // The recorded pinion angle follows the integral of the speed.
+        let i = r.time_s.len() - 1;
+        let th = profile.angle(r.time_s[i]);
+        assert!(
+            (r.pinion_angle_rad[i] - th).abs() < 1e-3,
+            "{model:?}: angle {} vs {th}",
+            r.pinion_angle_rad[i]
+        );
+    }
+}
+
+#[test]
+fn an_order_tracked_run_up_keeps_the_mesh_orders_energy() {
+    // The healthy seed pair from 3400 to 4200 rpm (±10 % about 3800) in a
+    // second: its averaged response is locked to the mesh, so with the
+    // simulated tachometer the mesh orders hold all of the TSA's energy,
+    // as at constant speed; resampled at the mean speed they are smeared.
+    let c = preset("seed");
+    let pts = gearscope::runup::ramp_points("3400:4200", 1.0, 0.05).expect("ramp");
+    let r = gearscope::runup::run_up(&c, &pts, false, 1).expect("run-up");
+    assert!(
+        r.mesh_order_share_tracked > 0.99,
+        "tracked {}",
+        r.mesh_order_share_tracked
+    );
+    assert!(
+        r.mesh_order_share_untracked < 0.2,
+        "untracked {}",
+        r.mesh_order_share_untracked
+    );
+    // One rising zero of the tachometer per revolution of the profile.
+    let rising = r
+        .tach
+        .windows(2)
+        .filter(|w| w[0] < 0.0 && w[1] >= 0.0)
+        .count();
+    let profile = gearscope::runup::profile_of(&pts, "--rpm").expect("profile");
+    let revs = profile.angle(*r.time_s.last().unwrap()) / (2.0 * std::f64::consts::PI);
+    assert!(
+        (rising as f64 - revs).abs() <= 1.0,
+        "{rising} pulses, {revs} revolutions"
+    );
+    // The tracked mean speed lies within the ramp, near its middle.
+    assert!(
+        r.tracked_mean_rpm > 3700.0 && r.tracked_mean_rpm < 3900.0,
+        "{}",
+        r.tracked_mean_rpm
+    );
+    // At constant speed the untracked average keeps them too.
+    let flat = gearscope::runup::ramp_points("3800:3800.001", 0.5, 0.0).expect("flat");
+    let f = gearscope::runup::run_up(&c, &flat, false, 1).expect("constant");
+    assert!(
+        f.mesh_order_share_untracked > 0.99,
+        "{}",
+        f.mesh_order_share_untracked
+    );
+}
+
+#[test]
+fn a_bad_ramp_is_refused_naming_the_flag() {
+    for (rpm, secs, hold, key) in [
+        ("0:100", 1.0, 0.0, "--rpm"),
+        ("100", 1.0, 0.0, "--rpm"),
+        ("100:x", 1.0, 0.0, "--rpm"),
+        ("100:200", -1.0, 0.0, "--seconds"),
+        ("100:200", 1.0, f64::NAN, "--hold-s"),
+    ] {
+        let e = gearscope::runup::ramp_points(rpm, secs, hold).expect_err(rpm);
+        let m = e.to_string();
+        assert!(m.starts_with(key) && !m.contains('\n'), "{m}");
+    }
+}
