@@ -178,6 +178,28 @@ pub fn mesh_order_share(x: &[f64], z1: usize) -> f64 {
     2.0 * lines / n as f64 / total.max(1e-300)
 }
 
+/// A table `T:RPM,T:RPM,...` (time s from 0, pinion rpm) as profile points.
+pub fn table_points(text: &str) -> Result<Vec<(f64, f64)>, RunUpError> {
+    let bad = || RunUpError::Profile {
+        key: "--profile",
+        value: text.to_string(),
+    };
+    let points = text
+        .split(',')
+        .map(|p| {
+            let (t, r) = p.split_once(':').ok_or_else(bad)?;
+            let t: f64 = t.trim().parse().map_err(|_| bad())?;
+            let r: f64 = r.trim().parse().map_err(|_| bad())?;
+            Ok((t, r))
+        })
+        .collect::<Result<Vec<_>, RunUpError>>()?;
+    if points.len() < 2 || points.len() > 10_000 {
+        return Err(bad());
+    }
+    profile_of(&points, "--profile").map_err(|_| bad())?;
+    Ok(points)
+}
+
 /// A ramp `A:B` over `seconds` after holding A for `hold_s`, as profile points.
 pub fn ramp_points(rpm: &str, seconds: f64, hold_s: f64) -> Result<Vec<(f64, f64)>, RunUpError> {
     let bad = || RunUpError::Profile {

@@ -1381,6 +1381,33 @@ fn issue_24_every_command_takes_a_gear_fault() {
         );
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(v[0]["condition"], "faulty", "{name}");
+        let ru = dir.path().join("runup.csv");
+        let o = gs_ok!(
+            "runup",
+            &cfg,
+            "--rpm",
+            "3000:3300",
+            "--seconds",
+            "0.2",
+            "--faulty",
+            "--json",
+            "--csv",
+            &ru
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["condition"], "faulty", "{name}");
+        gs_ok!(
+            "analyze",
+            &ru,
+            "--column",
+            "acceleration_m_s2",
+            "--tach",
+            "tach",
+            "--rpm",
+            "3150",
+            "--teeth",
+            "19"
+        );
         let o = gs!("compare", &cfg, "seed", "--out", dir.path().join("c.rrd"));
         if cfg!(feature = "viz") {
             assert_success(&o);

@@ -151,4 +151,17 @@ fn a_bad_ramp_is_refused_naming_the_flag() {
         let m = e.to_string();
         assert!(m.starts_with(key) && !m.contains('\n'), "{m}");
     }
+    for table in [
+        "0:100",
+        "0:100,0:200",
+        "0.1:100,1:200",
+        "0:100,1:-5",
+        "0:100;1:200",
+        "",
+    ] {
+        let e = gearscope::runup::table_points(table).expect_err(table);
+        assert!(e.to_string().starts_with("--profile"), "{e}");
+    }
+    let ok = gearscope::runup::table_points("0:1000, 0.5:3000,2:3000").expect("table");
+    assert_eq!(ok, [(0.0, 1000.0), (0.5, 3000.0), (2.0, 3000.0)]);
 }

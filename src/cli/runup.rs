@@ -12,9 +12,18 @@ pub(crate) struct RunUpArgs {
     pub report: Report,
     /// Pinion speed at the start and at the end of the ramp, rpm: `A:B`
     /// (B < A: a coast-down).
-    #[arg(long, value_name = "A:B")]
-    pub rpm: String,
-    /// Duration of the ramp, s.
+    #[arg(
+        long,
+        value_name = "A:B",
+        required_unless_present = "profile",
+        conflicts_with = "profile"
+    )]
+    pub rpm: Option<String>,
+    /// Instead of a ramp, a table of time/speed points, linear between them:
+    /// `T:RPM,T:RPM,...` (times in s from 0, increasing; pinion rpm).
+    #[arg(long, value_name = "T:RPM,...")]
+    pub profile: Option<String>,
+    /// Duration of the ramp, s (with --rpm).
     #[arg(long, default_value_t = 1.0)]
     pub seconds: f64,
     /// Time held at the first speed before the ramp (the start's transient
@@ -41,8 +50,12 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     if let Some(t) = a.torque_nm {
         case.operating.pinion_torque_nm = t;
     }
-    let points =
-        runup::ramp_points(&a.rpm, a.seconds, a.hold_s).map_err(|e| UsageError(e.to_string()))?;
+    let points = match (&a.rpm, &a.profile) {
+        (_, Some(t)) => runup::table_points(t),
+        (Some(r), None) => runup::ramp_points(r, a.seconds, a.hold_s),
+        (None, None) => runup::table_points(""),
+    }
+    .map_err(|e| UsageError(e.to_string()))?;
     if let Some(p) = &a.csv {
         gearscope::io::check_writable_target(p)?;
     }
