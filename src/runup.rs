@@ -23,7 +23,7 @@ use crate::measured::{self, MeasuredError, SpeedMode};
 #[derive(Debug, thiserror::Error)]
 pub enum RunUpError {
     #[error(
-        "{key} = {value}: the speed profile needs times from 0 increasing and speeds above 0 rpm"
+        "{key} = {value}: a profile needs times from 0 s increasing and values above 0 (rpm, N·m)"
     )]
     Profile { key: &'static str, value: String },
     #[error(transparent)]
@@ -61,7 +61,76 @@ pub struct RunUp {
     /// resampled at the mean speed without the tachometer.
     pub mesh_order_share_tracked: f64,
     pub mesh_order_share_untracked: f64,
+    /// The linear natural frequency at the loaded mean mesh stiffness, Hz
+    /// (where an order line crossing it resonates).
+    pub natural_frequency_hz: f64,
+    /// The Campbell diagram of the acceleration.
+    #[serde(skip)]
+    pub campbell: Campbell,
+    /// The order-tracked spectrum: orders of the pinion and amplitudes.
+    #[serde(skip)]
+    pub order_spectrum: (Vec<f64>, Vec<f64>),
     pub seconds: f64,
+}
+
+/// Short-time amplitude spectra of the time signal on a uniform grid of
+/// pinion speeds (a Campbell or waterfall diagram: orders are lines through
+/// the origin, a resonance a horizontal band where they cross it).
+#[derive(Debug, Clone, Default)]
+pub struct Campbell {
+    /// Column centres, rpm (uniform).
+    pub rpm: Vec<f64>,
+    /// Row centres, Hz (uniform, from 0).
+    pub freq_hz: Vec<f64>,
+    /// `amplitude[column][row]`, in the signal's unit.
+    pub amplitude: Vec<Vec<f64>>,
+}
+
+/// Columns of the Campbell diagram.
+pub const CAMPBELL_COLUMNS: usize = 240;
+
+/// The Campbell diagram of `x` (rate `fs`) under `profile` up to `f_max`:
+/// Hann spectra of windows of `2^k` samples (about 40 Hz resolution,
+/// Harris 1978 for the window), each column the window whose centre's speed
+/// is nearest to the column's (where the speed passes a value twice, the
+/// later window).
+pub fn campbell(x: &[f64], fs: f64, profile: &SpeedProfile, f_max: f64) -> Campbell {
+    use crate::signal::{Window, amplitude_spectrum};
+    let win = ((fs / 40.0).log2().round().exp2() as usize).clamp(256, 1 << 16);
+    if x.len() < win + 1 {
+        return Campbell::default();
+    }
+    let hop = ((x.len() - win) / (4 * CAMPBELL_COLUMNS)).max(1);
+    let centres: Vec<usize> = (0..=(x.len() - win) / hop).map(|i| i * hop).collect();
+    let rpm_at = |s: usize| profile.speed((s + win / 2) as f64 / fs) * 30.0 / std::f64::consts::PI;
+    let speeds: Vec<f64> = centres.iter().map(|&s| rpm_at(s)).collect();
+    let lo = speeds.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = speeds.iter().copied().fold(0.0, f64::max);
+    let cols = if hi > lo { CAMPBELL_COLUMNS } else { 1 };
+    let rpm: Vec<f64> = (0..cols)
+        .map(|c| lo + (hi - lo) * (c as f64 + 0.5) / cols as f64)
+        .collect();
+    let mut freq_hz = Vec::new();
+    let amplitude = rpm
+        .iter()
+        .map(|&r| {
+            let k = (0..speeds.len())
+                .rev()
+                .min_by(|&a, &b| (speeds[a] - r).abs().total_cmp(&(speeds[b] - r).abs()))
+                .unwrap_or(0);
+            let sp = amplitude_spectrum(&x[centres[k]..centres[k] + win], fs, Window::Hann);
+            let rows = sp.freq_hz.partition_point(|&f| f <= f_max);
+            if freq_hz.is_empty() {
+                freq_hz = sp.freq_hz[..rows].to_vec();
+            }
+            sp.amplitude[..rows.min(freq_hz.len())].to_vec()
+        })
+        .collect();
+    Campbell {
+        rpm,
+        freq_hz,
+        amplitude,
+    }
 }
 
 /// The profile of `points` (time s, rpm), or the error naming `key`.
@@ -77,16 +146,35 @@ pub fn profile_of(points: &[(f64, f64)], key: &'static str) -> Result<SpeedProfi
 }
 
 /// Simulate `case` (its faulty condition if `faulty` and it has one) along
-/// `points` (time s, pinion rpm) and track the orders with a tachometer of
-/// `pulses_per_rev` pulses per pinion revolution.
+/// `points` (time s, pinion rpm), with the pinion torque following `torque`
+/// (time s, N·m; `None`: the case's), and track the orders with a
+/// tachometer of `pulses_per_rev` pulses per pinion revolution.
 pub fn run_up(
     case: &Case,
     points: &[(f64, f64)],
+    torque: Option<&[(f64, f64)]>,
     faulty: bool,
     pulses_per_rev: u32,
 ) -> Result<RunUp, RunUpError> {
     let t0 = std::time::Instant::now();
-    let profile = profile_of(points, "--rpm")?;
+    let mut profile = profile_of(points, "--rpm")?;
+    let mut case = case.clone();
+    if let Some(tq) = torque {
+        // The drivetrain at the first torque, the table as its multiple.
+        let first = tq.first().map_or(0.0, |p| p.1);
+        let bad = || RunUpError::Profile {
+            key: "--torque-profile",
+            value: format!("{tq:?}"),
+        };
+        if !(first > 0.0 && first.is_finite()) || tq.iter().any(|p| p.1 <= 0.0) {
+            return Err(bad());
+        }
+        case.operating.pinion_torque_nm = first;
+        profile = profile
+            .with_torque(tq.iter().map(|&(t, v)| (t, v / first)).collect())
+            .ok_or_else(bad)?;
+    }
+    let case = &case;
     let p: Prepared = prepare(
         case,
         &RunOptions {
@@ -132,6 +220,18 @@ pub fn run_up(
         )),
     )?;
     let plain = measured::analyze(x, fs, &opts(SpeedMode::Nominal))?;
+    let natural_frequency_hz = crate::analysis::linearise(&p, case).natural_frequency_hz;
+    let fm_max = z1 as f64 * profile.max_speed() / (2.0 * std::f64::consts::PI);
+    let f_max = (3.5 * fm_max)
+        .max(1.15 * natural_frequency_hz)
+        .min(0.45 * fs);
+    let fr = tracked.diagnosis.rotation_frequency_hz;
+    let sp = &tracked.diagnosis.spectrum;
+    let keep = sp.freq_hz.partition_point(|&f| f <= 3.5 * z1 as f64 * fr);
+    let order_spectrum = (
+        sp.freq_hz[..keep].iter().map(|f| f / fr).collect(),
+        sp.amplitude[..keep].to_vec(),
+    );
     let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     Ok(RunUp {
         condition: if faulty { "faulty" } else { "healthy" },
@@ -143,6 +243,9 @@ pub fn run_up(
         tracked_mean_rpm: tracked.speed.rpm,
         mesh_order_share_tracked: mesh_order_share(&tracked.tsa, z1),
         mesh_order_share_untracked: mesh_order_share(&plain.tsa, z1),
+        natural_frequency_hz,
+        campbell: campbell(x, fs, &profile, f_max),
+        order_spectrum,
         time_s,
         speed_rpm,
         acceleration_m_s2: r.acceleration_m_s2,
@@ -180,8 +283,13 @@ pub fn mesh_order_share(x: &[f64], z1: usize) -> f64 {
 
 /// A table `T:RPM,T:RPM,...` (time s from 0, pinion rpm) as profile points.
 pub fn table_points(text: &str) -> Result<Vec<(f64, f64)>, RunUpError> {
+    table_points_of(text, "--profile")
+}
+
+/// A table `T:V,T:V,...` (time s from 0 increasing, values above 0) for `key`.
+pub fn table_points_of(text: &str, key: &'static str) -> Result<Vec<(f64, f64)>, RunUpError> {
     let bad = || RunUpError::Profile {
-        key: "--profile",
+        key,
         value: text.to_string(),
     };
     let points = text
@@ -196,7 +304,7 @@ pub fn table_points(text: &str) -> Result<Vec<(f64, f64)>, RunUpError> {
     if points.len() < 2 || points.len() > 10_000 {
         return Err(bad());
     }
-    profile_of(&points, "--profile").map_err(|_| bad())?;
+    profile_of(&points, key).map_err(|_| bad())?;
     Ok(points)
 }
 

@@ -92,6 +92,57 @@ fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
 }
 
 #[test]
+fn a_torque_table_moves_the_mean_mesh_force_with_it_in_every_model() {
+    // At constant speed the load torque going from 20 to 50 N·m (a factor
+    // 2.5): the mean deflection on a constant stiffness follows F̄ f(t) / k.
+    let c = preset("seed");
+    let k = 4e8;
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.friction_coefficient = 0.0;
+    t.ste_harmonics_m = [0.0; 4];
+    t.mesh_damping_ratio = 0.2;
+    t.pinion_torque_nm = 20.0;
+    let w = 3000.0 * std::f64::consts::PI / 30.0;
+    t.pinion_speed_rad_s = w;
+    let profile = SpeedProfile::new(vec![(0.0, w), (0.3, w)])
+        .and_then(|p| p.with_torque(vec![(0.0, 1.0), (0.1, 1.0), (0.2, 2.5), (0.3, 2.5)]))
+        .expect("profile");
+    let f0 = t.pinion_torque_nm / t.base_radius_m[0] / k;
+    for model in [
+        DynamicModel::SingleDof,
+        DynamicModel::Torsional,
+        DynamicModel::LateralTorsionalAxial,
+    ] {
+        t.model = model;
+        let opts = SolverOptions {
+            steps_per_mesh: Some(128),
+            ..Default::default()
+        };
+        let r = dynamics::simulate_profile(&t, &constant_mesh(k), &opts, Some(&profile))
+            .expect("torque table");
+        let mean_over = |from: f64, to: f64| {
+            let v: Vec<f64> = r
+                .time_s
+                .iter()
+                .zip(&r.dte_m)
+                .filter(|(t, _)| **t >= from && **t < to)
+                .map(|(_, d)| *d)
+                .collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        let (before, after) = (mean_over(0.06, 0.1), mean_over(0.24, 0.3));
+        assert!(
+            (before / f0 - 1.0).abs() < 2e-3,
+            "{model:?}: {before:e} vs {f0:e}"
+        );
+        assert!(
+            (after / (2.5 * f0) - 1.0).abs() < 2e-3,
+            "{model:?}: {after:e}"
+        );
+    }
+}
+
+#[test]
 fn an_order_tracked_run_up_keeps_the_mesh_orders_energy() {
     // The healthy seed pair from 3400 to 4200 rpm (±10 % about 3800) in a
     // second: its averaged response is locked to the mesh, so with the
@@ -99,7 +150,7 @@ fn an_order_tracked_run_up_keeps_the_mesh_orders_energy() {
     // as at constant speed; resampled at the mean speed they are smeared.
     let c = preset("seed");
     let pts = gearscope::runup::ramp_points("3400:4200", 1.0, 0.05).expect("ramp");
-    let r = gearscope::runup::run_up(&c, &pts, false, 1).expect("run-up");
+    let r = gearscope::runup::run_up(&c, &pts, None, false, 1).expect("run-up");
     assert!(
         r.mesh_order_share_tracked > 0.99,
         "tracked {}",
@@ -130,7 +181,7 @@ fn an_order_tracked_run_up_keeps_the_mesh_orders_energy() {
     );
     // At constant speed the untracked average keeps them too.
     let flat = gearscope::runup::ramp_points("3800:3800.001", 0.5, 0.0).expect("flat");
-    let f = gearscope::runup::run_up(&c, &flat, false, 1).expect("constant");
+    let f = gearscope::runup::run_up(&c, &flat, None, false, 1).expect("constant");
     assert!(
         f.mesh_order_share_untracked > 0.99,
         "{}",

@@ -31,8 +31,16 @@ pub(crate) struct RunUpArgs {
     #[arg(long = "hold-s", default_value_t = 0.05)]
     pub hold_s: f64,
     /// Pinion torque, N·m; default: the run file's torque.
-    #[arg(long = "torque-nm", allow_negative_numbers = true)]
+    #[arg(
+        long = "torque-nm",
+        allow_negative_numbers = true,
+        conflicts_with = "torque_profile"
+    )]
     pub torque_nm: Option<f64>,
+    /// The pinion torque over time instead: `T:NM,T:NM,...` (times in s
+    /// from 0, increasing; N·m above 0), linear between the points.
+    #[arg(long = "torque-profile", value_name = "T:NM,...")]
+    pub torque_profile: Option<String>,
     /// Simulate the faulty condition (default: the healthy pair).
     #[arg(long)]
     pub faulty: bool,
@@ -43,6 +51,11 @@ pub(crate) struct RunUpArgs {
     /// tach (for `gearscope analyze F.csv --column acceleration_m_s2 --tach tach`).
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
+    /// Write the run-up as a Rerun recording (the Campbell diagram with the
+    /// mesh orders and the linear natural frequency, the order-tracked
+    /// spectrum, the guide); needs the `viz` feature.
+    #[arg(long, value_name = "F.rrd")]
+    pub out: Option<PathBuf>,
 }
 
 pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
@@ -56,8 +69,18 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
         (None, None) => runup::table_points(""),
     }
     .map_err(|e| UsageError(e.to_string()))?;
-    if let Some(p) = &a.csv {
+    let torque = a
+        .torque_profile
+        .as_deref()
+        .map(|t| runup::table_points_of(t, "--torque-profile"))
+        .transpose()
+        .map_err(|e| UsageError(e.to_string()))?;
+    for p in a.csv.iter().chain(&a.out) {
         gearscope::io::check_writable_target(p)?;
+    }
+    #[cfg(not(feature = "viz"))]
+    if a.out.is_some() {
+        return Err(no_viz("write the run-up's recording (--out)"));
     }
     // The work of a run at the fastest speed recording the whole profile
     // (its settling counted too: the upper side).
@@ -67,7 +90,7 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     probe.operating.pinion_speed_rad_s = fastest * std::f64::consts::PI / 30.0;
     probe.dynamics.record_revolutions = Some((duration * fastest / 60.0).ceil().max(1.0) as u32);
     within_budget("runup", &gearscope::budget::run(&probe))?;
-    let r = runup::run_up(&case, &points, a.faulty, a.tach_ppr)?;
+    let r = runup::run_up(&case, &points, torque.as_deref(), a.faulty, a.tach_ppr)?;
     if a.report.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
@@ -75,6 +98,17 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     }
     if let Some(p) = &a.csv {
         write_runup_csv(p, &r)?;
+        if !a.report.json {
+            println!("wrote {}", p.display());
+        }
+    }
+    #[cfg(feature = "viz")]
+    if let Some(p) = &a.out {
+        gearscope::viz::record_runup(
+            &r,
+            case.pair.gears[0].teeth,
+            &gearscope::viz::Sink::File(p.clone()),
+        )?;
         if !a.report.json {
             println!("wrote {}", p.display());
         }
@@ -94,7 +128,8 @@ fn markdown(r: &RunUp) -> String {
          | max acceleration (m/s²) | {:.0} |\n\
          | mean speed from the tachometer (rpm) | {:.1} |\n\
          | share of the TSA's energy at the mesh orders, order-tracked | {:.4} |\n\
-         | the same resampled at the mean speed, no tachometer | {:.4} |\n\n\
+         | the same resampled at the mean speed, no tachometer | {:.4} |\n\
+         | linear natural frequency at the loaded mean stiffness (Hz) | {:.0} |\n\n\
          computed in {:.2} s\n",
         r.condition,
         r.sample_rate_hz,
@@ -104,6 +139,7 @@ fn markdown(r: &RunUp) -> String {
         r.tracked_mean_rpm,
         r.mesh_order_share_tracked,
         r.mesh_order_share_untracked,
+        r.natural_frequency_hz,
         r.seconds
     )
 }

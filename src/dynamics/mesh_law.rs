@@ -181,6 +181,28 @@ impl<'a> MeshLaw<'a> {
         }
     }
 
+    /// Input and load torques `(T_p, T_g)` at time `t`: the balanced pair,
+    /// scaled by the profile's torque factor ([`super::SpeedProfile::torque_factor`]).
+    #[inline(always)]
+    pub(crate) fn torques(&self, t: f64) -> (f64, f64) {
+        match self.profile {
+            None => (self.tp, self.tg),
+            Some(p) => {
+                let f = p.torque_factor(t);
+                (self.tp * f, self.tg * f)
+            }
+        }
+    }
+
+    /// The mean mesh force at time `t` (`F̄`, scaled by the torque factor).
+    #[inline(always)]
+    pub(crate) fn mean_force(&self, t: f64) -> f64 {
+        match self.profile {
+            None => self.f_mean,
+            Some(p) => self.f_mean * p.torque_factor(t),
+        }
+    }
+
     /// [`MeshLaw::inertial`] on the relative coordinate `u = r_b1 x1 − r_b2 x2`
     /// (the single-dof model's), m/s².
     #[inline(always)]

@@ -18,6 +18,28 @@ pub struct SpeedProfile {
     pub points: Vec<(f64, f64)>,
     /// The nominal angle at each point, rad.
     angle_at_point: Vec<f64>,
+    /// Load torque over time as a multiple of the drivetrain's (time s,
+    /// factor), linear between the points and held beyond them; empty:
+    /// constant ([`SpeedProfile::with_torque`]).
+    torque_factor: Vec<(f64, f64)>,
+}
+
+/// Piecewise-linear interpolation in a table of increasing abscissae, held
+/// beyond its ends.
+fn interpolate(points: &[(f64, f64)], t: f64) -> f64 {
+    let (Some(first), Some(last)) = (points.first(), points.last()) else {
+        return f64::NAN;
+    };
+    if t <= first.0 {
+        return first.1;
+    }
+    if t >= last.0 {
+        return last.1;
+    }
+    // The first point after t: 1 ≤ i < n here.
+    let i = points.partition_point(|p| p.0 <= t);
+    let ((t0, v0), (t1, v1)) = (points[i - 1], points[i]);
+    v0 + (v1 - v0) * (t - t0) / (t1 - t0)
 }
 
 impl SpeedProfile {
@@ -40,7 +62,35 @@ impl SpeedProfile {
         Some(SpeedProfile {
             points,
             angle_at_point,
+            torque_factor: Vec::new(),
         })
+    }
+
+    /// The same speeds with the load torque following `points` (time s,
+    /// torque as a multiple of the drivetrain's): the brake's torque and the
+    /// drive's follow it, so the mean mesh force is `F̄ f(t)` (with the
+    /// inertial part), the speed still on the profile (a rig whose brake is
+    /// torque-controlled and whose motor is speed-controlled). `None` unless
+    /// the times start at 0 and increase and every factor is finite.
+    pub fn with_torque(mut self, points: Vec<(f64, f64)>) -> Option<SpeedProfile> {
+        let ok = points.first().is_some_and(|p| p.0 == 0.0)
+            && points.windows(2).all(|w| w[1].0 > w[0].0)
+            && points.iter().all(|p| p.0.is_finite() && p.1.is_finite());
+        if !ok {
+            return None;
+        }
+        self.torque_factor = points;
+        Some(self)
+    }
+
+    /// The load torque's factor at `t` (1 without a torque table).
+    #[inline]
+    pub fn torque_factor(&self, t: f64) -> f64 {
+        if self.torque_factor.is_empty() {
+            1.0
+        } else {
+            interpolate(&self.torque_factor, t)
+        }
     }
 
     /// Hold `from` for `hold_s`, then ramp linearly to `to` over `ramp_s`
@@ -141,6 +191,12 @@ mod tests {
             assert!((d - p.speed(t)).abs() < 1e-6, "t {t}: {d}");
         }
         assert!(SpeedProfile::new(vec![(0.0, 1.0), (0.0, 2.0)]).is_none());
+        let q = p.clone().with_torque(vec![(0.0, 1.0), (1.0, 3.0)]).unwrap();
+        assert_eq!(p.torque_factor(0.7), 1.0);
+        assert!((q.torque_factor(0.25) - 1.5).abs() < 1e-12);
+        assert_eq!(q.torque_factor(-1.0), 1.0);
+        assert_eq!(q.torque_factor(5.0), 3.0);
+        assert!(p.clone().with_torque(vec![(0.5, 1.0)]).is_none());
         assert!(SpeedProfile::new(vec![(0.1, 1.0)]).is_none());
         assert!(SpeedProfile::new(vec![(0.0, -1.0)]).is_none());
     }

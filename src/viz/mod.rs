@@ -28,6 +28,7 @@ use crate::gear::mesh::GearMesh;
 pub use board::{NoViewer, Sink, check_sink};
 pub use measured::{MeasuredLayout, MeasuredTrace, log_measured, record_measured, send_measured};
 pub use views::response::record_response;
+pub use views::runup::record_runup;
 pub use views::sweep::record_sweep;
 pub use views::zoom_window;
 

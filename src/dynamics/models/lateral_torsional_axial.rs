@@ -52,6 +52,7 @@ impl Dofs<12> for LtaDofs {
         let fa = f * self.tb;
         let (m1, m2, p) = law.friction(&groups, self.speeds(law, t, y));
         let [a1, a2] = law.inertial(t);
+        let (tp, tg) = law.torques(t);
         let [ma, mb] = self.inv_mass;
         let [ky, kz] = self.k;
         let c = &self.c;
@@ -63,8 +64,8 @@ impl Dofs<12> for LtaDofs {
                 y[9],
                 y[10],
                 y[11],
-                (law.tp - rb1 * f - m1) * law.inv_i[0] + a1,
-                (rb2 * f - law.tg + m2) * law.inv_i[1] + a2,
+                (tp - rb1 * f - m1) * law.inv_i[0] + a1,
+                (rb2 * f - tg + m2) * law.inv_i[1] + a2,
                 (-f - ky * y[2] - c[0] * y[8]) * ma,
                 (f - ky * y[3] - c[1] * y[9]) * mb,
                 (-fa - kz * y[4] - c[2] * y[10]) * ma,

@@ -16,7 +16,7 @@ impl Dofs<2> for SingleDof {
         Rhs {
             dy: [
                 y[1],
-                (law.f_mean - m.0) * law.inv_i[2] + law.relative_inertial(t),
+                (law.mean_force(t) - m.0) * law.inv_i[2] + law.relative_inertial(t),
             ],
             deflection: (d, dd),
             mesh: m,

@@ -16,12 +16,13 @@ impl Dofs<4> for TorsionalDofs {
         let (f, k, groups) = law.mesh_force(t, self.pinion_deviation(law, y), d, dd, ex);
         let (m1, m2, p) = law.friction(&groups, self.speeds(law, t, y));
         let [a1, a2] = law.inertial(t);
+        let (tp, tg) = law.torques(t);
         Rhs {
             dy: [
                 y[2],
                 y[3],
-                (law.tp - rb1 * f - m1) * law.inv_i[0] + a1,
-                (rb2 * f - law.tg + m2) * law.inv_i[1] + a2,
+                (tp - rb1 * f - m1) * law.inv_i[0] + a1,
+                (rb2 * f - tg + m2) * law.inv_i[1] + a2,
             ],
             deflection: (d, dd),
             mesh: (f, k, groups),

@@ -6,6 +6,7 @@ pub mod gears;
 pub mod notes;
 pub mod plane;
 pub mod response;
+pub mod runup;
 pub mod spectra;
 pub mod spectrogram;
 pub mod stiffness;
