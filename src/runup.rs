@@ -64,6 +64,9 @@ pub struct RunUp {
     /// The linear natural frequency at the loaded mean mesh stiffness, Hz
     /// (where an order line crossing it resonates).
     pub natural_frequency_hz: f64,
+    /// Its range over the mesh cycle (the tangent stiffness's least and
+    /// largest), Hz: the resonance band.
+    pub natural_frequency_range_hz: [f64; 2],
     /// The Campbell diagram of the acceleration.
     #[serde(skip)]
     pub campbell: Campbell,
@@ -220,7 +223,8 @@ pub fn run_up(
         )),
     )?;
     let plain = measured::analyze(x, fs, &opts(SpeedMode::Nominal))?;
-    let natural_frequency_hz = crate::analysis::linearise(&p, case).natural_frequency_hz;
+    let linear = crate::analysis::linearise(&p, case);
+    let natural_frequency_hz = linear.natural_frequency_hz;
     let fm_max = z1 as f64 * profile.max_speed() / (2.0 * std::f64::consts::PI);
     let f_max = (3.5 * fm_max)
         .max(1.15 * natural_frequency_hz)
@@ -244,6 +248,7 @@ pub fn run_up(
         mesh_order_share_tracked: mesh_order_share(&tracked.tsa, z1),
         mesh_order_share_untracked: mesh_order_share(&plain.tsa, z1),
         natural_frequency_hz,
+        natural_frequency_range_hz: linear.natural_frequency_range_hz,
         campbell: campbell(x, fs, &profile, f_max),
         order_spectrum,
         time_s,

@@ -216,3 +216,32 @@ fn a_bad_ramp_is_refused_naming_the_flag() {
     let ok = gearscope::runup::table_points("0:1000, 0.5:3000,2:3000").expect("table");
     assert_eq!(ok, [(0.0, 1000.0), (0.5, 3000.0), (2.0, 3000.0)]);
 }
+
+#[test]
+fn the_campbell_diagram_puts_an_order_on_its_line_through_the_origin() {
+    // A tone locked at order 19 of a shaft ramping 1000 → 3000 rpm in 2 s:
+    // in every column its strongest row lies at 19 n / 60 Hz within a bin.
+    let fs = 20_000.0;
+    let w = |rpm: f64| rpm * std::f64::consts::PI / 30.0;
+    let profile = SpeedProfile::ramp(w(1000.0), w(3000.0), 0.0, 2.0).expect("ramp");
+    let x: Vec<f64> = (0..(2.0 * fs) as usize)
+        .map(|i| (19.0 * profile.angle(i as f64 / fs)).sin())
+        .collect();
+    let c = gearscope::runup::campbell(&x, fs, &profile, 2000.0);
+    assert_eq!(c.rpm.len(), gearscope::runup::CAMPBELL_COLUMNS);
+    let df = c.freq_hz[1] - c.freq_hz[0];
+    // The window's speed spread (its length times the ramp rate) smears the
+    // line by at most 19 × that / 60 Hz; with ~40 Hz bins, one bin.
+    for (col, &rpm) in c.amplitude.iter().zip(&c.rpm) {
+        let peak = (0..col.len())
+            .max_by(|&a, &b| col[a].total_cmp(&col[b]))
+            .unwrap();
+        let f = 19.0 * rpm / 60.0;
+        assert!(
+            (c.freq_hz[peak] - f).abs() <= 1.5 * df,
+            "{rpm} rpm: peak at {} Hz, order line at {f} Hz",
+            c.freq_hz[peak]
+        );
+    }
+    assert!(c.rpm[0] > 1000.0 && *c.rpm.last().unwrap() < 3000.0);
+}

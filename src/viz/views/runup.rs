@@ -77,7 +77,7 @@ fn guide(r: &RunUp, z1: f64) -> String {
         .collect();
     format!(
         "# Run-up\n\nThe {} pair from **{first:.0} to {last:.0} rpm** in {:.3} s, simulated from the static state at the first speed with the speed prescribed (the drive supplies the train's inertia torque), and a tachometer of {} pulse(s) per pinion revolution.\n\n\
-         ## Campbell diagram (top)\n\nEach column is the spectrum of the acceleration at one speed ({RANGE_DB:.0} dB of colour). The white lines are the mesh orders {z1:.0}×, {:.0}×, {:.0}× the pinion's rotation: lines through the origin, which the mesh lines follow as the speed rises. The red line is the drivetrain's natural frequency linearised at the loaded mean mesh stiffness, **{fnat:.0} Hz**: where an order line crosses it the response grows (a resonance band); the mesh orders cross it at {}.\n\n\
+         ## Campbell diagram (top)\n\nEach column is the spectrum of the acceleration at one speed ({RANGE_DB:.0} dB of colour). The white lines are the mesh orders {z1:.0}×, {:.0}×, {:.0}× the pinion's rotation: lines through the origin, which the mesh lines follow as the speed rises. The red line is the drivetrain's natural frequency linearised at the loaded mean mesh stiffness, **{fnat:.0} Hz**, the thin red lines its range over the mesh cycle ({:.0}–{:.0} Hz, the resonance band): where an order line crosses it the response grows; the mesh orders cross it at {}.\n\n\
          ## Order-tracked spectrum (bottom)\n\nResampled at constant pinion angle between the tachometer's pulses, the mesh stays at its order while the speed changes: the lines stay sharp. The share of the averaged signal's energy at the mesh orders is **{:.4}** tracked and **{:.4}** resampled at the mean speed without the tachometer (smeared).\n\n\
          ## Figures\n\n- max DTE {:.2} µm, max acceleration {:.0} m/s²\n- mean speed from the tachometer {:.1} rpm\n",
         r.condition,
@@ -85,6 +85,8 @@ fn guide(r: &RunUp, z1: f64) -> String {
         r.tach_pulses_per_rev,
         2.0 * z1,
         3.0 * z1,
+        r.natural_frequency_range_hz[0],
+        r.natural_frequency_range_hz[1],
         crossings.join(", "),
         r.mesh_order_share_tracked,
         r.mesh_order_share_untracked,
@@ -205,6 +207,21 @@ fn log_campbell(rec: &rerun::RecordingStream, r: &RunUp, ax: &Axes, z1: f64) -> 
             .with_radii([rerun::Radius::new_ui_points(0.0)]),
     )?;
     let fnat = r.natural_frequency_hz;
+    // The band the natural frequency sweeps over the mesh cycle (the tangent
+    // stiffness's least and largest): thin lines either side.
+    let band: Vec<Vec<[f32; 2]>> = r
+        .natural_frequency_range_hz
+        .iter()
+        .filter(|f| **f > ax.y.0 && **f < f_top)
+        .map(|&f| vec![ax.map(lo, f), ax.map(hi, f)])
+        .collect();
+    rec.log_static(
+        format!("{base}/resonance_band"),
+        &rerun::LineStrips2D::new(band)
+            .with_colors([rgb(RESONANCE)])
+            .with_radii([rerun::Radius::new_ui_points(0.4)])
+            .with_draw_order(2.5),
+    )?;
     if fnat > ax.y.0 && fnat < f_top {
         rec.log_static(
             format!("{base}/resonance"),
