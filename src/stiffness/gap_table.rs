@@ -128,6 +128,20 @@ impl Breakpoint {
     }
 }
 
+/// [`GapTable::force_hinted`] of a direct table, out of line: the slice
+/// sums are long, and the merged tables' inlined path stays small.
+#[inline(never)]
+fn direct_force(
+    rows: &SliceRows,
+    theta: f64,
+    d: f64,
+    dd: f64,
+    tau: f64,
+    ramp: f64,
+) -> ContactForce {
+    rows.force(theta, d, dd, tau, ramp)
+}
+
 /// A row's prefix sums through each distinct gap of its sorted slices
 /// `(gap, stiffness, friction roll from T1)`, grouped by `pitch` (approach/recess).
 fn row_sums(slices: impl Iterator<Item = (f64, f64, f64)>, pitch: f64) -> Vec<Breakpoint> {
@@ -466,7 +480,11 @@ impl GapTable {
     /// `f_ij = k_ij max(p + τ δ̇ min(1, p/ramp), 0)`, `p = δ − g_ij > 0`.
     /// `hint` holds the active-set count of the previous call (the solver
     /// keeps one per simulation; the result is the same without it).
-    #[inline(never)]
+    ///
+    /// Inlined into the solver's stages (the merged search is short: a call
+    /// and the result's round trip through memory were a fifth of its cost);
+    /// a direct table's evaluation stays out of line.
+    #[inline(always)]
     pub fn force_hinted(
         &self,
         theta: f64,
@@ -476,9 +494,23 @@ impl GapTable {
         ramp: f64,
         hint: &std::cell::Cell<usize>,
     ) -> ContactForce {
-        if let Some(rows) = &self.direct {
-            return rows.force(theta, d, dd, tau, ramp);
+        match &self.direct {
+            Some(rows) => direct_force(rows, theta, d, dd, tau, ramp),
+            None => self.merged_force(theta, d, dd, tau, ramp, hint),
         }
+    }
+
+    /// [`Self::force_hinted`] of a merged table.
+    #[inline(always)]
+    fn merged_force(
+        &self,
+        theta: f64,
+        d: f64,
+        dd: f64,
+        tau: f64,
+        ramp: f64,
+        hint: &std::cell::Cell<usize>,
+    ) -> ContactForce {
         let (i, w) = self.row_of(theta);
         let v = tau * dd;
         let mut out = ContactForce::default();
