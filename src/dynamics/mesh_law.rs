@@ -44,8 +44,8 @@ pub(crate) struct MeshLaw<'a> {
     pub(crate) pinion_share: f64,
     /// `1 / cos β_b`: normal force per transverse force (friction acts on the normal load).
     pub(crate) normal_per_transverse: f64,
-    /// Active-set count of the last gap-table evaluation (a search hint).
-    pub(crate) hint: std::cell::Cell<usize>,
+    /// What the last gap-table evaluation found (a search hint).
+    pub(crate) hint: crate::stiffness::gap_table::SearchHint,
     /// `1 / v_0`: the inverse of the sliding speed of the regularised sign
     /// ([`SLIDING_REGULARISATION_M_S`]).
     pub(crate) inv_v0: f64,

@@ -57,6 +57,19 @@ pub struct GapTable {
     direct: Option<Box<SliceRows>>,
 }
 
+/// What the previous evaluation of a merged table found, for the next to
+/// start from (the solver keeps one per simulation; any value gives the same
+/// result, only the time differs).
+#[derive(Debug, Clone, Default)]
+pub struct SearchHint {
+    /// The active-set count: the set changes by a few slices between stages.
+    count: std::cell::Cell<usize>,
+    /// `(⌊θ / Δθ⌋, that modulo the rows, the rows)`: the next row from the
+    /// change of the first, without the modulo's multiplications on the
+    /// solver's critical path.
+    row: std::cell::Cell<(i64, usize, usize)>,
+}
+
 /// What the loaded mesh law gives for one state: total force, tangent
 /// stiffness, and per friction group the load and the load × roll from T1.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -140,6 +153,14 @@ fn direct_force(
     ramp: f64,
 ) -> ContactForce {
     rows.force(theta, d, dd, tau, ramp)
+}
+
+/// `⌊x⌋` and `x − ⌊x⌋` for `x` below its truncation `xi` (a negative non-integer).
+#[cold]
+#[inline(never)]
+fn floor_below(x: f64, xi: i64) -> (i64, f64) {
+    let xi = xi - 1;
+    (xi, x - xi as f64)
 }
 
 /// A row's prefix sums through each distinct gap of its sorted slices
@@ -444,30 +465,49 @@ impl GapTable {
     /// [`Self::force_hinted`] without a hint: the loaded mesh law at pinion angle `theta`.
     #[inline]
     pub fn force(&self, theta: f64, d: f64, dd: f64, tau: f64, ramp: f64) -> ContactForce {
-        self.force_hinted(theta, d, dd, tau, ramp, &Default::default())
+        self.force_hinted(theta, d, dd, tau, ramp, &SearchHint::default())
     }
 
     /// The row below pinion angle `theta` (modulo the period) and the
-    /// weight of the next one.
+    /// weight of the next one, from the row `last` of the previous
+    /// evaluation when the angle moved by at most a period (updated).
     #[inline(always)]
-    fn row_of(&self, theta: f64) -> (usize, f64) {
-        let n = self.rows();
+    fn row_of(&self, theta: f64, last: &std::cell::Cell<(i64, usize, usize)>) -> (usize, f64) {
+        // A merged table's rows.
+        let n = self.spans.len();
         let x = theta * self.inv_dtheta;
-        // floor, the row index modulo the period: no libm call, no
-        // floating-point remainder, no integer division (hot path).
+        // floor without a libm call: truncation, one below for a negative
+        // non-integer angle (the start's only: out of line, so the common
+        // case's row does not wait for the test).
         let mut xi = x as i64;
-        if (xi as f64) > x {
-            xi -= 1;
+        let mut w = x - xi as f64;
+        if w < 0.0 {
+            (xi, w) = floor_below(x, xi);
         }
-        let w = x - xi as f64;
         let n64 = n as i64;
-        let mut i = xi - ((x * self.inv_rows) as i64) * n64;
-        while i < 0 {
-            i += n64;
-        }
-        while i >= n64 {
-            i -= n64;
-        }
+        let (xp, ip, np) = last.get();
+        let dx = xi.wrapping_sub(xp);
+        let i = if np == n && dx.unsigned_abs() <= n as u64 {
+            // The row index modulo the period: one wrap at most.
+            let mut i = ip as i64 + dx;
+            if i < 0 {
+                i += n64;
+            } else if i >= n64 {
+                i -= n64;
+            }
+            i
+        } else {
+            // No floating-point remainder, no integer division.
+            let mut i = xi - ((x * self.inv_rows) as i64) * n64;
+            while i < 0 {
+                i += n64;
+            }
+            while i >= n64 {
+                i -= n64;
+            }
+            i
+        };
+        last.set((xi, i as usize, n));
         (i as usize, w)
     }
 
@@ -492,7 +532,7 @@ impl GapTable {
         dd: f64,
         tau: f64,
         ramp: f64,
-        hint: &std::cell::Cell<usize>,
+        hint: &SearchHint,
     ) -> ContactForce {
         match &self.direct {
             Some(rows) => direct_force(rows, theta, d, dd, tau, ramp),
@@ -509,12 +549,12 @@ impl GapTable {
         dd: f64,
         tau: f64,
         ramp: f64,
-        hint: &std::cell::Cell<usize>,
+        hint: &SearchHint,
     ) -> ContactForce {
-        let (i, w) = self.row_of(theta);
+        let (i, w) = self.row_of(theta, &hint.row);
         let v = tau * dd;
         let mut out = ContactForce::default();
-        let (start, ma) = self.count_below_from(i, d, hint);
+        let (start, ma) = self.count_below_from(i, d, &hint.count);
         if v >= -ramp {
             // The ramp's lower end is a few breakpoints below: walk down.
             let mut mb = ma;
@@ -615,5 +655,43 @@ impl GapTable {
     pub fn mean_stiffness_at(&self, d: f64) -> f64 {
         let n = self.rows();
         (0..n).map(|i| self.row_stiffness(i, d)).sum::<f64>() / n as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hint carried from call to call gives the same force as none, bit
+    /// for bit: angles stepping forward and back, across the period's end,
+    /// negative, and jumping by more than a period.
+    #[test]
+    fn a_carried_hint_gives_the_same_force() {
+        let rows: Vec<Vec<(f64, f64, f64)>> = (0..37)
+            .map(|i| {
+                (0..9)
+                    .map(|j| {
+                        let g = 1e-6 * (((i * 7 + j * 13) % 11) as f64 - 3.0);
+                        (g, 1e8 * (1.0 + j as f64), 1e-3 * j as f64)
+                    })
+                    .collect()
+            })
+            .collect();
+        let t = GapTable::from_rows(&rows, 4e-3, 1e-5);
+        let hint = SearchHint::default();
+        let mut th = -0.3;
+        for k in 0..2000 {
+            th += match k % 97 {
+                0 => 7.0 * t.period_rad,
+                50 => -3.5 * t.period_rad,
+                _ if k % 5 == 0 => -0.01,
+                _ => 0.023,
+            };
+            let d = 1e-6 * (2.0 + ((k % 17) as f64 - 8.0) * 0.4);
+            let dd = 1e-3 * ((k % 7) as f64 - 3.0);
+            let a = t.force_hinted(th, d, dd, 2e-5, 5e-7, &hint);
+            let b = t.force(th, d, dd, 2e-5, 5e-7);
+            assert_eq!(a, b, "angle {th}, deflection {d}");
+        }
     }
 }
