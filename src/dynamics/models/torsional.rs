@@ -27,11 +27,13 @@ impl Dofs<4> for TorsionalDofs {
             friction_power_w: p,
         }
     }
+    #[inline(always)]
     fn mesh(&self, law: &MeshLaw, t: f64, y: &[f64; 4]) -> (f64, f64) {
         let [e, de, _] = law.ste(t);
         let [rb1, rb2] = law.rb;
         (rb1 * y[0] - rb2 * y[1] - e, rb1 * y[2] - rb2 * y[3] - de)
     }
+    #[inline(always)]
     fn mesh_acc(&self, law: &MeshLaw, t: f64, dy: &[f64; 4]) -> f64 {
         law.rb[0] * dy[2] - law.rb[1] * dy[3] - law.ste(t)[2]
     }
@@ -39,6 +41,7 @@ impl Dofs<4> for TorsionalDofs {
     fn speeds(&self, law: &MeshLaw, y: &[f64; 4]) -> [f64; 2] {
         [law.omega[0] + y[2], law.omega[1] + y[3]]
     }
+    #[inline(always)]
     fn pinion_deviation(&self, law: &MeshLaw, y: &[f64; 4]) -> f64 {
         (law.rb[0] * y[0] - law.rb[1] * y[1]) * law.pinion_share
     }
