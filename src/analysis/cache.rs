@@ -30,6 +30,9 @@ pub struct Contact {
     pub healthy: stiffness::loaded::GapTable,
     pub faulty: Option<stiffness::loaded::GapTable>,
     pub loaded: LoadedStatic,
+    /// The gap model's corner curves, for the run's gap model
+    /// (`Prepared::gap_model`) without a second tabulation.
+    pub corners: std::sync::Arc<stiffness::loaded::Corners>,
 }
 
 /// Geometry and contact pieces computed once per key and shared by the runs
@@ -191,5 +194,6 @@ pub(super) fn contact_of(case: &Case, st: &StiffnessReport) -> Contact {
         healthy,
         faulty,
         loaded,
+        corners: gm.corners(),
     }
 }

@@ -14,6 +14,17 @@ pub fn gap_model<'a>(case: &Case, st: &'a StiffnessReport) -> stiffness::loaded:
         .with_coupling(case.model.slice_coupling_length_m)
 }
 
+/// [`gap_model`] on corners tabulated before for the same case
+/// ([`super::Contact::corners`]): the run's one tabulation.
+pub fn gap_model_on<'a>(
+    case: &Case,
+    st: &'a StiffnessReport,
+    corners: std::sync::Arc<stiffness::loaded::Corners>,
+) -> stiffness::loaded::GapModel<'a> {
+    stiffness::loaded::GapModel::with_corners(&st.model, modifications(case, st).0, corners)
+        .with_coupling(case.model.slice_coupling_length_m)
+}
+
 /// Largest gap table (both flanks, healthy and faulty) the gear's
 /// tooth-to-tooth errors may cost, merged or slice by slice, bytes.
 pub const GEAR_ERROR_TABLE_LIMIT_BYTES: f64 = 256e6;

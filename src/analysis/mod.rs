@@ -402,7 +402,7 @@ impl Prepared {
     ) -> Option<stiffness::loaded::GapModel<'g>> {
         self.contact
             .as_ref()
-            .map(|_| gap_model(case, &geometry.stiffness))
+            .map(|c| gaps::gap_model_on(case, &geometry.stiffness, c.corners.clone()))
     }
 
     /// [`Prepared::condition`] with the run's gap model

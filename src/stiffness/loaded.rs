@@ -242,6 +242,16 @@ pub struct SliceGap {
     pub outside_m: f64,
 }
 
+/// The healthy corners' gaps over the roll distance outside the path, up to
+/// the limit they were tabulated for ([`GapModel::corners`]).
+#[derive(Debug)]
+pub struct Corners {
+    approach: GapCurve,
+    recess: GapCurve,
+    reach: [f64; 2],
+    limit: f64,
+}
+
 /// Gaps of a mesh model: the slice model with its faults and modifications.
 #[derive(Debug, Clone)]
 pub struct GapModel<'a> {
@@ -249,9 +259,9 @@ pub struct GapModel<'a> {
     pub mods: Modifications,
     /// Gaps above this are left out (they cannot close under the loads studied).
     pub gap_limit_m: f64,
-    approach: GapCurve,
-    recess: GapCurve,
-    reach: [f64; 2],
+    /// The healthy corners' gap curves, tabulated once and shared by every
+    /// copy (the back flanks, the run's conditions and frames).
+    corners: std::sync::Arc<Corners>,
     /// The back (coast) flanks, as the drive flanks of the pair mirrored
     /// about the line of centres (see [`GapModel::back_flank`]).
     mirror: bool,
@@ -308,13 +318,36 @@ impl<'a> GapModel<'a> {
         let approach = curve(&|u| approach_corner(p, p.roll_start_m - u, ra2, ra1));
         let recess = curve(&|u| recess_corner(p, p.roll_end_m + u, ra1, ra2));
         let reach = [approach.reach(limit), recess.reach(limit)];
+        GapModel::with_corners(
+            model,
+            mods,
+            std::sync::Arc::new(Corners {
+                approach,
+                recess,
+                reach,
+                limit,
+            }),
+        )
+    }
+
+    /// The corners' gap curves, to build another model on the same mesh
+    /// model, modifications and limit without tabulating them again.
+    pub fn corners(&self) -> std::sync::Arc<Corners> {
+        self.corners.clone()
+    }
+
+    /// A model from corners tabulated before ([`GapModel::corners`]) for
+    /// these modifications; its gap limit is theirs.
+    pub fn with_corners(
+        model: &'a MeshModel,
+        mods: Modifications,
+        corners: std::sync::Arc<Corners>,
+    ) -> GapModel<'a> {
         GapModel {
             model,
             mods,
-            gap_limit_m: limit,
-            approach,
-            recess,
-            reach,
+            gap_limit_m: corners.limit,
+            corners,
             mirror: false,
             coupling_length_m: 0.0,
         }
@@ -384,7 +417,10 @@ impl<'a> GapModel<'a> {
         }
         let p = &m.pair;
         let [g1, g2] = &p.gears;
-        let (lo, hi) = (-self.reach[0] * 1.5, m.path + self.reach[1] * 1.5);
+        let (lo, hi) = (
+            -self.corners.reach[0] * 1.5,
+            m.path + self.corners.reach[1] * 1.5,
+        );
         let s_max = g1.base_radius_m * theta;
         let s_min = s_max - p.face_width_m * p.base_helix_angle_rad.tan();
         let j_hi = ((s_max - lo) / p.base_pitch_m).floor() as i64;
@@ -402,7 +438,7 @@ impl<'a> GapModel<'a> {
 
     /// Largest roll distance outside the path (approach, recess) within the gap limit.
     pub fn reach_m(&self) -> [f64; 2] {
-        self.reach
+        self.corners.reach
     }
 
     /// Every slice of every pair at pinion angle `theta` that is in contact
@@ -417,7 +453,10 @@ impl<'a> GapModel<'a> {
         let tb = p.base_helix_angle_rad.tan();
         let n = m.slices;
         let db = p.face_width_m / n as f64;
-        let (lo, hi) = (-self.reach[0] * 1.5, m.path + self.reach[1] * 1.5);
+        let (lo, hi) = (
+            -self.corners.reach[0] * 1.5,
+            m.path + self.corners.reach[1] * 1.5,
+        );
         let check_faults = faulty && !m.faults.is_empty();
         for j in 0..n {
             let z = (j as f64 + 0.5) * db;
@@ -469,8 +508,8 @@ impl<'a> GapModel<'a> {
                         approach_corner(p, x1, rc[1], rc[0])
                     } else {
                         (
-                            self.approach.at(du) + self.mods.relief(1, 0.0),
-                            self.approach.radius_at(du),
+                            self.corners.approach.at(du) + self.mods.relief(1, 0.0),
+                            self.corners.approach.radius_at(du),
                         )
                     };
                     g = gap;
@@ -483,8 +522,8 @@ impl<'a> GapModel<'a> {
                         recess_corner(p, x1, rc[0], rc[1])
                     } else {
                         (
-                            self.recess.at(du) + self.mods.relief(0, 0.0),
-                            self.recess.radius_at(du),
+                            self.corners.recess.at(du) + self.mods.relief(0, 0.0),
+                            self.corners.recess.radius_at(du),
                         )
                     };
                     if gr < g {
