@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{preset, with};
+use common::{constant_mesh, preset, with};
 use gearscope::config::Case;
 use gearscope::dynamics::{
     self, Drivetrain, DynamicModel, FnExcitation, SolverKind, SolverOptions,
@@ -615,15 +615,6 @@ fn tors() -> Drivetrain {
     t.friction_coefficient = 0.0;
     t.ste_harmonics_m = [0.0; 4];
     t
-}
-
-/// A mesh of constant stiffness `k` without friction.
-fn constant_mesh(k: f64) -> FnExcitation<impl Fn(f64) -> [f64; 5]> {
-    FnExcitation {
-        f: move |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
-        mean: k,
-        max: k,
-    }
 }
 
 #[test]

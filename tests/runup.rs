@@ -4,19 +4,37 @@
 
 mod common;
 
-use common::preset;
-use gearscope::dynamics::{
-    self, Drivetrain, DynamicModel, FnExcitation, SolverOptions, SpeedProfile,
-};
+use common::{constant_mesh, preset};
+use gearscope::dynamics::{self, Drivetrain, DynamicModel, SolverOptions, SpeedProfile};
 
-/// A mesh of constant stiffness `k` (no friction groups).
-fn constant_mesh(k: f64) -> FnExcitation<impl Fn(f64) -> [f64; 5]> {
-    FnExcitation {
-        f: move |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
-        mean: k,
-        max: k,
-    }
+/// The seed drivetrain without friction and STE, at 20 N·m and ζ = 0.2.
+fn bare_drivetrain() -> Drivetrain {
+    let c = preset("seed");
+    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
+    t.friction_coefficient = 0.0;
+    t.ste_harmonics_m = [0.0; 4];
+    t.mesh_damping_ratio = 0.2;
+    t.pinion_torque_nm = 20.0;
+    t
 }
+
+/// The mean DTE of `r` over `[from, to)` s.
+fn mean_over(r: &dynamics::Response, from: f64, to: f64) -> f64 {
+    let v: Vec<f64> = r
+        .time_s
+        .iter()
+        .zip(&r.dte_m)
+        .filter(|(t, _)| **t >= from && **t < to)
+        .map(|(_, d)| *d)
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+const MODELS: [DynamicModel; 3] = [
+    DynamicModel::SingleDof,
+    DynamicModel::Torsional,
+    DynamicModel::LateralTorsionalAxial,
+];
 
 #[test]
 fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
@@ -24,13 +42,8 @@ fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
     // profile; the mesh then carries F̄ + I_g α2 / r_b2 while the speed
     // rises at α1 (α2 = α1 r_b1 / r_b2), and F̄ before: with a constant
     // stiffness k the mean deflection steps by I_g α2 / (r_b2 k).
-    let c = preset("seed");
     let k = 4e8;
-    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    t.friction_coefficient = 0.0;
-    t.ste_harmonics_m = [0.0; 4];
-    t.mesh_damping_ratio = 0.2;
-    t.pinion_torque_nm = 20.0;
+    let mut t = bare_drivetrain();
     let w0 = 3000.0 * std::f64::consts::PI / 30.0;
     // 3000 → 6000 rpm in 0.1 s after 0.1 s at 3000 rpm: α1 = 3142 rad/s².
     let profile = SpeedProfile::ramp(w0, 2.0 * w0, 0.1, 0.1).expect("profile");
@@ -41,11 +54,7 @@ fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
     let step = t.gear_inertia_kg_m2 * a2 / rb2 / k;
     assert!(step > 0.1 * f_mean / k, "a step worth measuring: {step:e}");
     t.pinion_speed_rad_s = 2.0 * w0;
-    for model in [
-        DynamicModel::SingleDof,
-        DynamicModel::Torsional,
-        DynamicModel::LateralTorsionalAxial,
-    ] {
+    for model in MODELS {
         t.model = model;
         let opts = SolverOptions {
             steps_per_mesh: Some(64),
@@ -57,16 +66,7 @@ fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
             !r.settled,
             "{model:?}: a run-up does not claim a steady state"
         );
-        let mean_over = |from: f64, to: f64| {
-            let v: Vec<f64> = r
-                .time_s
-                .iter()
-                .zip(&r.dte_m)
-                .filter(|(t, _)| **t >= from && **t < to)
-                .map(|(_, d)| *d)
-                .collect();
-            v.iter().sum::<f64>() / v.len() as f64
-        };
+        let mean_over = |from: f64, to: f64| mean_over(&r, from, to);
         // Away from the ramp's ends (the mesh mode rings down within ms).
         let before = mean_over(0.06, 0.1);
         let during = mean_over(0.13, 0.19);
@@ -95,24 +95,15 @@ fn an_accelerating_gear_loads_the_mesh_by_its_inertia_in_every_model() {
 fn a_torque_table_moves_the_mean_mesh_force_with_it_in_every_model() {
     // At constant speed the load torque going from 20 to 50 N·m (a factor
     // 2.5): the mean deflection on a constant stiffness follows F̄ f(t) / k.
-    let c = preset("seed");
     let k = 4e8;
-    let mut t = Drivetrain::from_case(&c, [184e-6, 7500e-6], [0.38, 2.4]);
-    t.friction_coefficient = 0.0;
-    t.ste_harmonics_m = [0.0; 4];
-    t.mesh_damping_ratio = 0.2;
-    t.pinion_torque_nm = 20.0;
+    let mut t = bare_drivetrain();
     let w = 3000.0 * std::f64::consts::PI / 30.0;
     t.pinion_speed_rad_s = w;
     let profile = SpeedProfile::new(vec![(0.0, w), (0.3, w)])
         .and_then(|p| p.with_torque(vec![(0.0, 1.0), (0.1, 1.0), (0.2, 2.5), (0.3, 2.5)]))
         .expect("profile");
     let f0 = t.pinion_torque_nm / t.base_radius_m[0] / k;
-    for model in [
-        DynamicModel::SingleDof,
-        DynamicModel::Torsional,
-        DynamicModel::LateralTorsionalAxial,
-    ] {
+    for model in MODELS {
         t.model = model;
         let opts = SolverOptions {
             steps_per_mesh: Some(128),
@@ -120,16 +111,7 @@ fn a_torque_table_moves_the_mean_mesh_force_with_it_in_every_model() {
         };
         let r = dynamics::simulate_profile(&t, &constant_mesh(k), &opts, Some(&profile))
             .expect("torque table");
-        let mean_over = |from: f64, to: f64| {
-            let v: Vec<f64> = r
-                .time_s
-                .iter()
-                .zip(&r.dte_m)
-                .filter(|(t, _)| **t >= from && **t < to)
-                .map(|(_, d)| *d)
-                .collect();
-            v.iter().sum::<f64>() / v.len() as f64
-        };
+        let mean_over = |from: f64, to: f64| mean_over(&r, from, to);
         let (before, after) = (mean_over(0.06, 0.1), mean_over(0.24, 0.3));
         assert!(
             (before / f0 - 1.0).abs() < 2e-3,

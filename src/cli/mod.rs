@@ -311,6 +311,21 @@ impl StdoutShield {
 /// The budget and the `--estimate` flag of this invocation.
 static BUDGET: std::sync::OnceLock<(gearscope::budget::Budget, bool)> = std::sync::OnceLock::new();
 
+/// Write the output `path` (if given) with `write`, then say so unless `quiet`.
+fn write_and_tell(
+    path: Option<&PathBuf>,
+    quiet: bool,
+    write: impl FnOnce(&PathBuf) -> Result<()>,
+) -> Result<()> {
+    if let Some(p) = path {
+        write(p)?;
+        if !quiet {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
 /// Refuse `e` beyond the budget (exit code 2); print it with `--estimate`.
 fn within_budget(command: &str, e: &gearscope::budget::Estimate) -> Result<()> {
     let (budget, show) = BUDGET.get().copied().unwrap_or_default();

@@ -108,23 +108,17 @@ pub(crate) fn cmd_response(a: ResponseArgs) -> Result<()> {
             t0.elapsed().as_secs_f64() * threads as f64 / points.max(1) as f64
         );
     }
-    if let Some(p) = &a.csv {
-        write_response_csv(p, &curves)?;
-        if !a.report.json {
-            println!("wrote {}", p.display());
-        }
-    }
+    write_and_tell(a.csv.as_ref(), a.report.json, |p| {
+        write_response_csv(p, &curves)
+    })?;
     #[cfg(feature = "viz")]
-    if let Some(p) = &a.out {
+    write_and_tell(a.out.as_ref(), a.report.json, |p| {
         gearscope::viz::record_response(
             &curves,
             case.pair.gears[0].teeth,
             &gearscope::viz::Sink::File(p.clone()),
-        )?;
-        if !a.report.json {
-            println!("wrote {}", p.display());
-        }
-    }
+        )
+    })?;
     Ok(())
 }
 

@@ -96,23 +96,15 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     } else {
         print!("{}", markdown(&r));
     }
-    if let Some(p) = &a.csv {
-        write_runup_csv(p, &r)?;
-        if !a.report.json {
-            println!("wrote {}", p.display());
-        }
-    }
+    write_and_tell(a.csv.as_ref(), a.report.json, |p| write_runup_csv(p, &r))?;
     #[cfg(feature = "viz")]
-    if let Some(p) = &a.out {
+    write_and_tell(a.out.as_ref(), a.report.json, |p| {
         gearscope::viz::record_runup(
             &r,
             case.pair.gears[0].teeth,
             &gearscope::viz::Sink::File(p.clone()),
-        )?;
-        if !a.report.json {
-            println!("wrote {}", p.display());
-        }
-    }
+        )
+    })?;
     Ok(())
 }
 

@@ -4,6 +4,15 @@
 
 use gearscope::config::Case;
 
+/// A mesh of constant stiffness `k` (no friction groups).
+pub fn constant_mesh(k: f64) -> gearscope::dynamics::FnExcitation<impl Fn(f64) -> [f64; 5]> {
+    gearscope::dynamics::FnExcitation {
+        f: move |_th: f64| [k, 0.0, 0.0, 0.0, 0.0],
+        mean: k,
+        max: k,
+    }
+}
+
 /// The validated case of preset `name`.
 pub fn preset(name: &str) -> Case {
     Case::from_preset(name).expect("preset parses")
