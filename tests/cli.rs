@@ -1484,3 +1484,31 @@ fn response_writes_a_recording_with_both_branches_and_the_marks() {
     }
     assert!(entities.iter().any(|(blueprint, _)| *blueprint));
 }
+
+/// Issue 28: `runup`'s bad input is one line naming the flag, exit code 2,
+/// before the work (a profile whose record would not fit names the profile).
+#[test]
+fn issue_28_runup_refuses_bad_profiles_in_one_line() {
+    for (args, expect) in [
+        (
+            vec!["--rpm", "3000:25000", "--seconds", "600"],
+            "the profile: 600",
+        ),
+        (vec!["--rpm", "3000:4000", "--seconds", "0"], "--seconds"),
+        (vec!["--rpm", "3000:4000", "--tach-ppr", "0"], "--tach-ppr"),
+        (vec!["--rpm", "0:4000"], "--rpm"),
+        (vec!["--profile", "0:3000,1:nan"], "--profile"),
+        (vec!["--profile", "0:3000;1:4000"], "--profile"),
+        (
+            vec!["--rpm", "3000:4000", "--torque-profile", "0:100,1:-5"],
+            "--torque-profile",
+        ),
+        (
+            vec!["--rpm", "3000:4000", "--csv", "/nonexistent/x.csv"],
+            "/nonexistent",
+        ),
+    ] {
+        let o = gs!("runup"; args.clone());
+        assert_one_line_refusal_of(&format!("{args:?}: "), &o, expect);
+    }
+}

@@ -89,7 +89,23 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     let duration = points.last().map_or(0.0, |p| p.0);
     probe.operating.pinion_speed_rad_s = fastest * std::f64::consts::PI / 30.0;
     probe.dynamics.record_revolutions = Some((duration * fastest / 60.0).ceil().max(1.0) as u32);
-    within_budget("runup", &gearscope::budget::run(&probe))?;
+    let mut estimate = gearscope::budget::run(&probe);
+    // The recorded span is the profile's: say so in the keys a refusal names.
+    for part in &mut estimate.parts {
+        if part.keys.contains("record_revolutions") {
+            part.keys = format!(
+                "the profile: {duration} s up to {fastest} rpm (--seconds, --rpm or --profile); {}",
+                part.keys.replace(
+                    &format!(
+                        "dynamics.record_revolutions = {}",
+                        probe.dynamics.record_revolutions.unwrap_or(0)
+                    ),
+                    "its revolutions"
+                )
+            );
+        }
+    }
+    within_budget("runup", &estimate)?;
     let r = runup::run_up(&case, &points, torque.as_deref(), a.faulty, a.tach_ppr)?;
     if a.report.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
