@@ -20,9 +20,9 @@ const S_PER_GAP_ROW_SLICE: f64 = 50e-9;
 /// the single-dof model is about as fast, the 12-component lateral–torsional–axial model 3× slower.
 const S_PER_STEP: f64 = 0.19e-6;
 /// One slice in contact of one row, evaluated slice by slice
-/// (`loaded_force_1000_evaluations/slice_by_slice`: 2.15 µs an evaluation of
+/// (`loaded_force_1000_evaluations/slice_by_slice`: 1.30 µs an evaluation of
 /// two rows of about 150 slices of `seed-errors`).
-const S_PER_DIRECT_SLICE: f64 = 7e-9;
+const S_PER_DIRECT_SLICE: f64 = 4.5e-9;
 /// One element of a finite-element body, meshed, factored and solved at the
 /// 81 contact positions (`stiffness --preset seed-crack`: 6 bodies of
 /// 22.0 k elements in 0.55 s on 2 cores, 1.1 core-seconds; taken as 60 µs).

@@ -21,9 +21,10 @@
 //! as in the merged table: the force between two grid angles is the
 //! weighted mean of the two rows' forces.
 //!
-//! The cost is the slices within reach per evaluation (two rows), about
-//! ten times the merged table's search: the price of a mesh that never
-//! repeats within memory.
+//! The cost is the slices within reach per evaluation (two rows of about
+//! 150 for `seed-errors`: 1.30 µs, about 33 times the merged table's
+//! search, divan `loaded_force_1000_evaluations`): the price of a mesh that
+//! never repeats within memory.
 
 use super::gap_table::ContactForce;
 use super::loaded::{GapModel, SliceGap};
@@ -32,21 +33,27 @@ use super::loaded::{GapModel, SliceGap};
 /// active profile.
 pub const PROFILE_POINTS: usize = 512;
 
-/// One slice of one row: its gap without the gear's tooth errors, its
-/// stiffness and friction arm (roll from T1, at the path end in corner
-/// contact), where its gear tooth's profile deviation is read (`NaN`: not
-/// at all), the gear tooth at the span's first revolution and its friction
-/// group (0 approach, 1 recess).
+/// One slice of one row (32 bytes): its gap without the gear's tooth
+/// errors, its stiffness and friction arm (roll from T1, at the path end in
+/// corner contact), where its gear tooth's profile deviation is read (the
+/// interval `pj` of the tabulated deviation and the weight `pw` in it;
+/// `pj = NO_PROFILE`: not at all), the gear tooth at the span's first
+/// revolution with its friction group in the top bit (set: recess).
 #[derive(Debug, Clone, Copy)]
 #[repr(C)]
 struct Slice {
     gap: f64,
     k: f64,
     arm: f64,
-    xi: f32,
-    tooth: u16,
-    recess: u8,
+    pw: f32,
+    pj: u16,
+    tooth_group: u16,
 }
+
+/// `Slice::pj` of a slice whose gap takes no profile deviation.
+const NO_PROFILE: u16 = u16::MAX;
+/// The recess bit of `Slice::tooth_group`.
+const RECESS: u16 = 1 << 15;
 
 /// The slices of every row, and the gear's tooth errors they take.
 #[derive(Debug, Clone)]
@@ -95,6 +102,7 @@ impl SliceRows {
         let n = per_pitch * z1 * span_revs as usize;
         let dtheta = 2.0 * PI * f64::from(span_revs) / n as f64;
         let pitch_roll = p.roll_pitch_m;
+        let has_profile = !full.mods.profile_errors[1].is_empty();
         let rows: Vec<Vec<Slice>> = (0..n)
             .into_par_iter()
             .map_init(Vec::new, |buf: &mut Vec<SliceGap>, i| {
@@ -104,13 +112,22 @@ impl SliceRows {
                     .map(|s| {
                         let (tooth, _, xi) = full.gear_site(s);
                         let arm = s.roll_m - s.outside_m;
+                        // The interval and weight of ξ in the tabulated deviation.
+                        let (pj, pw) = match xi {
+                            Some(x) if has_profile => {
+                                let x = x.clamp(0.0, 1.0) * PROFILE_POINTS as f64;
+                                let j = (x as usize).min(PROFILE_POINTS - 1);
+                                (j as u16, (x - j as f64) as f32)
+                            }
+                            _ => (NO_PROFILE, 0.0),
+                        };
                         Slice {
                             gap: s.gap_m,
                             k: s.stiffness_n_per_m,
                             arm,
-                            xi: xi.map_or(f32::NAN, |x| x as f32),
-                            tooth: tooth as u16,
-                            recess: u8::from(arm >= pitch_roll),
+                            pw,
+                            pj,
+                            tooth_group: tooth as u16 | if arm >= pitch_roll { RECESS } else { 0 },
                         }
                     })
                     .collect()
@@ -192,17 +209,16 @@ impl SliceRows {
         ((idx % self.rows as i64) as usize, idx / self.rows as i64)
     }
 
-    /// Gear tooth `tooth`'s error terms at `xi` (the position error with
-    /// its sign, less the profile deviation where `xi` is given), m.
+    /// Gear tooth `tooth`'s error terms at slice `s` (the position error
+    /// with its sign, less the profile deviation where the slice takes it), m.
     #[inline(always)]
-    fn gear_error(&self, tooth: usize, xi: f32) -> f64 {
+    fn gear_error(&self, tooth: usize, s: &Slice) -> f64 {
         let mut e = self.pitch[tooth];
-        if !self.profile.is_empty() && !xi.is_nan() {
-            let x = f64::from(xi).clamp(0.0, 1.0) * PROFILE_POINTS as f64;
-            let j = (x as usize).min(PROFILE_POINTS - 1);
-            let w = x - j as f64;
-            let row = &self.profile[tooth * (PROFILE_POINTS + 1)..];
-            e -= row[j] * (1.0 - w) + row[j + 1] * w;
+        if s.pj != NO_PROFILE {
+            let at = tooth * (PROFILE_POINTS + 1) + usize::from(s.pj);
+            if let Some(&[a, b]) = self.profile.get(at..at + 2).and_then(|r| r.first_chunk()) {
+                e -= a + f64::from(s.pw) * (b - a);
+            }
         }
         e
     }
@@ -218,11 +234,11 @@ impl SliceRows {
             if s.gap >= reach {
                 break;
             }
-            let mut t = i64::from(s.tooth) + shift;
+            let mut t = i64::from(s.tooth_group & !RECESS) + shift;
             if t >= self.teeth {
                 t -= self.teeth;
             }
-            f(s, s.gap + self.gear_error(t as usize, s.xi));
+            f(s, s.gap + self.gear_error(t as usize, s));
         }
     }
 
@@ -239,7 +255,7 @@ impl SliceRows {
             }
             k += s.k;
             let f = s.k * (p + v * (p * inv_ramp).min(1.0)).max(0.0);
-            let r = f64::from(s.recess);
+            let r = f64::from(u8::from(s.tooth_group & RECESS != 0));
             f_all += f;
             f_rec += r * f;
             m_all += f * s.arm;
