@@ -211,16 +211,11 @@ pub fn parse_speeds(text: &str) -> Result<Vec<f64>, ResponseError> {
         .collect())
 }
 
-/// Angular speed of `rpm` revolutions per minute, rad/s (2π / 60 per rpm).
-fn rad_s(rpm: f64) -> f64 {
-    rpm * std::f64::consts::PI / 30.0
-}
-
 /// `case` at torque `torque_nm` and speed `rpm`, recording a response point's span.
 pub fn point_case(case: &Case, torque_nm: f64, rpm: f64) -> Case {
     let mut c = case.clone();
     c.operating.pinion_torque_nm = torque_nm;
-    c.operating.pinion_speed_rad_s = rad_s(rpm);
+    c.operating.pinion_speed_rad_s = crate::config::rad_s_from_rpm(rpm);
     c.dynamics.record_revolutions = Some(RECORD_REVOLUTIONS);
     c
 }
@@ -243,7 +238,8 @@ fn point(r: &Response, rpm: f64, fm: f64, branch: Branch, force: f64, seconds: f
         dynamic_factor: max(&r.force_n) / force,
         contact_loss_fraction: r.separated_fraction(),
         settled: r.settled,
-        settle_revolutions: r.settle_time_s * rad_s(rpm) / (2.0 * std::f64::consts::PI),
+        settle_revolutions: r.settle_time_s * crate::config::rad_s_from_rpm(rpm)
+            / (2.0 * std::f64::consts::PI),
         continued: r.continued,
         steps_per_mesh: r.steps_per_mesh,
         seconds,
@@ -272,7 +268,7 @@ fn branch(
     let mut out = Vec::with_capacity(order.len());
     for rpm in order {
         let t0 = std::time::Instant::now();
-        drivetrain.pinion_speed_rad_s = rad_s(rpm);
+        drivetrain.pinion_speed_rad_s = crate::config::rad_s_from_rpm(rpm);
         let r = p
             .simulate_with(&drivetrain, &solver, faulty)
             .map_err(|source| ResponseError::Dynamics {

@@ -15,7 +15,7 @@
 //! mesh orders (every multiple of z1) over its whole energy, tracked and not.
 
 use crate::analysis::{Prepared, RunOptions, prepare};
-use crate::config::Case;
+use crate::config::{Case, rad_s_from_rpm, rpm_from_rad_s};
 use crate::dynamics::{DynamicsError, SpeedProfile};
 use crate::measured::{self, MeasuredError, SpeedMode};
 
@@ -105,7 +105,7 @@ pub fn campbell(x: &[f64], fs: f64, profile: &SpeedProfile, f_max: f64) -> Campb
     }
     let hop = ((x.len() - win) / (4 * CAMPBELL_COLUMNS)).max(1);
     let centres: Vec<usize> = (0..=(x.len() - win) / hop).map(|i| i * hop).collect();
-    let rpm_at = |s: usize| profile.speed((s + win / 2) as f64 / fs) * 30.0 / std::f64::consts::PI;
+    let rpm_at = |s: usize| rpm_from_rad_s(profile.speed((s + win / 2) as f64 / fs));
     let speeds: Vec<f64> = centres.iter().map(|&s| rpm_at(s)).collect();
     let lo = speeds.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = speeds.iter().copied().fold(0.0, f64::max);
@@ -140,7 +140,7 @@ pub fn campbell(x: &[f64], fs: f64, profile: &SpeedProfile, f_max: f64) -> Campb
 pub fn profile_of(points: &[(f64, f64)], key: &'static str) -> Result<SpeedProfile, RunUpError> {
     let rad: Vec<(f64, f64)> = points
         .iter()
-        .map(|&(t, rpm)| (t, rpm * std::f64::consts::PI / 30.0))
+        .map(|&(t, rpm)| (t, rad_s_from_rpm(rpm)))
         .collect();
     SpeedProfile::new(rad).ok_or_else(|| RunUpError::Profile {
         key,
@@ -197,7 +197,7 @@ pub fn run_up(
     let time_s: Vec<f64> = r.time_s.clone();
     let speed_rpm = time_s
         .iter()
-        .map(|&t| profile.speed(t) * 30.0 / std::f64::consts::PI)
+        .map(|&t| rpm_from_rad_s(profile.speed(t)))
         .collect();
     let z1 = case.pair.gears[0].teeth as usize;
     let mean_rpm = {

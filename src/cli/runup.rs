@@ -87,7 +87,7 @@ pub(crate) fn cmd_runup(a: RunUpArgs) -> Result<()> {
     let mut probe = case.clone();
     let fastest = points.iter().map(|p| p.1).fold(0.0, f64::max);
     let duration = points.last().map_or(0.0, |p| p.0);
-    probe.operating.pinion_speed_rad_s = fastest * std::f64::consts::PI / 30.0;
+    probe.operating.pinion_speed_rad_s = gearscope::config::rad_s_from_rpm(fastest);
     probe.dynamics.record_revolutions = Some((duration * fastest / 60.0).ceil().max(1.0) as u32);
     let mut estimate = gearscope::budget::run(&probe);
     // The recorded span is the profile's: say so in the keys a refusal names.

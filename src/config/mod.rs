@@ -106,8 +106,19 @@ pub struct Operating {
 
 impl Operating {
     pub fn speed_rpm(&self) -> f64 {
-        self.pinion_speed_rad_s * 60.0 / (2.0 * std::f64::consts::PI)
+        rpm_from_rad_s(self.pinion_speed_rad_s)
     }
+}
+
+/// Angular speed of `rpm` revolutions per minute, rad/s (2π / 60 per rpm):
+/// the one conversion at the config/CLI edge.
+pub fn rad_s_from_rpm(rpm: f64) -> f64 {
+    rpm * 2.0 * std::f64::consts::PI / 60.0
+}
+
+/// Revolutions per minute of an angular speed `w` rad/s.
+pub fn rpm_from_rad_s(w: f64) -> f64 {
+    w * 60.0 / (2.0 * std::f64::consts::PI)
 }
 
 /// Model options.

@@ -218,7 +218,7 @@ pub(super) fn material(m: &RawMaterial) -> Result<Material, ConfigError> {
 pub(super) fn operating(o: &RawOperating) -> Result<Operating, ConfigError> {
     let rpm = in_range("operating.speed_rpm", o.speed_rpm, 1.0, 100_000.0, " rpm")?;
     Ok(Operating {
-        pinion_speed_rad_s: rpm * 2.0 * std::f64::consts::PI / 60.0,
+        pinion_speed_rad_s: super::rad_s_from_rpm(rpm),
         pinion_torque_nm: in_range("operating.torque_nm", o.torque_nm, 0.0, 1.0e6, " N·m")?,
     })
 }

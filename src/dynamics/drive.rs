@@ -142,18 +142,19 @@ pub const MIN_SETTLE_PERIODS: u32 = 5;
 /// excitation period, tabulated once: the step is an integer fraction of the
 /// mesh period, so step i and step i + period see the same mesh angles.
 fn excitation_table(mesh: &impl MeshExcitation, omega: f64, dt: f64) -> Vec<[Excitation; 3]> {
-    let eps = 1e-9 * dt;
     let period_steps = ((mesh.period_rad() / omega / dt).round() as u64).max(1);
     (0..period_steps)
-        .map(|i| {
-            let t = i as f64 * dt;
-            [
-                mesh.at(omega * (t + eps)),
-                mesh.at(omega * (t + 0.5 * dt)),
-                mesh.at(omega * (t + dt - eps)),
-            ]
-        })
+        .map(|i| stage_times(i as f64 * dt, dt).map(|s| mesh.at(omega * s)))
         .collect()
+}
+
+/// The times the excitation of the step from `t` is read at for RK4's
+/// stages: just after its start, its middle, just before its end (a
+/// stiffness jump at a grid point is seen from inside the step).
+#[inline(always)]
+fn stage_times(t: f64, dt: f64) -> [f64; 3] {
+    let eps = 1e-9 * dt;
+    [t + eps, t + 0.5 * dt, t + dt - eps]
 }
 
 /// Static start: δ0 = F̄/k(0) (the loaded law: the static LTCA at θ = 0).
@@ -256,9 +257,7 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
                 let ex = match law.profile {
                     None => &self.table[idx],
                     Some(_) => {
-                        let eps = 1e-9 * dt;
-                        profiled =
-                            [t + eps, t + 0.5 * dt, t + dt - eps].map(|s| mesh.at(law.angle(s)));
+                        profiled = stage_times(t, dt).map(|s| mesh.at(law.angle(s)));
                         &profiled
                     }
                 };
@@ -358,7 +357,9 @@ impl<const N: usize, S: Dofs<N>, M: MeshExcitation> Integrator<'_, N, S, M> {
         for _ in 0..n {
             let ex = match law.profile {
                 None => self.table[(*step % period_steps) as usize][2],
-                Some(_) => self.mesh.at(law.angle((*step as f64 + 1.0 - 1e-9) * dt)),
+                Some(_) => self
+                    .mesh
+                    .at(law.angle(stage_times(*step as f64 * dt, dt)[2])),
             };
             reused += u64::from(k1.is_some());
             self.advance(y, *step, k1.as_ref())?;

@@ -127,13 +127,7 @@ impl SpeedProfile {
     /// Speed Ω(t), rad/s.
     #[inline]
     pub fn speed(&self, t: f64) -> f64 {
-        let i = self.piece(t);
-        let (t0, w0) = self.points[i];
-        let Some(&(t1, w1)) = self.points.get(i + 1) else {
-            return w0;
-        };
-        let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
-        w0 + s * (w1 - w0)
+        interpolate(&self.points, t)
     }
 
     /// Acceleration dΩ/dt, rad/s² (0 where the speed is held).

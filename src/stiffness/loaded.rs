@@ -385,9 +385,14 @@ impl<'a> GapModel<'a> {
         let p = &m.pair;
         let pair_t = if self.mirror { -s.pair } else { s.pair };
         let tooth = pair_t.rem_euclid(i64::from(p.gears[1].teeth)) as u32;
-        let sign = if self.mirror { -1.0 } else { 1.0 };
         let xi = (s.on_path && !self.mirror).then(|| 1.0 - (s.roll_m - p.roll_start_m) / m.path);
-        (tooth, sign, xi)
+        (tooth, self.flank_sign(), xi)
+    }
+
+    /// The sign a tooth's position error enters this model's gaps with: +1
+    /// on the drive flanks, −1 on the back flanks ([`GapModel::back_flank`]).
+    pub(crate) fn flank_sign(&self) -> f64 {
+        if self.mirror { -1.0 } else { 1.0 }
     }
 
     /// This model without the gear's tooth-to-tooth errors (pitch, profile),
@@ -468,7 +473,7 @@ impl<'a> GapModel<'a> {
                 lead
             };
             let s0 = rb1 * theta - lead * tb;
-            let error_sign = if self.mirror { -1.0 } else { 1.0 };
+            let error_sign = self.flank_sign();
             let j_hi = ((s0 - lo) / pbt).floor() as i64;
             let j_lo = ((s0 - hi) / pbt).floor() as i64 + 1;
             let crown = self.mods.lead_crowning_m * (2.0 * z / p.face_width_m - 1.0).powi(2);

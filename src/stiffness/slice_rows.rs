@@ -134,16 +134,7 @@ impl SliceRows {
             })
             .collect();
         // The flank's sign (the same for every slice of a model).
-        let probe = SliceGap {
-            pair: 0,
-            slice: 0,
-            roll_m: p.roll_start_m,
-            gap_m: 0.0,
-            stiffness_n_per_m: 0.0,
-            on_path: false,
-            outside_m: 0.0,
-        };
-        let sign = full.gear_site(&probe).1;
+        let sign = full.flank_sign();
         let mut start = Vec::with_capacity(n + 1);
         start.push(0u32);
         let mut slices = Vec::with_capacity(rows.iter().map(Vec::len).sum());
